@@ -1,10 +1,8 @@
 """Pure-numpy reference of the paper's generator (no Drake import here, nor below)."""
 
 from . import equations
-from .generator import (GaitSample, GaitTrajectory, GeneratorState, SpeedInputError, TrajectoryGenerator,
-                        generate)
-from .params import (BASIS_JOINTS, GAITS, JOINT_NAMES, LEGS, GaitParams, JointBasis, ParameterError,
-                     ParamSpec, from_flat, parameter_specs)
+from .generator import GaitSample, GaitTrajectory, GeneratorState, SpeedInputError, TrajectoryGenerator, generate
+from .params import BASIS_JOINTS, GAITS, JOINT_NAMES, LEGS, GaitParams, JointBasis, ParameterError, ParamSpec, from_flat, parameter_specs
 from .profiles import ProfileError, SpeedProfile, paper_ramp, parse_profile
 
 __all__ = [

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .params import GAITS, JOINT_NAMES, LEGS, GaitParams
+from .params import GAITS, JOINT_NAMES, LEGS, GaitParams, leg_joints
 
 TWO_PI = 2.0 * np.pi
 
@@ -37,7 +37,10 @@ class CompiledParams:
     phase1: np.ndarray
     a2: np.ndarray
     phase2: np.ndarray
+    harmonic_coeffs: np.ndarray  # (5, 12): each joint as a linear form of the 5 harmonics
     is_front: np.ndarray  # bool (12,)
+    leg_is_front: np.ndarray  # bool (4,)
+    leg_q: np.ndarray  # (4,) q_front or q_hind of eqs 8-9
     leg_of_joint: np.ndarray  # int (12,) index into LEGS
     # gait selection
     offsets: np.ndarray  # (5, 4) Table 2
@@ -61,14 +64,27 @@ class CompiledParams:
         return cls(
             params=p,
             is_front=np.array([n.split("_")[0].endswith("f") for n in JOINT_NAMES]),
+            leg_is_front=np.array([leg.endswith("f") for leg in LEGS]),
+            leg_q=np.array([p.q_front if leg.endswith("f") else p.q_hind for leg in LEGS]),
             leg_of_joint=np.array([LEGS.index(n.split("_")[0]) for n in JOINT_NAMES]),
             offsets=offsets,
             cos_offsets=np.cos(TWO_PI * offsets),
             sin_offsets=np.sin(TWO_PI * offsets),
             v_start_bl=vs, v_end_bl=ve,
             rise_slope=rs, rise_icpt=ri, fall_slope=fs, fall_icpt=fi,
+            harmonic_coeffs=np.concatenate([_harmonic_coeffs(p, leg_joints(leg)) for leg in LEGS], axis=1),
             **coeff,
         )
+
+
+def _harmonic_coeffs(p: GaitParams, joints) -> np.ndarray:
+    # a cos(k phi + b) = (a cos b) cos(k phi) - (a sin b) sin(k phi)
+    cols = []
+    for j in joints:
+        b = p.basis[j]
+        cols.append([b.scaled_offset, b.a1 * np.cos(b.phase1), -b.a1 * np.sin(b.phase1),
+                     b.a2 * np.cos(b.phase2), -b.a2 * np.sin(b.phase2)])
+    return np.array(cols).T
 
 
 # ---------------------------------------------------------------------------------------------
@@ -81,18 +97,24 @@ def scaling_factors(v, p: GaitParams):
     return p.q_front * v + 1.0, p.q_hind * v + 1.0
 
 
-def basis(phi, s, c: CompiledParams):
+def basis(phi_leg, s_leg, c: CompiledParams):
     """eqs (2)-(7) for the 12 joints.
 
-    ``phi`` and ``s`` have shape ``(..., 12)`` (each joint's leg phase and its leg's scaling
-    factor). Returns ``(q, dq_dphi, dq_ds)``, each ``(..., 12)``.
+    ``phi_leg`` and ``s_leg`` (..., 4) are each leg's phase and scaling factor. Returns
+    ``(q, dq_dphi, dq_ds)``, each ``(..., 12)`` in JOINT_NAMES order. Each joint is a linear form
+    in the harmonics ``[1, cos phi, sin phi, cos 2 phi, sin 2 phi]`` (angle-sum identities), so one
+    cos and one sin per leg replace 48 cosines per sample (the offline generator's main cost).
     """
-    arg1 = phi + c.phase1
-    arg2 = 2.0 * phi + c.phase2
-    shape = c.scaled_offset + c.a1 * np.cos(arg1) + c.a2 * np.cos(arg2)
-    q = c.offset + s * shape
-    dq_dphi = -s * (c.a1 * np.sin(arg1) + 2.0 * c.a2 * np.sin(arg2))
-    return q, dq_dphi, shape
+    phi_leg = np.asarray(phi_leg, dtype=float)
+    c1, s1 = np.cos(phi_leg), np.sin(phi_leg)
+    c2 = c1 * c1 - s1 * s1
+    s2 = 2.0 * s1 * c1
+    # gather each leg's harmonics to its three joints; joint-last layout keeps the products contiguous
+    c1, s1, c2, s2, s12 = (np.take(a, c.leg_of_joint, axis=-1) for a in (c1, s1, c2, s2, np.asarray(s_leg, float)))
+    k0, k1, k2, k3, k4 = c.harmonic_coeffs  # each (12,)
+    shape = k0 + k1 * c1 + k2 * s1 + k3 * c2 + k4 * s2
+    dshape = k2 * c1 - k1 * s1 + 2.0 * (k4 * c2 - k3 * s2)
+    return c.offset + s12 * shape, s12 * dshape, shape
 
 
 # ---------------------------------------------------------------------------------------------
@@ -136,7 +158,7 @@ def memberships(v_bl, c: CompiledParams):
     rise = c.rise_slope * v + c.rise_icpt
     fall = c.fall_slope * v + c.fall_icpt
     lin = np.minimum(rise, fall)
-    mu = np.clip(lin, 0.0, 1.0)
+    mu = np.minimum(np.maximum(lin, 0.0), 1.0)
     active = (lin > 0.0) & (lin < 1.0)
     dmu = np.where(active, np.where(rise < fall, c.rise_slope, c.fall_slope), 0.0)
     return mu, dmu
@@ -195,8 +217,7 @@ def timing(v, p: GaitParams):
     duty = big_l / denom
     swing = t_sw * v / denom
     d_duty = -big_l * t_sw / (denom * denom)
-    with np.errstate(divide="ignore"):
-        t_cycle = np.where(v > 0.0, denom / np.where(v > 0.0, v, 1.0), np.inf)
+    t_cycle = np.divide(denom, v, out=np.full(np.shape(v), np.inf), where=v > 0.0)
     return rate, duty, swing, d_duty, t_cycle
 
 
@@ -286,10 +307,10 @@ def evaluate(master, v, vdot, c: CompiledParams):
     dx_dt = rate[..., None] - dr_df * vdot_bl[..., None]
     dphi_dt = dphi_dx * dx_dt + dphi_dduty * (d_duty * vdot)[..., None]
     s_f, s_h = scaling_factors(v, p)  # eqs 8-9
-    s12 = np.where(c.is_front, s_f[..., None], s_h[..., None])
-    ds12 = np.where(c.is_front, p.q_front, p.q_hind) * vdot[..., None]
-    q, dq_dphi, dq_ds = basis(phi[..., c.leg_of_joint], s12, c)  # eqs 2-7
-    qdot = dq_dphi * dphi_dt[..., c.leg_of_joint] + dq_ds * ds12
+    s_leg = np.where(c.leg_is_front, s_f[..., None], s_h[..., None])
+    ds_leg = c.leg_q * vdot[..., None]
+    q, dq_dphi, dq_ds = basis(phi, s_leg, c)  # eqs 2-7
+    qdot = dq_dphi * dphi_dt[..., c.leg_of_joint] + dq_ds * ds_leg[..., c.leg_of_joint]
     return {
         "q": q, "qdot": qdot, "likelihoods": big_m, "offsets": r_df, "phases": phi,
         "stance": stance, "t_cycle": t_cycle, "duty": duty, "rate": rate,

@@ -240,6 +240,24 @@ def _accumulate_phase(p0: float, inc: np.ndarray, chunk: int = 4096) -> tuple[np
     return out, p
 
 
+_CHUNK = 16384  # samples per evaluate() call: keeps the temporaries in cache
+
+
+def _evaluate_chunked(master: np.ndarray, v: np.ndarray, vdot: np.ndarray, c: CompiledParams) -> dict:
+    n = len(master)
+    if n <= _CHUNK:
+        return evaluate(master, v, vdot, c)
+    first = evaluate(master[:_CHUNK], v[:_CHUNK], vdot[:_CHUNK], c)
+    out = {k: np.empty((n,) + a.shape[1:], dtype=a.dtype) for k, a in first.items()}
+    for k, a in first.items():
+        out[k][:_CHUNK] = a
+    for i in range(_CHUNK, n, _CHUNK):
+        part = evaluate(master[i:i + _CHUNK], v[i:i + _CHUNK], vdot[i:i + _CHUNK], c)
+        for k, a in part.items():
+            out[k][i:i + _CHUNK] = a
+    return out
+
+
 def generate(speeds, params: GaitParams | None = None, state: GeneratorState | None = None) -> GaitTrajectory:
     """Generate a whole speed profile (commands at successive samples, m/s) in one go.
 
@@ -267,7 +285,7 @@ def generate(speeds, params: GaitParams | None = None, state: GeneratorState | N
         last = (st.filter_speed, st.filter_accel)
     rate = v / (p.stance_stride + p.swing_time * v)  # eq 18 as 1 / T_cycle, finite at v = 0
     master, p_end = _accumulate_phase(st.phase, T * rate)
-    out = evaluate(master, v, vdot, c)
+    out = _evaluate_chunked(master, v, vdot, c)
     final = GeneratorState(st.step + n, p_end, float(v[-1]) if n else st.last_speed, *last)
     return GaitTrajectory(
         t=(st.step + np.arange(n)) * T, command=np.asarray(speeds, dtype=float).ravel(), speed=v,
