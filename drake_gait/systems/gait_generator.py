@@ -1,0 +1,196 @@
+"""The paper's generator as a Drake discrete-time system wrapping :class:`drake_gait.core.TrajectoryGenerator`."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.autodiffutils import AutoDiffXd
+from pydrake.systems.framework import LeafSystem_
+from pydrake.systems.scalar_conversion import TemplateSystem
+
+from ..core.generator import GeneratorState, SpeedInputError, TrajectoryGenerator
+from ..core.params import GAITS, JOINT_NAMES, LEGS, GaitParams
+from ..joint_map import IDENTITY, JointMap
+
+#: Output ports in the order their discrete state groups are declared (group 0 is the memory).
+OUTPUT_PORTS: tuple[tuple[str, int], ...] = (
+    ("desired_state", 2 * len(JOINT_NAMES)),
+    ("q_desired", len(JOINT_NAMES)),
+    ("qdot_desired", len(JOINT_NAMES)),
+    ("gait_likelihoods", len(GAITS)),
+    ("footfall_offsets", len(LEGS)),
+    ("leg_phases", len(LEGS)),
+    ("stance", len(LEGS)),
+)
+#: Group 0: the five floats of :class:`GeneratorState` and the time of the last sample taken (NaN: none yet).
+MEMORY_SIZE = 6
+
+
+class GaitSpeedInputError(SpeedInputError):
+    """A NaN or infinite value on a GaitGenerator's ``speed`` input, with where and when it came."""
+
+    def __init__(self, value: float, index: int, time: float, system: str):
+        super().__init__(value, index)
+        self.time = time
+        self.system = system
+        self.args = (f"GaitGenerator '{system}': speed input = {value!r} m/s at t = {time:.6g} s (sample {index}) "
+                     "is invalid: it must be a finite number",)
+
+    def __str__(self) -> str:
+        return self.args[0]
+
+
+def _outputs(sample, joint_map: JointMap) -> tuple[np.ndarray, ...]:
+    return (joint_map.desired_state(sample.q, sample.qdot), sample.q, sample.qdot, sample.likelihoods,
+            sample.offsets, sample.phases, sample.stance.astype(float))
+
+
+@TemplateSystem.define("GaitGenerator_", T_list=(float, AutoDiffXd))
+def GaitGenerator_(T):
+    class Impl(LeafSystem_[T]):
+        """Speed-driven multi-gait joint-angle trajectories (Choi 2021) as a discrete-time Drake system.
+
+        .. pydrake_system::
+
+            name: GaitGenerator
+            input_ports:
+            - speed
+            output_ports:
+            - desired_state
+            - q_desired
+            - qdot_desired
+            - gait_likelihoods
+            - footfall_offsets
+            - leg_phases
+            - stance
+
+        Ports (all vectors; SI units; joints in ``JOINT_NAMES`` order, legs in ``LEGS`` order, gaits in
+        ``GAITS`` order):
+
+        * ``speed`` (1): commanded forward speed, m/s. NaN or infinity raises :class:`GaitSpeedInputError`
+          out of the simulation; values outside [0, max_speed] are clamped by the core (with a warning).
+        * ``desired_state`` (24): ``joint_map.desired_state(q, qdot)`` -- the model's joint angles then
+          rates, laid out for a MultibodyPlant's desired-state input (actuators in ``JOINT_NAMES`` order).
+        * ``q_desired`` / ``qdot_desired`` (12): the core's ``q`` and ``qdot``, paper convention, rad, rad/s.
+        * ``gait_likelihoods`` (5), ``footfall_offsets`` (4), ``leg_phases`` (4, rad in [0, 2 pi)).
+        * ``stance`` (4): 1.0 for a leg in stance, 0.0 in swing.
+
+        Timing: one periodic discrete update at ``params.sample_period`` (offset 0) is the only Python
+        callback. The update at t_k reads ``speed(t_k)``, takes the core's sample k
+        (``TrajectoryGenerator.step``) and writes every discrete state group; all outputs are state output
+        ports, so evaluating them runs no Python. After the update at t_k the outputs equal the core's
+        sample k; systems updated at the same instant (a discrete plant) see sample k-1, as with any Drake
+        discrete system.
+
+        Before the first update: a freshly allocated context holds the outputs of ``peek(0)`` (the pose at
+        standstill for the initial state). ``Simulator.Initialize()`` runs an initialization event that
+        replaces them by ``peek(speed(t0))``, so from t0 on the outputs are sample 0 of the actual command
+        both before and after the update at t0 (which then only advances the phase). The event does nothing
+        to a context that has already taken a sample, so a saved context restored into a simulator and
+        re-initialised continues exactly where it left off.
+
+        State: group 0 holds the generator's memory (``GeneratorState.as_array()`` and the time of the
+        last sample taken); groups 1-7 hold the outputs. ``generator_state(context)`` /
+        ``set_generator_state(context, state)`` read and write the memory.
+
+        Clone() works through Drake's scalar conversion: ``GaitGenerator_[AutoDiffXd]`` exists so the
+        clone can round-trip through it, but the generator computes in double only and its AutoDiffXd
+        instantiation raises if it is ever updated. pydrake hands the clone of a Python leaf system back
+        inside a one-system ``_WrappedSystem`` diagram (ports in the same order, named ``wrapped_<port>``);
+        ``.unwrap()`` is the GaitGenerator itself. Diagrams holding a GaitGenerator clone as usual.
+        """
+
+        def _construct(self, params: GaitParams | None = None, joint_map: JointMap | None = None,
+                       initial_state: GeneratorState | None = None, converter=None):
+            LeafSystem_[T].__init__(self, converter=converter)
+            self._params = params or GaitParams()
+            self._joint_map = joint_map or IDENTITY
+            self._initial_state = initial_state or GeneratorState()
+            # The core object is a calculator only: its state is loaded from the context at every
+            # update, so several contexts (and clones) never share memory through it.
+            self._gen = TrajectoryGenerator(self._params, self._initial_state)
+            self._speed_port = self.DeclareVectorInputPort("speed", 1)
+            memory = np.append(self._initial_state.as_array(), math.nan)
+            self._memory_index = self.DeclareDiscreteState(memory)
+            defaults = _outputs(self._gen.peek(0.0), self._joint_map)
+            self._group_indices = []
+            for (name, size), value in zip(OUTPUT_PORTS, defaults, strict=True):
+                assert value.shape == (size,)
+                index = self.DeclareDiscreteState(np.asarray(value, dtype=float))
+                self._group_indices.append(index)
+                self.DeclareStateOutputPort(name, index)
+            double = T is float
+            self.DeclarePeriodicDiscreteUpdateEvent(self._params.sample_period, 0.0,
+                                                    self._update if double else self._refuse)
+            self.DeclareInitializationDiscreteUpdateEvent(self._initialize if double else self._refuse)
+
+        def _construct_copy(self, other, converter=None):
+            Impl._construct(self, other._params, other._joint_map, other._initial_state, converter=converter)
+
+        # ---- accessors -------------------------------------------------------------------------
+        @property
+        def gait_params(self) -> GaitParams:
+            return self._params
+
+        @property
+        def joint_map(self) -> JointMap:
+            return self._joint_map
+
+        @property
+        def initial_state(self) -> GeneratorState:
+            return self._initial_state
+
+        def get_speed_input_port(self):
+            return self._speed_port
+
+        def get_desired_state_output_port(self):
+            return self.GetOutputPort("desired_state")
+
+        def generator_state(self, context) -> GeneratorState:
+            """The core's state held in ``context`` (the next sample's index, phase, speed memory)."""
+            return GeneratorState.from_array(context.get_discrete_state(self._memory_index).value()[:5])
+
+        def set_generator_state(self, context, state: GeneratorState) -> None:
+            """Load ``state`` into ``context``; the next update (and initialization) start from it."""
+            self._gen.state = state  # validates
+            context.SetDiscreteState(self._memory_index, np.append(state.as_array(), math.nan))
+
+        # ---- events ----------------------------------------------------------------------------
+        def _refuse(self, context, discrete_state):
+            raise TypeError(f"GaitGenerator_[{T.__name__}] cannot be updated: the generator computes in "
+                            "double only (this instantiation exists for Clone())")
+
+        def _speed(self, context, index: int) -> float:
+            u = float(self._speed_port.Eval(context)[0])
+            if not math.isfinite(u):
+                raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
+            return u
+
+        def _write_outputs(self, sample, discrete_state) -> None:
+            for index, value in zip(self._group_indices, _outputs(sample, self._joint_map), strict=True):
+                discrete_state.get_mutable_vector(index).SetFromVector(value)
+
+        def _update(self, context, discrete_state):
+            memory = context.get_discrete_state(self._memory_index).value()
+            t = context.get_time()
+            if memory[5] == t:
+                return  # this instant's sample is already in the state (re-initialised at t)
+            self._gen.state = GeneratorState.from_array(memory[:5])
+            sample = self._gen.step(self._speed(context, self._gen.state.step))
+            discrete_state.get_mutable_vector(self._memory_index).SetFromVector(
+                np.append(self._gen.state.as_array(), t))
+            self._write_outputs(sample, discrete_state)
+
+        def _initialize(self, context, discrete_state):
+            memory = context.get_discrete_state(self._memory_index).value()
+            if not math.isnan(memory[5]):
+                return  # a context that has run keeps its outputs
+            self._gen.state = GeneratorState.from_array(memory[:5])
+            self._write_outputs(self._gen.peek(self._speed(context, self._gen.state.step)), discrete_state)
+
+    return Impl
+
+
+#: The double instantiation, the one to use: ``GaitGenerator(params, joint_map, initial_state)``.
+GaitGenerator = GaitGenerator_[None]
