@@ -1,0 +1,486 @@
+"""The physical loop: generator -> joint references -> MultibodyPlant (SAP) on flat ground.
+
+``build_closed_loop`` adds the plant, the ground, the quadruped, the PD control and two sensors
+into a caller's DiagramBuilder and wires ``generator.GetOutputPort("desired_state")`` (24,
+``[q_model; qdot_model]`` in JOINT_NAMES order) to it. The paper's gains (eq 27: Kp = 15000,
+Kd = 2500) at a 1 ms step are stable only as the plant's own implicit PD (``PdControllerGains``
+on the actuators, solved inside SAP); an explicit PD system at those gains diverges, so the
+explicit option holds its own, smaller gains (docs/locomotion.md).
+
+``simulate`` is the batteries-included path used by the tests and the docs: build, initialise,
+run with a fall monitor and log measured contact, desired stance and the trunk state.
+"""
+
+import dataclasses
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import HalfSpace, ProximityProperties, SceneGraph
+from pydrake.geometry import Role as _Role  # noqa: F401  (kept for users inspecting geometry)
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.plant import (
+    AddMultibodyPlant,
+    CoulombFriction,
+    MultibodyPlant,
+    MultibodyPlantConfig,
+)
+from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.controllers import PidController
+from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, EventStatus, LeafSystem
+from pydrake.systems.primitives import Saturation, TrajectorySource, VectorLogSink
+from pydrake.trajectories import PiecewisePolynomial
+
+from .core.generator import GaitTrajectory, generate
+from .core.params import JOINT_NAMES, LEGS, GaitParams
+from .joint_map import JointMap
+from .model import (
+    EFFORT_LIMITS,
+    QUADRUPED_JOINT_MAP,
+    ContactParams,
+    add_quadruped,
+    foot_link_names,
+    set_base_pose,
+    set_leg_positions,
+    standing_height,
+)
+
+
+@dataclass
+class PlantConfig:
+    """Physics and low-level control of the closed loop (loadable with pydrake's yaml_load_typed)."""
+
+    #: "planar" (x, z, pitch: the paper's sagittal model) or "free" (6 dof)
+    base: str = "planar"
+    #: discrete step of the plant (SAP), s
+    time_step: float = 0.001
+    #: "plant_pd" (implicit PD inside SAP, the paper's gains) or "explicit_pd" (a PidController block)
+    controller: str = "plant_pd"
+    #: eq (27) gains of the plant PD, N m/rad and N m s/rad
+    kp: float = 15000.0
+    kd: float = 2500.0
+    #: gains of the explicit PD block (explicit at time_step: must satisfy kd*dt/I << 2)
+    explicit_kp: float = 300.0
+    explicit_kd: float = 6.0
+    #: scales every actuator's effort limit (models/quadruped.sdf holds the nominal values)
+    effort_scale: float = 1.0
+    #: Coulomb friction of feet and ground
+    friction: float = 1.0
+    #: compliant point contact of the feet, N/m, and its Hunt-Crossley dissipation, s/m
+    contact_stiffness: float = 5.0e4
+    contact_dissipation: float = 2.0
+    #: initial trunk height, m; 0 = put the lowest foot exactly on the ground
+    initial_height: float = 0.0
+    #: start with the trunk moving at the first commanded speed (a walk started from rest needs
+    #: a few strides to spin up, which a constant-speed experiment does not want)
+    initial_speed_from_command: bool = True
+    #: a foot counts as in contact above this normal force, N
+    contact_force_threshold: float = 1.0
+    #: trunk-pitch balance layer beyond the paper (drake_gait.balance); off = paper-faithful
+    balance: bool = False
+    #: balance gains: hip/shoulder reference change per rad of trunk pitch and per rad/s
+    balance_kp: float = 1.0
+    balance_kd: float = 0.05
+
+    def contact_params(self) -> ContactParams:
+        return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
+                             dissipation=self.contact_dissipation)
+
+    def validate(self) -> None:
+        if self.base not in ("planar", "free"):
+            raise ValueError(f"PlantConfig.base = {self.base!r} must be 'planar' or 'free'")
+        if self.controller not in ("plant_pd", "explicit_pd"):
+            raise ValueError(f"PlantConfig.controller = {self.controller!r} must be 'plant_pd' or 'explicit_pd'")
+        if not self.time_step > 0.0:
+            raise ValueError(f"PlantConfig.time_step = {self.time_step!r} must be > 0 s (SAP is discrete)")
+
+
+@dataclass
+class ClosedLoop:
+    """Handles to what ``build_closed_loop`` added."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    model: object  # ModelInstanceIndex
+    controller: object  # PidController (explicit_pd) or None (plant_pd)
+    foot_contact: "FootContactSensor"
+    trunk_state: "TrunkStateSensor"
+    generator: object
+    config: PlantConfig
+    balance: object = None  # the balance LeafSystem when config.balance
+    joint_map: JointMap = field(default_factory=lambda: QUADRUPED_JOINT_MAP)
+
+
+# ---------------------------------------------------------------------------------------------
+# Sensors
+# ---------------------------------------------------------------------------------------------
+
+
+class FootContactSensor(LeafSystem):
+    """Measured foot contact from the plant's contact results.
+
+    Input ``contact_results``. Outputs ``foot_contact`` (4: 1.0 when the foot's sphere presses on
+    the ground with more than ``threshold`` N, LEGS order LF, LH, RF, RH) and
+    ``body_contact`` (1: 1.0 when any other body of the robot touches the ground: a fall).
+    """
+
+    def __init__(self, plant: MultibodyPlant, model, threshold: float = 1.0):
+        super().__init__()
+        self._threshold = float(threshold)
+        self._feet = {int(plant.GetBodyByName(n, model).index()): i for i, n in enumerate(foot_link_names())}
+        self._robot = {int(i) for i in plant.GetBodyIndices(model)}
+        self._world = int(plant.world_body().index())
+        self.DeclareAbstractInputPort("contact_results", plant.get_contact_results_output_port().Allocate())
+        self.DeclareVectorOutputPort("foot_contact", 4, self._calc_feet)
+        self.DeclareVectorOutputPort("body_contact", 1, self._calc_body)
+
+    def _pairs(self, context):
+        results = self.get_input_port(0).Eval(context)
+        for i in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(i)
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            if self._world not in (a, b):
+                continue
+            body = b if a == self._world else a
+            yield body, abs(float(info.point_pair().nhat_BA_W @ info.contact_force()))
+
+    def _calc_feet(self, context, output: BasicVector) -> None:
+        out = np.zeros(4)
+        for body, fn in self._pairs(context):
+            i = self._feet.get(body)
+            if i is not None and fn > self._threshold:
+                out[i] = 1.0
+        output.SetFromVector(out)
+
+    def _calc_body(self, context, output: BasicVector) -> None:
+        hit = any(body in self._robot and body not in self._feet and fn > self._threshold
+                  for body, fn in self._pairs(context))
+        output.SetFromVector([1.0 if hit else 0.0])
+
+
+#: layout of TrunkStateSensor's output
+TRUNK_STATE_NAMES = ("x", "y", "z", "roll", "pitch", "yaw", "vx", "vy", "vz", "wx", "wy", "wz")
+
+
+class TrunkStateSensor(LeafSystem):
+    """Trunk pose and velocity in the world, for either base.
+
+    Output ``trunk_state`` (12): position (m), roll-pitch-yaw (rad, Drake's body-fixed X-Y-Z
+    convention: pitch is about +y, so nose *down* is positive), linear and angular velocity.
+    """
+
+    def __init__(self, plant: MultibodyPlant, model):
+        super().__init__()
+        self._trunk = int(plant.GetBodyByName("trunk", model).index())
+        self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
+        self.DeclareAbstractInputPort("body_spatial_velocities",
+                                      plant.get_body_spatial_velocities_output_port().Allocate())
+        self.DeclareVectorOutputPort("trunk_state", len(TRUNK_STATE_NAMES), self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        x_wb = self.get_input_port(0).Eval(context)[self._trunk]
+        v_wb = self.get_input_port(1).Eval(context)[self._trunk]
+        rpy = RollPitchYaw(x_wb.rotation()).vector()
+        output.SetFromVector(np.concatenate([x_wb.translation(), rpy, v_wb.translational(), v_wb.rotational()]))
+
+
+# ---------------------------------------------------------------------------------------------
+# Generator stand-in: the offline reference as a C++ TrajectorySource
+# ---------------------------------------------------------------------------------------------
+
+
+def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_JOINT_MAP) -> Diagram:
+    """A Diagram with the GaitGenerator's ports ``desired_state`` (24), ``stance`` (4) and
+    ``speed`` (1), playing back an offline ``generate()`` result (first-order hold of q, qdot;
+    zero-order hold of stance, as the 1 kHz generator would)."""
+    b = DiagramBuilder()
+    t = np.asarray(traj.t, dtype=float)
+    ds = joint_map.desired_state(traj.q, traj.qdot)  # (n, 24)
+    src = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, ds.T)))
+    src.set_name("reference_state")
+    st = b.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t, traj.stance.T.astype(float))))
+    st.set_name("reference_stance")
+    sp = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, traj.speed[None, :])))
+    sp.set_name("reference_speed")
+    b.ExportOutput(src.get_output_port(), "desired_state")
+    b.ExportOutput(st.get_output_port(), "stance")
+    b.ExportOutput(sp.get_output_port(), "speed")
+    d = b.Build()
+    d.set_name("trajectory_generator")
+    return d
+
+
+# ---------------------------------------------------------------------------------------------
+# The loop
+# ---------------------------------------------------------------------------------------------
+
+
+def _add_ground(plant: MultibodyPlant, config: PlantConfig) -> None:
+    props = ProximityProperties()
+    # the ground is much stiffer than a foot so that the foot's compliance is what SAP sees
+    props.AddProperty("material", "point_contact_stiffness", 100.0 * config.contact_stiffness)
+    props.AddProperty("material", "hunt_crossley_dissipation", config.contact_dissipation)
+    props.AddProperty("material", "coulomb_friction", CoulombFriction(config.friction, config.friction))
+    plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", props)
+    plant.RegisterVisualGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground_visual",
+                                 np.array([0.75, 0.8, 0.7, 1.0]))
+
+
+def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
+                      params: GaitParams | None = None) -> ClosedLoop:
+    """Add plant + scene graph + ground + quadruped + control into ``builder`` and connect
+    ``generator``'s ``desired_state`` output (the generator is added if it is not yet in
+    ``builder``). ``params`` is accepted for symmetry with the generator and kept for callers; the
+    physics does not depend on it."""
+    config = config or PlantConfig()
+    config.validate()
+    del params
+    plant, scene_graph = AddMultibodyPlant(
+        MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
+                             contact_model="point"), builder)
+    model = add_quadruped(plant, config.base, config.contact_params())
+    _add_ground(plant, config)
+    # (GetJointActuatorIndices(model) is empty before Finalize: scan all actuators)
+    actuators = [plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(plant.num_actuators())]
+    actuators = [a for a in actuators if a.model_instance() == model]
+    assert [a.name() for a in actuators] == list(JOINT_NAMES), "actuators must be declared in JOINT_NAMES order"
+    for a in actuators:
+        a.set_effort_limit(EFFORT_LIMITS[a.name().split("_", 1)[1]] * config.effort_scale)
+        if config.controller == "plant_pd":
+            a.set_controller_gains(PdControllerGains(p=config.kp, d=config.kd))
+    plant.Finalize()
+
+    if generator is not None and generator not in builder.GetSystems():
+        builder.AddSystem(generator)
+    desired = generator.GetOutputPort("desired_state") if generator is not None else None
+
+    balance = None
+    if config.balance and desired is not None:
+        from .balance import TrunkPitchBalance
+
+        balance = builder.AddSystem(TrunkPitchBalance(QUADRUPED_JOINT_MAP, config.balance_kp, config.balance_kd))
+        balance.set_name("trunk_pitch_balance")
+
+    feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold))
+    feet.set_name("foot_contact_sensor")
+    builder.Connect(plant.get_contact_results_output_port(), feet.get_input_port(0))
+    trunk = builder.AddSystem(TrunkStateSensor(plant, model))
+    trunk.set_name("trunk_state_sensor")
+    builder.Connect(plant.get_body_poses_output_port(), trunk.get_input_port(0))
+    builder.Connect(plant.get_body_spatial_velocities_output_port(), trunk.get_input_port(1))
+
+    if balance is not None:
+        builder.Connect(desired, balance.GetInputPort("desired_state"))
+        builder.Connect(trunk.get_output_port(), balance.GetInputPort("trunk_state"))
+        desired = balance.GetOutputPort("desired_state")
+
+    controller = None
+    if config.controller == "plant_pd":
+        if desired is not None:
+            builder.Connect(desired, plant.get_desired_state_input_port(model))
+    else:
+        nq, nv = plant.num_positions(), plant.num_velocities()
+        proj = np.zeros((24, nq + nv))
+        for k, j in enumerate(plant.GetJointByName(n, model) for n in JOINT_NAMES):
+            proj[k, j.position_start()] = 1.0
+            proj[12 + k, nq + j.velocity_start()] = 1.0
+        gains = np.full(12, 1.0)
+        controller = builder.AddSystem(PidController(proj, config.explicit_kp * gains, 0.0 * gains,
+                                                     config.explicit_kd * gains))
+        controller.set_name("explicit_pd")
+        limits = np.array([a.effort_limit() for a in actuators])
+        sat = builder.AddSystem(Saturation(-limits, limits))
+        sat.set_name("effort_limits")
+        builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
+        if desired is not None:
+            builder.Connect(desired, controller.get_input_port_desired_state())
+        builder.Connect(controller.get_output_port_control(), sat.get_input_port())
+        builder.Connect(sat.get_output_port(), plant.get_actuation_input_port(model))
+
+    return ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=controller,
+                      foot_contact=feet, trunk_state=trunk, generator=generator, config=config, balance=balance)
+
+
+def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float | None = None) -> None:
+    """Put the robot in the generator's first pose, feet on the ground, trunk level.
+
+    ``desired_state`` defaults to the generator's output at the initial context; ``speed`` (m/s)
+    to the generator's ``speed`` output when it has one.
+    """
+    plant = loop.plant
+    pctx = plant.GetMyMutableContextFromRoot(root_context)
+    if desired_state is None:
+        gctx = loop.generator.GetMyContextFromRoot(root_context)
+        desired_state = loop.generator.GetOutputPort("desired_state").Eval(gctx)
+    desired_state = np.asarray(desired_state, dtype=float)
+    if speed is None:
+        speed = 0.0
+        if loop.generator is not None and loop.generator.HasOutputPort("speed"):
+            gctx = loop.generator.GetMyContextFromRoot(root_context)
+            speed = float(np.ravel(loop.generator.GetOutputPort("speed").Eval(gctx))[0])
+    set_leg_positions(plant, pctx, loop.model, desired_state[:12])
+    for joint, qd in zip((plant.GetJointByName(n, loop.model) for n in JOINT_NAMES), desired_state[12:]):
+        joint.set_angular_rate(pctx, float(qd))
+    set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, 1.0)
+    z0 = loop.config.initial_height or standing_height(plant, pctx, loop.model)
+    vx = speed if loop.config.initial_speed_from_command else 0.0
+    set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, z0, 0.0, vx)
+
+
+# ---------------------------------------------------------------------------------------------
+# Fall monitor
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class FallCriterion:
+    """When a run counts as fallen (any one of these)."""
+
+    #: |trunk pitch| above this, rad
+    max_abs_pitch: float = 0.7
+    #: |trunk roll| above this, rad (free base)
+    max_abs_roll: float = 0.7
+    #: trunk frame (mid-point between shoulders and hips) below this height, m
+    min_trunk_height: float = 0.22
+    #: any robot body other than a foot touching the ground (trunk, head, elbows, knees)
+    body_contact: bool = True
+    #: joint or base speed above this means the integration diverged, (rad or m)/s
+    max_speed: float = 200.0
+
+    def describe(self) -> str:
+        return (f"fall if |pitch| > {self.max_abs_pitch} rad, |roll| > {self.max_abs_roll} rad, trunk height < "
+                f"{self.min_trunk_height} m" + (", or trunk/head/elbow/knee touches the ground" if self.body_contact
+                                                else "") + f"; diverged if any speed > {self.max_speed} or not finite")
+
+
+@dataclass
+class FallMonitor:
+    criterion: FallCriterion
+    fallen: bool = False
+    time: float = math.nan
+    reason: str = ""
+
+
+def add_fall_monitor(simulator: Simulator, loop: ClosedLoop, criterion: FallCriterion | None = None,
+                     check_period: float = 0.005) -> FallMonitor:
+    """Install a ``Simulator.set_monitor`` that ends the run (ReachedTermination, so AdvanceTo
+    returns) as soon as the robot falls or the state diverges; the returned object says when
+    and why."""
+    mon = FallMonitor(criterion or FallCriterion())
+    c = mon.criterion
+    plant, trunk_body = loop.plant, loop.plant.GetBodyByName("trunk", loop.model)
+    last = [-math.inf]
+
+    def check(root_context):
+        t = root_context.get_time()
+        if t - last[0] < check_period:
+            return EventStatus.DidNothing()
+        last[0] = t
+        pctx = plant.GetMyContextFromRoot(root_context)
+        x = plant.GetPositionsAndVelocities(pctx)
+        reason = ""
+        if not np.all(np.isfinite(x)):
+            reason = "state is not finite (diverged)"
+        elif np.abs(x[plant.num_positions():]).max() > c.max_speed:
+            reason = f"a speed exceeds {c.max_speed} (diverged)"
+        else:
+            x_wb = plant.EvalBodyPoseInWorld(pctx, trunk_body)
+            rpy = RollPitchYaw(x_wb.rotation())
+            z = x_wb.translation()[2]
+            if abs(rpy.pitch_angle()) > c.max_abs_pitch:
+                reason = f"trunk pitch {rpy.pitch_angle():+.2f} rad beyond +-{c.max_abs_pitch}"
+            elif abs(rpy.roll_angle()) > c.max_abs_roll:
+                reason = f"trunk roll {rpy.roll_angle():+.2f} rad beyond +-{c.max_abs_roll}"
+            elif z < c.min_trunk_height:
+                reason = f"trunk height {z:.3f} m below {c.min_trunk_height}"
+            elif c.body_contact:
+                fctx = loop.foot_contact.GetMyContextFromRoot(root_context)
+                if loop.foot_contact.GetOutputPort("body_contact").Eval(fctx)[0] > 0.5:
+                    reason = "a body other than a foot touches the ground"
+        if reason:
+            mon.fallen, mon.time, mon.reason = True, t, reason
+            return EventStatus.ReachedTermination(None, f"fall at t = {t:.3f} s: {reason}")
+        return EventStatus.DidNothing()
+
+    simulator.set_monitor(check)
+    return mon
+
+
+# ---------------------------------------------------------------------------------------------
+# One-call experiment
+# ---------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Run:
+    """Logged result of :func:`simulate` (rows every ``log_period``)."""
+
+    t: np.ndarray  # (n,)
+    contact: np.ndarray  # (n, 4) measured, LEGS order
+    desired_stance: np.ndarray  # (n, 4)
+    speed_command: np.ndarray  # (n,) speed the generator used, m/s
+    trunk: np.ndarray  # (n, 12) TRUNK_STATE_NAMES
+    fall: FallMonitor
+    wall_time: float
+    sim_time: float
+    config: PlantConfig
+    params: GaitParams
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
+
+    def column(self, name: str) -> np.ndarray:
+        return self.trunk[:, TRUNK_STATE_NAMES.index(name)]
+
+
+def simulate(speeds, duration: float, config: PlantConfig | None = None, params: GaitParams | None = None,
+             log_period: float = 0.002, criterion: FallCriterion | None = None, generator=None) -> Run:
+    """Run the closed loop over ``duration`` s.
+
+    ``speeds`` is a speed profile (callable of time, m/s) or a constant; the reference comes from
+    the offline ``generate()`` through :func:`trajectory_generator` unless a ``generator`` system
+    (with ``desired_state``, ``stance`` and ``speed`` outputs, e.g. the GaitGenerator fed by a
+    speed source inside a Diagram) is given.
+    """
+    config = config or PlantConfig()
+    params = params or GaitParams()
+    if generator is None:
+        n = int(round(duration / params.sample_period)) + 2
+        t = np.arange(n) * params.sample_period
+        v = np.asarray(speeds(t) if callable(speeds) else np.full(n, float(speeds)), dtype=float) * np.ones(n)
+        generator = trajectory_generator(generate(v, params))
+    builder = DiagramBuilder()
+    loop = build_closed_loop(builder, config, generator, params)
+    logs = {}
+    for name, port in (("contact", loop.foot_contact.GetOutputPort("foot_contact")),
+                       ("stance", generator.GetOutputPort("stance")),
+                       ("speed", generator.GetOutputPort("speed")),
+                       ("trunk", loop.trunk_state.get_output_port())):
+        sink = builder.AddSystem(VectorLogSink(port.size(), log_period))
+        sink.set_name(f"log_{name}")
+        builder.Connect(port, sink.get_input_port())
+        logs[name] = sink
+    diagram = builder.Build()
+    simulator = Simulator(diagram)
+    ctx = simulator.get_mutable_context()
+    initialize(loop, ctx)
+    mon = add_fall_monitor(simulator, loop, criterion)
+    simulator.Initialize()
+    t0 = time.perf_counter()
+    simulator.AdvanceTo(duration)
+    wall = time.perf_counter() - t0
+    data = {k: s.FindLog(ctx) for k, s in logs.items()}
+    return Run(t=data["contact"].sample_times(), contact=data["contact"].data().T,
+               desired_stance=data["stance"].data().T, speed_command=data["speed"].data()[0],
+               trunk=data["trunk"].data().T, fall=mon, wall_time=wall, sim_time=ctx.get_time(),
+               config=dataclasses.replace(config), params=params)
+
+
+__all__ = [
+    "PlantConfig", "ClosedLoop", "FootContactSensor", "TrunkStateSensor", "TRUNK_STATE_NAMES",
+    "trajectory_generator", "build_closed_loop", "initialize", "FallCriterion", "FallMonitor",
+    "add_fall_monitor", "Run", "simulate", "LEGS",
+]
