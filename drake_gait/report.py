@@ -1,0 +1,348 @@
+"""``drake-gait run SCENARIO --out DIR``: simulate a scenario and write its report folder.
+
+The folder holds:
+
+* ``animation.html`` -- the run as a self-contained Meshcat animation (when the scenario records);
+* ``diagram.svg`` / ``diagram.dot`` -- the block diagram (Graphviz);
+* ``speed.png``, ``joints.png``, ``footfalls.png`` -- commanded vs achieved forward speed, desired vs
+  measured joint angles, desired stance vs measured foot contact (the paper's Figure 19);
+* ``metrics.json`` -- the numbers (see :func:`compute_metrics`), ``logs.npz`` -- the logged signals;
+* ``index.html`` -- one page linking all of the above.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from . import metrics  # noqa: E402
+from .closed_loop import TRUNK_STATE_NAMES  # noqa: E402
+from .core.params import GAITS, JOINT_NAMES, LEGS  # noqa: E402
+from .run import RunResult, simulate  # noqa: E402
+from .scenario import load_scenario  # noqa: E402
+
+ARTEFACTS = ("animation.html", "diagram.svg", "diagram.dot", "speed.png", "joints.png", "footfalls.png",
+             "metrics.json", "logs.npz", "index.html")
+_GAIT_COLOURS = ("#1f77b4", "#2ca02c", "#ff7f0e", "#d62728", "#9467bd")
+
+
+def _col(run: RunResult, name: str) -> np.ndarray:
+    return run.trunk[:, TRUNK_STATE_NAMES.index(name)]
+
+
+def _finite(x):
+    """JSON has no NaN or infinity: they become null."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def compute_metrics(run: RunResult) -> dict:
+    """Everything ``metrics.json`` reports, from the logs of ``run`` (up to its end or its fall).
+
+    * ``fell`` / ``fall_time`` / ``fall_reason``: the fall monitor's verdict; ``fall_criterion`` states it.
+    * ``distance_m``: trunk x at the last log minus at the first.
+    * ``mean_speed_mps``: overall and per gait band (the commanded speed inside the gait's plateau of
+      eqs 11-13, its longest contiguous stretch): mean commanded speed, achieved (trunk displacement
+      over that stretch divided by its duration) and achieved / commanded.
+    * ``joint_rms_error_rad``: RMS of measured minus desired joint angle, per joint and over all 12.
+    * ``contact_agreement``: fraction of logged samples whose measured contact equals the desired
+      stance, per foot and over all feet; also per band.
+    * ``peak_torque_nm``: max |net actuation|, per joint and overall.
+    * ``realtime_factor``: simulated seconds per wall-clock second spent in ``AdvanceTo``.
+    """
+    loaded = run.loaded
+    params = loaded.gait_params
+    t, x, cmd = run.t, _col(run, "x"), run.command
+    overall_cmd = float(np.mean(cmd)) if len(cmd) else math.nan
+    overall_ach = metrics.mean_speed(t, x)
+    bands = metrics.band_summary(t, cmd, x, run.contact, run.stance, params)
+    speed_bands: dict = {}
+    agreement_bands: dict = {}
+    footfalls: dict = {}
+    for gait in GAITS:
+        b = bands.get(gait)
+        if b is None:
+            speed_bands[gait] = agreement_bands[gait] = footfalls[gait] = None
+            continue
+        ratio = b["mean_speed"] / b["mean_command"] if b["mean_command"] > 0 else math.nan
+        speed_bands[gait] = {"commanded": b["mean_command"], "achieved": b["mean_speed"], "ratio": ratio,
+                             "window_s": list(b["window"])}
+        agreement_bands[gait] = b["contact_agreement"]
+        footfalls[gait] = {"measured_order": b["footfall_order"], "expected_order": b["expected_order"],
+                           "measured_phases": b["footfall_phases"], "phase_errors": b["phase_errors"]}
+    err = run.q_measured - run.q_desired
+    rms = np.sqrt(np.mean(err * err, axis=0))
+    peak = np.abs(run.torque).max(axis=0)
+    agreement = metrics.contact_agreement(run.contact, run.stance)
+    scenario = loaded.scenario
+    return _finite({
+        "scenario": loaded.name,
+        "description": scenario.description,
+        "profile": scenario.profile,
+        "generator": scenario.generator,
+        "base": scenario.plant.base,
+        "duration_s": loaded.duration,
+        "simulated_s": run.sim_time,
+        "log_samples": len(t),
+        "fell": bool(run.fall.fallen),
+        "fall_time": run.fall.time if run.fall.fallen else None,
+        "fall_reason": run.fall.reason or None,
+        "fall_criterion": run.fall.criterion.describe(),
+        "distance_m": metrics.distance(x),
+        "mean_speed_mps": {"overall": {"commanded": overall_cmd, "achieved": overall_ach,
+                                       "ratio": overall_ach / overall_cmd if overall_cmd > 0 else math.nan},
+                           **speed_bands},
+        "joint_rms_error_rad": {"overall": float(np.sqrt(np.mean(err * err))),
+                                "per_joint": dict(zip(JOINT_NAMES, map(float, rms), strict=True))},
+        "contact_agreement": {"overall": agreement["overall"], "per_foot": agreement["per_foot"],
+                              "per_band": agreement_bands},
+        "footfalls": footfalls,
+        "peak_torque_nm": {"overall": float(peak.max()), "per_joint": dict(zip(JOINT_NAMES, map(float, peak),
+                                                                               strict=True))},
+        "realtime_factor": run.realtime_factor,
+        "wall_time_s": run.wall_time,
+    })
+
+
+# ---------------------------------------------------------------------------------------------
+# Plots
+# ---------------------------------------------------------------------------------------------
+
+
+def _shade_bands(ax, run: RunResult, legend: bool = False) -> None:
+    for (gait, mask), colour in zip(metrics.band_mask(run.command, run.loaded.gait_params).items(), _GAIT_COLOURS,
+                                    strict=True):
+        w = metrics.mask_window(run.t, mask)
+        if w is not None and w[1] > w[0]:
+            ax.axvspan(*w, color=colour, alpha=0.12, lw=0, label=gait.replace("_", " ") if legend else None)
+
+
+def _mark_fall(ax, run: RunResult) -> None:
+    if run.fall.fallen:
+        ax.axvline(run.fall.time, color="k", ls=":", lw=1.2, label=f"fall ({run.fall.time:.2f} s)")
+
+
+def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
+    if n <= 1 or len(y) < n:
+        return y
+    c = np.cumsum(np.concatenate(([0.0], y)))
+    out = np.full(len(y), np.nan)
+    half = n // 2
+    out[half:half + len(y) - n + 1] = (c[n:] - c[:-n]) / n
+    return out
+
+
+def plot_speed(run: RunResult, path: Path) -> Path:
+    fig, ax = plt.subplots(figsize=(10, 4.2), constrained_layout=True)
+    _shade_bands(ax, run, legend=True)
+    vx = _col(run, "vx")
+    n = max(1, int(round(0.5 / run.loaded.scenario.log_period)))
+    ax.plot(run.t, vx, color="0.6", lw=0.6, label="achieved (trunk vx)")
+    ax.plot(run.t, _moving_average(vx, n), color="C3", lw=1.8, label="achieved, 0.5 s moving mean")
+    ax.plot(run.t, run.command, color="k", lw=1.6, label="commanded")
+    _mark_fall(ax, run)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("forward speed (m/s)")
+    ax.set_title(f"{run.loaded.name}: commanded vs achieved forward speed (shading: gait plateaus)")
+    ax.set_xlim(run.t[0], max(run.t[-1], run.t[0] + 1e-3))
+    # the raw trunk speed spikes at every touchdown: scale to the command, not to the spikes
+    top = 1.25 * max(float(np.max(run.command)), float(np.nanmax(_moving_average(vx, n))), 0.1)
+    ax.set_ylim(min(0.0, float(np.nanmin(_moving_average(vx, n)))) - 0.05, top)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=8, ncol=8, frameon=False)
+    ax.grid(alpha=0.3)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_joints(run: RunResult, path: Path) -> Path:
+    fig, axes = plt.subplots(4, 3, figsize=(13, 9.5), sharex=True, constrained_layout=True)
+    for k, name in enumerate(JOINT_NAMES):
+        ax = axes[k // 3, k % 3]
+        ax.plot(run.t, run.q_desired[:, k], color="k", lw=0.8, label="desired")
+        ax.plot(run.t, run.q_measured[:, k], color="C0", lw=0.8, alpha=0.85, label="measured")
+        rms = float(np.sqrt(np.mean((run.q_measured[:, k] - run.q_desired[:, k]) ** 2)))
+        ax.set_title(f"{name}  (RMS error {rms:.3f} rad)", fontsize=9)
+        ax.grid(alpha=0.3)
+        _mark_fall(ax, run)
+        if k % 3 == 0:
+            ax.set_ylabel("angle (rad)")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"{run.loaded.name}: desired vs measured joint angles (paper convention)")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _zoom_windows(run: RunResult, n_max: int = 5) -> list[tuple[float, float, str]]:
+    """Windows of about three gait cycles: one per characteristic speed the command reaches (the paper's
+    grey boxes of Figure 19), or the last three cycles of a run that never reaches one."""
+    params = run.loaded.gait_params
+    t, cmd = run.t, run.command
+    out = []
+    for gait, v in zip(GAITS, params.characteristic_speeds(), strict=True):
+        hit = np.flatnonzero(cmd >= v)
+        if hit.size and abs(cmd[hit[0]] - v) < 0.05 * v + 1e-9:
+            tc = t[hit[0]]
+            width = 3.0 * (params.stance_stride / max(v, 1e-3) + params.swing_time)
+            out.append((max(t[0], tc - width / 2), min(t[-1], tc + width / 2), f"{gait.replace('_', ' ')} "
+                        f"(v = {v:.2f} m/s)"))
+    if not out and len(t) > 1:
+        v = max(float(cmd[-1]), 1e-3)
+        width = 3.0 * (params.stance_stride / v + params.swing_time)
+        out.append((max(t[0], t[-1] - width), t[-1], f"last cycles (command {cmd[-1]:.2f} m/s)"))
+    return out[:n_max]
+
+
+def _footfall_rows(ax, run: RunResult, sel: slice | np.ndarray) -> None:
+    t = run.t[sel]
+    for i in range(len(LEGS)):
+        y0 = (len(LEGS) - 1 - i) * 1.5
+        ax.fill_between(t, y0, y0 + run.stance[sel, i], step="post", color="0.75", lw=0,
+                        label="desired stance" if i == 0 else None)
+        ax.step(t, y0 + 0.15 + 0.7 * run.contact[sel, i], where="post", color=f"C{i}", lw=1.0,
+                label="measured contact" if i == 0 else None)
+    ax.set_yticks([(len(LEGS) - 1 - i) * 1.5 + 0.5 for i in range(len(LEGS))], [leg.upper() for leg in LEGS])
+    ax.set_ylim(-0.2, 1.5 * len(LEGS) - 0.3)
+
+
+def plot_footfalls(run: RunResult, path: Path) -> Path:
+    windows = _zoom_windows(run)
+    fig = plt.figure(figsize=(13, 7.5), constrained_layout=True)
+    grid = fig.add_gridspec(2, max(1, len(windows)), height_ratios=(1.0, 1.1))
+    top = fig.add_subplot(grid[0, :])
+    _footfall_rows(top, run, slice(None))
+    _mark_fall(top, run)
+    for a, b, _ in windows:
+        top.axvspan(a, b, color="k", alpha=0.08, lw=0)
+    agreement = metrics.contact_agreement(run.contact, run.stance)
+    top.set_title(f"{run.loaded.name}: desired stance (grey, 1 = stance) vs measured foot contact (lines) -- "
+                  f"agreement {agreement['overall']:.0%} (cf. the paper's Figure 19)")
+    top.set_xlabel("time (s)")
+    top.set_xlim(run.t[0], max(run.t[-1], run.t[0] + 1e-3))
+    top.legend(loc="upper right", fontsize=8, ncol=2)
+    for j, (a, b, label) in enumerate(windows):
+        ax = fig.add_subplot(grid[1, j])
+        sel = (run.t >= a) & (run.t <= b)
+        _footfall_rows(ax, run, sel)
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("time (s)")
+        if sel.any():
+            ax.set_xlim(run.t[sel][0], run.t[sel][-1])
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------
+# Files
+# ---------------------------------------------------------------------------------------------
+
+
+def write_diagram(run: RunResult, out_dir: Path) -> list[Path]:
+    dot_path = out_dir / "diagram.dot"
+    dot_path.write_text(run.diagram.GetGraphvizString(max_depth=1))
+    dot = shutil.which("dot")
+    if dot is None:
+        warnings.warn("Graphviz 'dot' is not installed (scripts/install-system-deps.sh installs it): "
+                      "diagram.svg not written", stacklevel=2)
+        return [dot_path]
+    svg_path = out_dir / "diagram.svg"
+    subprocess.run([dot, "-Tsvg", str(dot_path), "-o", str(svg_path)], check=True, capture_output=True)
+    return [dot_path, svg_path]
+
+
+def write_logs(run: RunResult, path: Path) -> Path:
+    np.savez_compressed(path, t=run.t, command=run.command, q_desired=run.q_desired, q_measured=run.q_measured,
+                        desired_state=run.desired_state, likelihoods=run.likelihoods, stance=run.stance,
+                        contact=run.contact, torque=run.torque, trunk=run.trunk,
+                        trunk_columns=np.array(TRUNK_STATE_NAMES), joint_names=np.array(JOINT_NAMES))
+    return path
+
+
+def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
+    def fmt(v):
+        return "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
+
+    rows = "".join(f"<tr><td>{g.replace('_', ' ')}</td><td>{fmt(b['commanded'])}</td><td>{fmt(b['achieved'])}</td>"
+                   f"<td>{fmt(b['ratio'])}</td></tr>" for g, b in m["mean_speed_mps"].items() if b)
+    imgs = "".join(f'<h2>{f}</h2><img src="{f}" style="max-width:100%">' for f in files if f.endswith((".png", ".svg")))
+    anim = '<p><a href="animation.html">3-D animation (Meshcat)</a></p>' if "animation.html" in files else ""
+    fell = f"yes, at {m['fall_time']:.3f} s ({m['fall_reason']})" if m["fell"] else "no"
+    return f"""<!doctype html><html><head><meta charset="utf-8"><title>{m['scenario']}</title></head>
+<body style="font-family:sans-serif;max-width:1300px;margin:auto">
+<h1>{m['scenario']}: {m['description']}</h1>
+<p>profile <code>{m['profile']}</code>, {m['simulated_s']:.2f} of {m['duration_s']:.2f} s simulated,
+generator {m['generator']}, {m['base']} base, {fmt(m['realtime_factor'])}x real time.</p>
+<p>Fell: {fell}. Criterion: {m['fall_criterion']}.</p>
+<p>Distance {fmt(m['distance_m'])} m; joint RMS error {fmt(m['joint_rms_error_rad']['overall'])} rad;
+contact agreement {fmt(m['contact_agreement']['overall'])}; peak torque {fmt(m['peak_torque_nm']['overall'])} N m.</p>
+<table border="1" cellpadding="4"><tr><th>band</th><th>commanded (m/s)</th><th>achieved (m/s)</th>
+<th>ratio</th></tr>{rows}</table>
+{anim}<p><a href="metrics.json">metrics.json</a> · <a href="logs.npz">logs.npz</a></p>{imgs}
+</body></html>
+"""
+
+
+def write_report(run: RunResult, out_dir: Path) -> dict[str, Path]:
+    """Write every artefact of ``run`` into ``out_dir``; returns them by file name."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written: list[Path] = []
+    if run.meshcat_html is not None:
+        p = out_dir / "animation.html"
+        p.write_text(run.meshcat_html)
+        written.append(p)
+    written += write_diagram(run, out_dir)
+    written += [plot_speed(run, out_dir / "speed.png"), plot_joints(run, out_dir / "joints.png"),
+                plot_footfalls(run, out_dir / "footfalls.png")]
+    m = compute_metrics(run)
+    p = out_dir / "metrics.json"
+    p.write_text(json.dumps(m, indent=2, allow_nan=False) + "\n")
+    written += [p, write_logs(run, out_dir / "logs.npz")]
+    names = [w.name for w in written]
+    p = out_dir / "index.html"
+    p.write_text(_index_html(run, m, names))
+    written.append(p)
+    return {w.name: w for w in written}
+
+
+def run_scenario_file(path: Path, out_dir: Path, progress: bool = True) -> dict[str, Path]:
+    """The ``drake-gait run`` command: load ``path``, simulate it (a progress line per simulated second on
+    stderr when ``progress``), write the report into ``out_dir``."""
+    loaded = load_scenario(path)
+    if progress:
+        print(f"[{loaded.name}] {loaded.scenario.description or loaded.scenario.profile}: simulating "
+              f"{loaded.duration:.2f} s ({loaded.scenario.generator} generator, {loaded.scenario.plant.base} base)",
+              file=sys.stderr, flush=True)
+    run = simulate(loaded, progress=progress)
+    files = write_report(run, out_dir)
+    if progress:
+        m = json.loads(files["metrics.json"].read_text())
+        print(f"[{loaded.name}] fell: {m['fell']}  distance {m['distance_m']:.2f} m  contact agreement "
+              f"{m['contact_agreement']['overall']:.2f}  joint RMS {m['joint_rms_error_rad']['overall']:.3f} rad  "
+              f"{m['realtime_factor']:.2f}x real time", file=sys.stderr)
+        print(f"[{loaded.name}] wrote {len(files)} files to {out_dir}", file=sys.stderr)
+    return files

@@ -1,0 +1,235 @@
+"""Build and simulate a scenario's diagram: speed source -> generator -> closed loop, with loggers.
+
+::
+
+    speed_command (TrajectorySource) -> gait_generator -> desired_state -> plant (PD) -> sensors
+                                                 \\-> stance, q_desired, likelihoods -> loggers
+
+Data flows one way: the scenario (``drake_gait.scenario``) says what to run, this module runs it and
+returns the logs (:class:`RunResult`); ``drake_gait.report`` turns them into metrics, plots and files.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydrake.geometry import Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba
+from pydrake.math import RigidTransform
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import Diagram, DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource, VectorLogSink
+from pydrake.trajectories import PiecewisePolynomial
+
+from .closed_loop import ClosedLoop, FallMonitor, add_fall_monitor, build_closed_loop, initialize
+from .core.generator import TrajectoryGenerator
+from .core.params import JOINT_NAMES
+from .joint_map import JointMap
+from .model import QUADRUPED_JOINT_MAP
+from .scenario import LoadedScenario
+from .systems import GaitGenerator
+
+#: (logger name, what it logs)
+LOGS = {
+    "command": "commanded forward speed, m/s (the speed source)",
+    "desired_state": "generator desired_state: model q then qdot (24)",
+    "q_desired": "generator q_desired, paper convention (12)",
+    "likelihoods": "generator gait_likelihoods (5)",
+    "stance": "generator desired stance, 1/0 (4)",
+    "state": "plant state [q; v] (all positions then all velocities)",
+    "contact": "measured foot contact, 1/0 (4)",
+    "torque": "net actuation of the 12 joints, N m",
+    "trunk": "trunk pose and velocity (closed_loop.TRUNK_STATE_NAMES)",
+}
+
+
+@dataclass
+class Built:
+    """A built scenario diagram and its handles."""
+
+    diagram: Diagram
+    loop: ClosedLoop
+    generator: object
+    source: TrajectorySource
+    loggers: dict[str, VectorLogSink]
+    joint_map: JointMap
+    meshcat: Meshcat | None
+    visualizer: MeshcatVisualizer | None
+    command_times: np.ndarray
+    command: np.ndarray
+
+
+@dataclass
+class RunResult:
+    """Logs of one simulation (rows at the log period, from t0 to the end or the fall)."""
+
+    loaded: LoadedScenario
+    t: np.ndarray  # (n,)
+    command: np.ndarray  # (n,) m/s
+    q_desired: np.ndarray  # (n, 12) paper convention, rad
+    q_measured: np.ndarray  # (n, 12) paper convention, rad
+    desired_state: np.ndarray  # (n, 24) model convention
+    likelihoods: np.ndarray  # (n, 5)
+    stance: np.ndarray  # (n, 4) desired, 1/0
+    contact: np.ndarray  # (n, 4) measured, 1/0
+    torque: np.ndarray  # (n, 12) N m
+    trunk: np.ndarray  # (n, 12)
+    fall: FallMonitor
+    sim_time: float  # simulated seconds
+    wall_time: float  # seconds spent in AdvanceTo
+    diagram: Diagram
+    meshcat_html: str | None = None
+    extras: dict = field(default_factory=dict)
+
+    @property
+    def realtime_factor(self) -> float:
+        return self.sim_time / self.wall_time if self.wall_time > 0.0 else math.inf
+
+
+def make_generator(loaded: LoadedScenario, joint_map: JointMap):
+    """The scenario's generator system (not yet in a builder)."""
+    if loaded.scenario.generator == "fmu":
+        from .systems import FmuGaitGenerator
+
+        return FmuGaitGenerator(loaded.fmu_path, params=loaded.gait_params, joint_map=joint_map)
+    return GaitGenerator(loaded.gait_params, joint_map)
+
+
+def speed_source(loaded: LoadedScenario) -> tuple[TrajectorySource, np.ndarray, np.ndarray]:
+    """The profile sampled at the generator's sample times, as a C++ source (exact at every sample)."""
+    dt = loaded.gait_params.sample_period
+    # one sample past the end so the last update (and the last log) still reads the profile
+    t, v = loaded.profile.sample(dt, loaded.duration + dt)
+    return TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, v[None, :])), t, v
+
+
+def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None) -> Built:
+    """Build the scenario's diagram. ``generator`` overrides the scenario's (the benchmark's playback)."""
+    joint_map = QUADRUPED_JOINT_MAP
+    builder = DiagramBuilder()
+    source, t_cmd, v_cmd = speed_source(loaded)
+    source.set_name("speed_command")
+    builder.AddSystem(source)
+    if generator is None:
+        generator = make_generator(loaded, joint_map)
+        generator.set_name("gait_generator")
+        builder.AddSystem(generator)
+        builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
+    else:
+        builder.AddSystem(generator)
+    loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params)
+    plant = loop.plant
+    ports = {
+        "command": source.get_output_port(),
+        "desired_state": generator.GetOutputPort("desired_state"),
+        "q_desired": generator.GetOutputPort("q_desired"),
+        "likelihoods": generator.GetOutputPort("gait_likelihoods"),
+        "stance": generator.GetOutputPort("stance"),
+        "state": plant.get_state_output_port(),
+        "contact": loop.foot_contact.GetOutputPort("foot_contact"),
+        "torque": plant.get_net_actuation_output_port(loop.model),
+        "trunk": loop.trunk_state.get_output_port(),
+    }
+    loggers = {}
+    for name, port in ports.items():
+        sink = builder.AddSystem(VectorLogSink(port.size(), loaded.scenario.log_period))
+        sink.set_name(f"log_{name}")
+        builder.Connect(port, sink.get_input_port())
+        loggers[name] = sink
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, loop.scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=1.0 / loaded.scenario.meshcat.frames_per_second))
+    diagram = builder.Build()
+    diagram.set_name(loaded.name)
+    return Built(diagram, loop, generator, source, loggers, joint_map, meshcat, visualizer, t_cmd, v_cmd)
+
+
+def _add_ground_tile(meshcat: Meshcat, loaded: LoadedScenario) -> None:
+    # Meshcat does not draw the plant's HalfSpace ground: a long thin box stands in for it.
+    length = loaded.gait_params.max_speed * loaded.duration + 20.0
+    meshcat.SetObject("/ground_tile", Box(length, 4.0, 0.02), Rgba(0.75, 0.8, 0.7, 1.0))
+    meshcat.SetTransform("/ground_tile", RigidTransform([length / 2.0 - 10.0, 0.0, -0.01]))
+
+
+def _follow_with_camera(meshcat: Meshcat, t: np.ndarray, x: np.ndarray, fps: float) -> None:
+    # The robot runs tens of metres: move the camera rig with the trunk in every recorded frame.
+    animation = meshcat.get_mutable_recording()
+    if len(t) == 0:
+        return
+    for frame in range(int(t[-1] * fps) + 1):
+        xf = float(np.interp(frame / fps, t, x))
+        animation.SetTransform(frame, "/Cameras/default", RigidTransform([xf, 0.0, 0.0]))
+
+
+def _joint_columns(plant, model) -> tuple[np.ndarray, np.ndarray]:
+    nq = plant.num_positions()
+    joints = [plant.GetJointByName(n, model) for n in JOINT_NAMES]
+    return (np.array([j.position_start() for j in joints]), np.array([nq + j.velocity_start() for j in joints]))
+
+
+def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = False,
+             record: bool | None = None, generator=None) -> RunResult:
+    """Simulate ``loaded`` to its duration or to a fall; ``progress`` prints a line per simulated second
+    (to stderr when True, or to the given callable)."""
+    say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress is True else (progress or None)
+    record = loaded.scenario.meshcat.record if record is None else record
+    meshcat = Meshcat() if record else None
+    built = build(loaded, meshcat, generator)
+    simulator = Simulator(built.diagram)
+    ctx = simulator.get_mutable_context()
+    # Pose the robot in the generator's first sample (peek at the first command), as the
+    # generator's initialization event will also output it.
+    u0 = float(built.command[0])
+    first = TrajectoryGenerator(loaded.gait_params).peek(u0)
+    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0)
+    monitor = add_fall_monitor(simulator, built.loop, loaded.scenario.fall)
+    fps = loaded.scenario.meshcat.frames_per_second
+    if built.visualizer is not None:
+        _add_ground_tile(built.meshcat, loaded)
+        built.meshcat.StartRecording(fps)
+    simulator.Initialize()
+    duration = loaded.duration
+    wall = 0.0
+    next_t = 0.0
+    while ctx.get_time() < duration and not monitor.fallen:
+        next_t = min(next_t + 1.0, duration)
+        start = time.perf_counter()
+        simulator.AdvanceTo(next_t)
+        wall += time.perf_counter() - start
+        if say:
+            trunk = built.loop.trunk_state.get_output_port().Eval(built.loop.trunk_state.GetMyContextFromRoot(ctx))
+            cmd = float(built.source.get_output_port().Eval(built.source.GetMyContextFromRoot(ctx))[0])
+            say(f"[{loaded.name}] t = {ctx.get_time():6.2f} / {duration:.2f} s   command {cmd:5.2f} m/s   "
+                f"trunk x = {trunk[0]:6.2f} m  vx = {trunk[6]:5.2f} m/s   (wall {wall:6.1f} s, "
+                f"{ctx.get_time() / wall if wall > 0 else math.inf:.2f}x real time)")
+    if monitor.fallen and say:
+        say(f"[{loaded.name}] fell at t = {monitor.time:.3f} s: {monitor.reason}")
+    logs = {name: sink.FindLog(ctx) for name, sink in built.loggers.items()}
+    t = logs["command"].sample_times()
+    data = {name: log.data().T for name, log in logs.items()}
+    n = min(len(log.sample_times()) for log in logs.values())
+    data = {name: d[:n] for name, d in data.items()}
+    html = None
+    if built.visualizer is not None:
+        built.meshcat.StopRecording()
+        _follow_with_camera(built.meshcat, t[:n], data["trunk"][:, 0], fps)
+        built.meshcat.PublishRecording()
+        html = built.meshcat.StaticHtml()
+    qcol, _ = _joint_columns(built.loop.plant, built.loop.model)
+    ds = data["desired_state"]
+    return RunResult(
+        loaded=loaded, t=t[:n], command=data["command"][:, 0],
+        q_desired=data["q_desired"], q_measured=built.joint_map.to_paper(data["state"][:, qcol]),
+        desired_state=ds, likelihoods=data["likelihoods"], stance=data["stance"], contact=data["contact"],
+        torque=data["torque"], trunk=data["trunk"], fall=monitor, sim_time=ctx.get_time(), wall_time=wall,
+        diagram=built.diagram, meshcat_html=html,
+        extras={"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
+            built.loop.plant.GetMyContextFromRoot(ctx),
+            built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])},
+    )

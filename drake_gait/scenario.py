@@ -1,0 +1,238 @@
+"""Scenario files (``diagrams/*.yaml``): one runnable closed-loop diagram each, loaded into typed dataclasses.
+
+A scenario names a speed profile in the command line's syntax, how long to run, which generator drives
+the robot (the Python :class:`~drake_gait.systems.GaitGenerator` or the FMU), the generator's parameters
+(a partial mapping of :class:`~drake_gait.core.GaitParams` fields or the path of a params file), the
+physics (:class:`~drake_gait.closed_loop.PlantConfig`), the fall criterion and what to record.
+
+Relative paths (``csv:PATH`` profiles, params files, FMUs) are resolved against the scenario file's
+folder. Every error names the offending key (``plant.time_step``) or path.
+"""
+
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydrake.common.yaml import yaml_load_typed
+
+from .closed_loop import FallCriterion, PlantConfig
+from .core.params import GaitParams, ParameterError
+from .core.profiles import ProfileError, SpeedProfile, parse_profile
+
+GENERATORS = ("python", "fmu")
+
+
+class ScenarioError(ValueError):
+    """A scenario file that cannot be run; the message names the file and the key or path at fault."""
+
+
+@dataclass
+class MeshcatConfig:
+    """The report's 3-D animation."""
+
+    #: record the run and write it as a self-contained HTML page
+    record: bool = True
+    #: frames per second of the recording (also the visualizer's publish rate)
+    frames_per_second: float = 32.0
+
+
+@dataclass
+class Scenario:
+    """One closed-loop run. Load with :func:`load_scenario`."""
+
+    #: one line for the report's title
+    description: str = ""
+    #: speed profile, m/s: paper-ramp | constant:V | step:V0:V1:T | ramp:V0:V1:T | csv:PATH
+    profile: str = "paper-ramp"
+    #: simulated time, s; null = the profile's own length (paper-ramp: its ramp time, 20 s)
+    duration: float | None = None
+    #: "python" (GaitGenerator) or "fmu" (FmuGaitGenerator)
+    generator: str = "python"
+    #: the FMU for generator "fmu" (relative to the scenario file); "" = the FMU engineer's default build
+    fmu: str = ""
+    #: generator parameters: a partial GaitParams mapping, or the path of a params file (YAML/JSON)
+    params: Any = None
+    #: physics and low-level control
+    plant: PlantConfig = field(default_factory=PlantConfig)
+    #: when the run counts as a fall (the run stops there)
+    fall: FallCriterion = field(default_factory=FallCriterion)
+    #: period of the logs behind the plots and metrics, s
+    log_period: float = 0.002
+    meshcat: MeshcatConfig = field(default_factory=MeshcatConfig)
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario with everything it refers to resolved."""
+
+    path: Path
+    name: str
+    scenario: Scenario
+    gait_params: GaitParams
+    profile: SpeedProfile
+    duration: float
+    fmu_path: Path | None
+
+
+def _type_name(tp) -> str:
+    return getattr(tp, "__name__", str(tp))
+
+
+def _check_value(key: str, value: Any, tp) -> None:
+    """Raise ScenarioError when ``value`` does not fit the annotation ``tp`` (the subset the schema uses)."""
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType):
+        options = typing.get_args(tp)
+        if value is None and type(None) in options:
+            return
+        errors = []
+        for opt in options:
+            if opt is type(None):
+                continue
+            try:
+                _check_value(key, value, opt)
+                return
+            except ScenarioError as exc:
+                errors.append(str(exc))
+        raise ScenarioError(errors[0] if len(errors) == 1 else
+                            f"key '{key}' = {value!r} must be one of {', '.join(map(_type_name, options))}")
+    if tp is Any:
+        return
+    if dataclasses.is_dataclass(tp):
+        _check_mapping(key, value, tp)
+        return
+    if tp is bool:
+        ok = isinstance(value, bool)
+    elif tp is float:
+        ok = isinstance(value, (int, float)) and not isinstance(value, bool)
+    elif tp is int:
+        ok = isinstance(value, int) and not isinstance(value, bool)
+    elif tp is str:
+        ok = isinstance(value, str)
+    else:  # pragma: no cover - the schema uses only the types above
+        raise TypeError(f"scenario schema: unsupported annotation {tp!r} for '{key}'")
+    if not ok:
+        raise ScenarioError(f"key '{key}' = {value!r} must be {'a number' if tp is float else 'a ' + _type_name(tp)}")
+    if tp is float and not math.isfinite(float(value)):
+        raise ScenarioError(f"key '{key}' = {value!r} must be finite")
+
+
+def _check_mapping(prefix: str, data: Any, schema) -> None:
+    where = f"key '{prefix}'" if prefix else "the scenario"
+    if not isinstance(data, Mapping):
+        raise ScenarioError(f"{where} must be a mapping of keys to values, not {data!r}")
+    hints = typing.get_type_hints(schema)
+    names = [f.name for f in dataclasses.fields(schema)]
+    for key, value in data.items():
+        full = f"{prefix}.{key}" if prefix else str(key)
+        if key not in hints:
+            raise ScenarioError(f"unknown key '{full}' (known{' in ' + prefix if prefix else ''}: {', '.join(names)})")
+        _check_value(full, value, hints[key])
+
+
+def _resolve(base: Path, path: str) -> Path:
+    p = Path(path).expanduser()
+    return p if p.is_absolute() else base / p
+
+
+def _gait_params(raw: Any, base: Path) -> GaitParams:
+    if raw is None:
+        return GaitParams()
+    if isinstance(raw, str):
+        path = _resolve(base, raw)
+        if not path.is_file():
+            raise ScenarioError(f"key 'params': parameter file '{path}' does not exist")
+        try:
+            return GaitParams.load(path)
+        except ParameterError as exc:
+            raise ScenarioError(f"key 'params' (file '{path}'): {exc}") from None
+        except yaml.YAMLError as exc:
+            raise ScenarioError(f"key 'params': parameter file '{path}' is not valid YAML/JSON: {exc}") from None
+    if isinstance(raw, Mapping):
+        try:
+            return GaitParams.from_dict(raw)
+        except ParameterError as exc:
+            raise ScenarioError(f"key 'params.{exc.name}': {exc}") from None
+    raise ScenarioError(f"key 'params' = {raw!r} must be a mapping of GaitParams fields or a params file path")
+
+
+def _profile(spec: str, duration: float | None, base: Path, params: GaitParams) -> SpeedProfile:
+    if spec.startswith("csv:"):
+        path = _resolve(base, spec[4:])
+        if not path.is_file():
+            raise ScenarioError(f"key 'profile': speed profile CSV '{path}' does not exist")
+        spec = f"csv:{path}"
+    try:
+        return parse_profile(spec, duration, params.body_length)
+    except ProfileError as exc:
+        raise ScenarioError(f"key 'profile': {exc}") from None
+
+
+def parse_scenario(text: str, path: Path) -> LoadedScenario:
+    """Validate and resolve scenario YAML ``text`` (``path`` names it and anchors relative paths)."""
+    path = Path(path)
+    base = path.resolve().parent
+    try:
+        raw = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ScenarioError(f"scenario '{path}' is not valid YAML: {exc}") from None
+    raw = {} if raw is None else raw
+    try:
+        _check_mapping("", raw, Scenario)
+        params_raw = raw.pop("params", None)
+        scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(raw))
+        scenario.params = params_raw
+        if scenario.generator not in GENERATORS:
+            raise ScenarioError(f"key 'generator' = {scenario.generator!r} must be one of {', '.join(GENERATORS)}")
+        if scenario.duration is not None and not scenario.duration > 0.0:
+            raise ScenarioError(f"key 'duration' = {scenario.duration!r} must be > 0 s (or null)")
+        if not scenario.log_period > 0.0:
+            raise ScenarioError(f"key 'log_period' = {scenario.log_period!r} must be > 0 s")
+        if not scenario.meshcat.frames_per_second > 0.0:
+            raise ScenarioError(f"key 'meshcat.frames_per_second' = {scenario.meshcat.frames_per_second!r} must be > 0")
+        try:
+            scenario.plant.validate()
+        except ValueError as exc:
+            raise ScenarioError(f"key 'plant': {exc}") from None
+        gait_params = _gait_params(params_raw, base)
+        profile = _profile(scenario.profile, scenario.duration, base, gait_params)
+        fmu_path = None
+        if scenario.generator == "fmu":
+            fmu_path = _fmu_path(scenario.fmu, base)
+        elif scenario.fmu:
+            raise ScenarioError("key 'fmu' is set but key 'generator' is not 'fmu'")
+    except ScenarioError as exc:
+        raise ScenarioError(f"scenario '{path}': {exc}") from None
+    duration = scenario.duration if scenario.duration is not None else profile.duration
+    return LoadedScenario(path=path, name=path.stem, scenario=scenario, gait_params=gait_params, profile=profile,
+                          duration=float(duration), fmu_path=fmu_path)
+
+
+def _fmu_path(spec: str, base: Path) -> Path:
+    if spec:
+        path = _resolve(base, spec)
+    else:
+        from .systems import FmuGaitGenerator
+
+        default = getattr(FmuGaitGenerator, "default_fmu_path", None)
+        if default is None:
+            raise ScenarioError("key 'fmu' is needed: the FMU generator names no default FMU")
+        path = Path(default() if callable(default) else default)
+    if not path.exists():
+        raise ScenarioError(f"key 'fmu': FMU '{path}' does not exist (build it with `drake-gait build-fmu`)")
+    return path
+
+
+def load_scenario(path: str | Path) -> LoadedScenario:
+    """Read, validate and resolve a scenario file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ScenarioError(f"scenario file '{path}' does not exist")
+    return parse_scenario(path.read_text(), path)

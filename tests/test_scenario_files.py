@@ -1,0 +1,123 @@
+"""Scenario files: the shipped ones load, and every kind of mistake is reported by key or path."""
+
+from pathlib import Path
+
+import pytest
+
+from drake_gait.closed_loop import PlantConfig
+from drake_gait.core.params import GaitParams
+from drake_gait.core.profiles import Constant, SmoothRamp, Step, Tabulated
+from drake_gait.scenario import ScenarioError, load_scenario, parse_scenario
+
+DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
+EXPECTED = {"paper_ramp", "walk", "trot", "gallop", "speed_step", "free_base"}
+
+
+def _write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def test_every_shipped_scenario_loads():
+    names = {p.stem for p in DIAGRAMS.glob("*.yaml")}
+    assert EXPECTED <= names
+    loaded = {n: load_scenario(DIAGRAMS / f"{n}.yaml") for n in names}
+    ramp = loaded["paper_ramp"]
+    assert isinstance(ramp.profile, SmoothRamp) and ramp.profile.v_top == pytest.approx(7.5 * 0.6)
+    assert ramp.duration == ramp.profile.duration and ramp.scenario.plant.base == "planar"
+    for name, speed in (("walk", 1.19), ("trot", 2.69), ("gallop", 4.34)):
+        assert isinstance(loaded[name].profile, Constant) and loaded[name].profile.speed == speed
+    step = loaded["speed_step"]
+    assert isinstance(step.profile, Step) and step.profile.v1 > step.profile.v0
+    assert step.gait_params.speed_filter_time_constant > 0.0
+    free = loaded["free_base"]
+    assert free.scenario.plant.base == "free" and isinstance(free.profile, SmoothRamp)
+    for s in loaded.values():
+        assert s.scenario.generator == "python" and s.duration > 0.0
+
+
+def test_defaults_and_typed_fields(tmp_path):
+    s = load_scenario(_write(tmp_path, "profile: constant:2.0\nduration: 3\nplant: {time_step: 0.0005}\n"))
+    assert s.name == "s" and s.duration == 3.0 and isinstance(s.duration, float)
+    assert isinstance(s.scenario.plant, PlantConfig) and s.scenario.plant.time_step == 0.0005
+    assert s.scenario.plant.kp == PlantConfig().kp  # unspecified fields keep their defaults
+    assert s.gait_params == GaitParams()
+    empty = load_scenario(_write(tmp_path, "", "empty.yaml"))
+    assert isinstance(empty.profile, SmoothRamp) and empty.duration == 20.0
+
+
+def test_params_as_mapping_or_file(tmp_path):
+    s = parse_scenario("params: {q_hind: 0.2, basis: {hip: {a1: 0.3}}}\n", tmp_path / "a.yaml")
+    assert s.gait_params.q_hind == 0.2 and s.gait_params.basis["hip"].a1 == 0.3
+    GaitParams(swing_time=0.3).save(tmp_path / "p.json")
+    (tmp_path / "sub").mkdir()
+    # relative paths are relative to the scenario file's folder
+    s = parse_scenario("params: ../p.json\n", tmp_path / "sub" / "b.yaml")
+    assert s.gait_params.swing_time == 0.3
+
+
+def test_csv_profile_relative_to_the_scenario(tmp_path):
+    (tmp_path / "v.csv").write_text("t,speed\n0,0.5\n2,1.5\n")
+    s = load_scenario(_write(tmp_path, "profile: csv:v.csv\n"))
+    assert isinstance(s.profile, Tabulated) and s.profile.speeds == (0.5, 1.5) and s.duration == 2.0
+
+
+@pytest.mark.parametrize("text, message", [
+    ("profil: paper-ramp\n", r"unknown key 'profil' \(known: description, profile"),
+    ("plant: {base: planar, tim_step: 0.001}\n", r"unknown key 'plant.tim_step' \(known in plant: base, time_step"),
+    ("meshcat: {recrd: true}\n", r"unknown key 'meshcat.recrd'"),
+    ("fall: {max_pitch: 1}\n", r"unknown key 'fall.max_pitch'"),
+    ("params: {q_hnd: 0.2}\n", r"key 'params.q_hnd'.*unknown parameter"),
+    ("params: {basis: {hip: {a7: 0.2}}}\n", r"key 'params.basis.hip.a7'"),
+])
+def test_unknown_keys_are_named(tmp_path, text, message):
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(_write(tmp_path, text))
+
+
+@pytest.mark.parametrize("text, message", [
+    ("duration: ten\n", r"key 'duration' = 'ten' must be a number"),
+    ("duration: .inf\n", r"key 'duration' = inf must be finite"),
+    ("duration: -1\n", r"key 'duration' = -1.0 must be > 0 s"),
+    ("profile: 3\n", r"key 'profile' = 3 must be a str"),
+    ("plant: {time_step: fast}\n", r"key 'plant.time_step' = 'fast' must be a number"),
+    ("plant: [1, 2]\n", r"key 'plant' must be a mapping"),
+    ("plant: {base: flying}\n", r"key 'plant'.*base = 'flying' must be 'planar' or 'free'"),
+    ("meshcat: {record: 1}\n", r"key 'meshcat.record' = 1 must be a bool"),
+    ("generator: matlab\n", r"key 'generator' = 'matlab' must be one of python, fmu"),
+    ("params: {q_hind: fast}\n", r"key 'params.q_hind'.*must be a number"),
+    ("params: 7\n", r"key 'params' = 7 must be a mapping of GaitParams fields or a params file path"),
+    ("params: {transition_ratio: 0.7}\n", r"key 'params.transition_ratio'"),
+    ("profile: constant:fast\n", r"key 'profile':.*not all numbers"),
+    ("profile: warp:9\n", r"key 'profile': unknown profile 'warp:9'"),
+    ("- a\n- b\n", r"the scenario must be a mapping"),
+    ("duration: [\n", r"is not valid YAML"),
+])
+def test_wrong_types_and_values_are_named(tmp_path, text, message):
+    path = _write(tmp_path, text)
+    with pytest.raises(ScenarioError, match=message) as info:
+        load_scenario(path)
+    assert str(path) in str(info.value)  # every message names the file too
+
+
+@pytest.mark.parametrize("text, missing", [
+    ("params: no_such_params.yaml\n", "no_such_params.yaml"),
+    ("profile: csv:no_such_speeds.csv\n", "no_such_speeds.csv"),
+    ("generator: fmu\nfmu: no_such_generator.fmu\n", "no_such_generator.fmu"),
+])
+def test_missing_files_are_named_with_their_path(tmp_path, text, missing):
+    with pytest.raises(ScenarioError, match="does not exist") as info:
+        load_scenario(_write(tmp_path, text))
+    assert str(tmp_path / missing) in str(info.value)
+
+
+def test_missing_scenario_file(tmp_path):
+    with pytest.raises(ScenarioError, match=r"scenario file '.*nowhere.yaml' does not exist"):
+        load_scenario(tmp_path / "nowhere.yaml")
+
+
+def test_fmu_key_without_fmu_generator(tmp_path):
+    (tmp_path / "g.fmu").write_text("")
+    with pytest.raises(ScenarioError, match="key 'fmu' is set but key 'generator' is not 'fmu'"):
+        load_scenario(_write(tmp_path, "fmu: g.fmu\n"))
