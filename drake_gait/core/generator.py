@@ -17,6 +17,7 @@ Semantics, shared by the Drake system and the C FMU:
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import warnings
@@ -240,7 +241,27 @@ def _accumulate_phase(p0: float, inc: np.ndarray, chunk: int = 4096) -> tuple[np
     return out, p
 
 
-_CHUNK = 16384  # samples per evaluate() call: keeps the temporaries in cache
+_CHUNK = 2048  # samples per evaluate() call: temporaries stay in cache and on the heap (no mmap faults)
+
+
+@contextlib.contextmanager
+def _plain_pages():
+    """Allocate the large output arrays without numpy's MADV_HUGEPAGE hint.
+
+    Where the kernel's transparent-hugepage defrag mode is "madvise" (this project's machines),
+    the hint makes every first touch of a fresh array compact memory synchronously: filling the
+    1.3 GB of a 1-hour trajectory took 6.8 s with it and about 1.5 s without. The setting is
+    restored on exit.
+    """
+    setter = getattr(getattr(np, "_core", np).multiarray, "_set_madvise_hugepage", None)
+    if setter is None:
+        yield
+        return
+    previous = setter(False)
+    try:
+        yield
+    finally:
+        setter(previous)
 
 
 def _evaluate_chunked(master: np.ndarray, v: np.ndarray, vdot: np.ndarray, c: CompiledParams) -> dict:
@@ -285,7 +306,8 @@ def generate(speeds, params: GaitParams | None = None, state: GeneratorState | N
         last = (st.filter_speed, st.filter_accel)
     rate = v / (p.stance_stride + p.swing_time * v)  # eq 18 as 1 / T_cycle, finite at v = 0
     master, p_end = _accumulate_phase(st.phase, T * rate)
-    out = _evaluate_chunked(master, v, vdot, c)
+    with _plain_pages():
+        out = _evaluate_chunked(master, v, vdot, c)
     final = GeneratorState(st.step + n, p_end, float(v[-1]) if n else st.last_speed, *last)
     return GaitTrajectory(
         t=(st.step + np.arange(n)) * T, command=np.asarray(speeds, dtype=float).ravel(), speed=v,
