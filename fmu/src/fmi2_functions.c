@@ -277,14 +277,19 @@ fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte serializedSta
     GmSnapshot *snap;
     INST("fmi2DeSerializeFMUstate");
     NEED(FMUstate, "fmi2DeSerializeFMUstate", "FMUstate");
-    snap = (GmSnapshot *)alloc_mem(&s->cb, sizeof(GmSnapshot));
-    if (!snap) return (fmi2Status)gm_fail(m, "fmi2DeSerializeFMUstate: out of memory");
-    if (gm_deserialize(m, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState, size, snap)) {
-        free_mem(&s->cb, snap);
-        return fmi2Error;
+    {
+        /* like Get*FMUstate, a state of this FMU passed in is overwritten (fmpy passes one for re-use) */
+        GmSnapshot tmp;
+        if (gm_deserialize(m, "fmi2DeSerializeFMUstate", (const unsigned char *)serializedState, size, &tmp)) return fmi2Error;
+        snap = (GmSnapshot *)*FMUstate;
+        if (!snap || snap->magic != GM_SNAPSHOT_MAGIC) {
+            snap = (GmSnapshot *)alloc_mem(&s->cb, sizeof(GmSnapshot));
+            if (!snap) return (fmi2Status)gm_fail(m, "fmi2DeSerializeFMUstate: out of memory");
+        }
+        *snap = tmp;
+        *FMUstate = snap;
+        return fmi2OK;
     }
-    *FMUstate = snap;
-    return fmi2OK;
 }
 
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference vUnknown_ref[], size_t nUnknown,

@@ -381,14 +381,19 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     GmSnapshot *snap;
     INST();
     NEED(FMUState, "fmi3DeserializeFMUState", "FMUState");
-    snap = (GmSnapshot *)calloc(1, sizeof(GmSnapshot));
-    if (!snap) return (fmi3Status)gm_fail(m, "fmi3DeserializeFMUState: out of memory");
-    if (gm_deserialize(m, "fmi3DeserializeFMUState", (const unsigned char *)serializedState, size, snap)) {
-        free(snap);
-        return fmi3Error;
+    {
+        /* like Get*FMUstate, a state of this FMU passed in is overwritten (fmpy passes one for re-use) */
+        GmSnapshot tmp;
+        if (gm_deserialize(m, "fmi3DeserializeFMUState", (const unsigned char *)serializedState, size, &tmp)) return fmi3Error;
+        snap = (GmSnapshot *)*FMUState;
+        if (!snap || snap->magic != GM_SNAPSHOT_MAGIC) {
+            snap = (GmSnapshot *)calloc(1, sizeof(GmSnapshot));
+            if (!snap) return (fmi3Status)gm_fail(m, "fmi3DeserializeFMUState: out of memory");
+        }
+        *snap = tmp;
+        *FMUState = snap;
+        return fmi3OK;
     }
-    *FMUState = snap;
-    return fmi3OK;
 }
 
 #define NOT_PROVIDED(call, what)                                              \
