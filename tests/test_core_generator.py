@@ -36,7 +36,8 @@ def test_stepping_equals_offline(params):
     _, st = step_all(speeds, params)
     tr = generate(speeds, params)
     for k in ("q", "qdot", "likelihoods", "offsets", "phases", "duty", "speed", "t"):
-        np.testing.assert_allclose(st[k], getattr(tr, k), rtol=0, atol=1e-12, err_msg=k)
+        # 1e-12 absolute, or relative for the qdot spikes (1e3 rad/s) of un-smoothed speed steps
+        np.testing.assert_allclose(st[k], getattr(tr, k), rtol=1e-12, atol=1e-12, err_msg=k)
     np.testing.assert_array_equal(st["stance"], tr.stance)
     np.testing.assert_array_equal(st["t_cycle"], tr.t_cycle)
 

@@ -28,6 +28,7 @@ import numpy as np
 
 from .equations import CompiledParams, evaluate
 from .params import GaitParams
+from .scalar import ScalarTables, as_arrays, evaluate_scalar
 
 
 class SpeedInputError(ValueError):
@@ -122,6 +123,7 @@ class TrajectoryGenerator:
     def __init__(self, params: GaitParams | None = None, state: GeneratorState | None = None):
         self.params = params or GaitParams()
         self._c = CompiledParams.build(self.params)
+        self._tables = ScalarTables.build(self._c)
         self._mat = (smoother_matrix(self.params.speed_filter_time_constant, self.params.sample_period)
                      if self.params.speed_filter_time_constant > 0.0 else None)
         self._state = state or GeneratorState()
@@ -169,15 +171,13 @@ class TrajectoryGenerator:
         st = self._state
         p = self.params
         v, vdot, nfv, nfa = _advance_filter(p, p.sample_period, st, self._checked(u), self._mat)
-        out = evaluate(np.array(st.phase), np.array(v), np.array(vdot), self._c)
-        nxt = st.phase + p.sample_period * float(out["rate"])
+        q, qdot, lik, offs, phases, stance, t_cycle, duty, rate = as_arrays(
+            evaluate_scalar(st.phase, v, vdot, self._tables))
+        nxt = st.phase + p.sample_period * rate
         if nxt >= 1.0:
             nxt -= 1.0
-        sample = GaitSample(
-            t=st.step * p.sample_period, speed=v, q=out["q"], qdot=out["qdot"],
-            likelihoods=out["likelihoods"], offsets=out["offsets"], phases=out["phases"],
-            stance=out["stance"], t_cycle=float(out["t_cycle"]), duty=float(out["duty"]),
-        )
+        sample = GaitSample(t=st.step * p.sample_period, speed=v, q=q, qdot=qdot, likelihoods=lik, offsets=offs,
+                            phases=phases, stance=stance, t_cycle=t_cycle, duty=duty)
         return sample, GeneratorState(st.step + 1, nxt, v, nfv, nfa)
 
     def step(self, speed: float) -> GaitSample:
