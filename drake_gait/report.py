@@ -238,11 +238,11 @@ def plot_footfalls(run: RunResult, path: Path) -> Path:
     for a, b, _ in windows:
         top.axvspan(a, b, color="k", alpha=0.08, lw=0)
     agreement = metrics.contact_agreement(run.contact, run.stance)
-    top.set_title(f"{run.loaded.name}: desired stance (grey, 1 = stance) vs measured foot contact (lines) -- "
-                  f"agreement {agreement['overall']:.0%} (cf. the paper's Figure 19)")
+    top.set_title(f"{run.loaded.name}: desired stance vs measured foot contact, agreement "
+                  f"{agreement['overall']:.0%} (cf. the paper's Figure 19; shaded: the zoomed windows)", loc="left")
     top.set_xlabel("time (s)")
     top.set_xlim(run.t[0], max(run.t[-1], run.t[0] + 1e-3))
-    top.legend(loc="upper right", fontsize=8, ncol=2)
+    top.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8, ncol=3, frameon=False)
     for j, (a, b, label) in enumerate(windows):
         ax = fig.add_subplot(grid[1, j])
         sel = (run.t >= a) & (run.t <= b)

@@ -151,20 +151,27 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
 
 
 def _add_ground_tile(meshcat: Meshcat, loaded: LoadedScenario) -> None:
-    # Meshcat does not draw the plant's HalfSpace ground: a long thin box stands in for it.
-    length = loaded.gait_params.max_speed * loaded.duration + 20.0
-    meshcat.SetObject("/ground_tile", Box(length, 4.0, 0.02), Rgba(0.75, 0.8, 0.7, 1.0))
-    meshcat.SetTransform("/ground_tile", RigidTransform([length / 2.0 - 10.0, 0.0, -0.01]))
+    # Meshcat does not draw the plant's HalfSpace ground: striped tiles (1 m each, so the motion shows)
+    # stand in for it, under /drake so that they move with the scene (see _follow_trunk).
+    length = int(math.ceil(loaded.gait_params.max_speed * loaded.duration)) + 10
+    for i in range(-5, length):
+        shade = 0.78 if i % 2 else 0.68
+        path = f"/drake/ground_tiles/{i}"
+        meshcat.SetObject(path, Box(1.0, 3.0, 0.02), Rgba(shade, shade + 0.06, shade - 0.05, 1.0))
+        meshcat.SetTransform(path, RigidTransform([i + 0.5, 0.0, -0.01]))
+    meshcat.SetProperty("/Grid", "visible", False)
+    meshcat.SetCameraPose(np.array([0.6, -2.6, 0.9]), np.array([0.0, 0.0, 0.35]))
 
 
-def _follow_with_camera(meshcat: Meshcat, t: np.ndarray, x: np.ndarray, fps: float) -> None:
-    # The robot runs tens of metres: move the camera rig with the trunk in every recorded frame.
+def _follow_trunk(meshcat: Meshcat, t: np.ndarray, x: np.ndarray, fps: float) -> None:
+    # The robot runs tens of metres and the orbit camera keeps looking at the origin: shift the whole
+    # scene back by the trunk's x in every recorded frame, so the camera travels with the robot.
     animation = meshcat.get_mutable_recording()
     if len(t) == 0:
         return
     for frame in range(int(t[-1] * fps) + 1):
         xf = float(np.interp(frame / fps, t, x))
-        animation.SetTransform(frame, "/Cameras/default", RigidTransform([xf, 0.0, 0.0]))
+        animation.SetTransform(frame, "/drake", RigidTransform([-xf, 0.0, 0.0]))
 
 
 def _joint_columns(plant, model) -> tuple[np.ndarray, np.ndarray]:
@@ -218,7 +225,7 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
     html = None
     if built.visualizer is not None:
         built.meshcat.StopRecording()
-        _follow_with_camera(built.meshcat, t[:n], data["trunk"][:, 0], fps)
+        _follow_trunk(built.meshcat, t[:n], data["trunk"][:, 0], fps)
         built.meshcat.PublishRecording()
         html = built.meshcat.StaticHtml()
     qcol, _ = _joint_columns(built.loop.plant, built.loop.model)
