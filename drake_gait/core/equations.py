@@ -97,23 +97,42 @@ def scaling_factors(v, p: GaitParams):
     return p.q_front * v + 1.0, p.q_hind * v + 1.0
 
 
-def basis(phi_leg, s_leg, c: CompiledParams):
-    """eqs (2)-(7) for the 12 joints.
+def harmonic_shapes(phi_leg, c: CompiledParams):
+    """The bracketed parts of eqs (2)-(7) and their phi-derivatives, ``(shape, dshape)`` (..., 12).
 
-    ``phi_leg`` and ``s_leg`` (..., 4) are each leg's phase and scaling factor. Returns
-    ``(q, dq_dphi, dq_ds)``, each ``(..., 12)`` in JOINT_NAMES order. Each joint is a linear form
-    in the harmonics ``[1, cos phi, sin phi, cos 2 phi, sin 2 phi]`` (angle-sum identities), so one
-    cos and one sin per leg replace 48 cosines per sample (the offline generator's main cost).
+    Each joint is a linear form in the harmonics ``[1, cos phi, sin phi, cos 2 phi, sin 2 phi]``
+    (angle-sum identities), so one cos and one sin per leg replace 48 cosines per sample: the
+    offline generator's main cost. Products are taken in place, joint-last, to keep the passes
+    over the (..., 12) arrays few.
     """
     phi_leg = np.asarray(phi_leg, dtype=float)
     c1, s1 = np.cos(phi_leg), np.sin(phi_leg)
     c2 = c1 * c1 - s1 * s1
     s2 = 2.0 * s1 * c1
-    # gather each leg's harmonics to its three joints; joint-last layout keeps the products contiguous
-    c1, s1, c2, s2, s12 = (np.take(a, c.leg_of_joint, axis=-1) for a in (c1, s1, c2, s2, np.asarray(s_leg, float)))
+    # gather each leg's harmonics to its three joints
+    c1, s1, c2, s2 = (np.take(a, c.leg_of_joint, axis=-1) for a in (c1, s1, c2, s2))
     k0, k1, k2, k3, k4 = c.harmonic_coeffs  # each (12,)
-    shape = k0 + k1 * c1 + k2 * s1 + k3 * c2 + k4 * s2
-    dshape = k2 * c1 - k1 * s1 + 2.0 * (k4 * c2 - k3 * s2)
+    tmp = np.empty_like(c1)
+    shape = k1 * c1
+    shape += k0
+    for k, h in ((k2, s1), (k3, c2), (k4, s2)):
+        np.multiply(k, h, out=tmp)
+        shape += tmp
+    dshape = k2 * c1
+    for k, h in ((-k1, s1), (2.0 * k4, c2), (-2.0 * k3, s2)):
+        np.multiply(k, h, out=tmp)
+        dshape += tmp
+    return shape, dshape
+
+
+def basis(phi_leg, s_leg, c: CompiledParams):
+    """eqs (2)-(7) for the 12 joints.
+
+    ``phi_leg`` and ``s_leg`` (..., 4) are each leg's phase and scaling factor. Returns
+    ``(q, dq_dphi, dq_ds)``, each ``(..., 12)`` in JOINT_NAMES order.
+    """
+    shape, dshape = harmonic_shapes(phi_leg, c)
+    s12 = np.take(np.asarray(s_leg, dtype=float), c.leg_of_joint, axis=-1)
     return c.offset + s12 * shape, s12 * dshape, shape
 
 
@@ -309,8 +328,15 @@ def evaluate(master, v, vdot, c: CompiledParams):
     s_f, s_h = scaling_factors(v, p)  # eqs 8-9
     s_leg = np.where(c.leg_is_front, s_f[..., None], s_h[..., None])
     ds_leg = c.leg_q * vdot[..., None]
-    q, dq_dphi, dq_ds = basis(phi, s_leg, c)  # eqs 2-7
-    qdot = dq_dphi * dphi_dt[..., c.leg_of_joint] + dq_ds * ds_leg[..., c.leg_of_joint]
+    # eqs 2-7: q = offset + s shape(phi); qdot = s shape'(phi) dphi/dt + shape(phi) ds/dt
+    shape, dshape = harmonic_shapes(phi, c)
+    q = np.take(s_leg, c.leg_of_joint, axis=-1)
+    q *= shape
+    q += c.offset
+    qdot = np.take(s_leg * dphi_dt, c.leg_of_joint, axis=-1)
+    qdot *= dshape
+    shape *= np.take(ds_leg, c.leg_of_joint, axis=-1)
+    qdot += shape
     return {
         "q": q, "qdot": qdot, "likelihoods": big_m, "offsets": r_df, "phases": phi,
         "stance": stance, "t_cycle": t_cycle, "duty": duty, "rate": rate,
