@@ -465,6 +465,9 @@ def fig_cycle(traj: GaitTrajectory, params: GaitParams, out_dir: Path) -> Path:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     top = np.nanmax(tc) if finite.any() else 1.0
+    if not finite.all():
+        axs[0].text(0.01, 0.95, f"$T_{{cycle}}$ = ∞ (standstill) for {np.count_nonzero(~finite)} of {len(tc)} samples",
+                    transform=axs[0].transAxes, fontsize=8, va="top")
     axs[0].set_ylim(0, min(top, 5 * params.swing_time) * 1.05)
     axs[0].set_ylabel("$T_{cycle}$ (s)")
     axs[0].set_title("(a) total period of one gait cycle (→ ∞ as v → 0)", fontsize=10, pad=14)
@@ -635,13 +638,17 @@ def fig_joints(traj: GaitTrajectory, params: GaitParams, out_dir: Path, name: st
     v_bl = traj.speed / params.body_length
     a, b = _padded(w, traj)
     sel = (traj.t >= a) & (traj.t <= b)
+    back = backward_phase(traj.t[sel], traj.phases[sel])
     fig = Figure(figsize=(14, 8.5), layout="constrained")
     axs = fig.subplots(3, 2, sharex=True)
     for col, (side, legs) in enumerate((("(a) front legs", ("lf", "rf")), ("(b) hind legs", ("lh", "rh")))):
         joints = BASIS_JOINTS[:3] if col == 0 else BASIS_JOINTS[3:]
+        reversed_legs = [leg for leg in legs if back[LEGS.index(leg)] is not None]
         for row in range(3):
             ax = axs[row, col]
             _shade_transitions(ax, traj.t[sel], v_bl[sel], params)
+            for leg in reversed_legs:
+                ax.axvspan(*back[LEGS.index(leg)], color="gold", alpha=0.45, lw=0)
             for leg, ls in zip(legs, ("-", "--"), strict=True):
                 k = JOINT_NAMES.index(f"{leg}_{joints[row]}")
                 ax.plot(traj.t[sel], traj.q[sel, k], color=LEG_COLORS[LEGS.index(leg)], ls=ls, lw=1.4,
@@ -652,7 +659,9 @@ def fig_joints(traj: GaitTrajectory, params: GaitParams, out_dir: Path, name: st
             ax.set_ylabel(f"{joints[row]} angle (rad)")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="upper right", ncol=2, framealpha=0.9)
-        axs[0, col].set_title(side, fontsize=10)
+        notes = [f"gold: φ of {leg.upper()} runs backwards {back[LEGS.index(leg)][0]:.2f}–"
+                 f"{back[LEGS.index(leg)][1]:.2f} s (eq 15's linear blend, see Fig. 15)" for leg in reversed_legs]
+        axs[0, col].set_title("\n".join([side, *notes]), fontsize=10)
         axs[2, col].set_xlabel("time t (s)")
     fig.suptitle(f"Fig. {fig_no} — joint-angle trajectories, {transition_name(i, j, w.rising)} "
                  f"({_window_bounds(w, i, j, params.sample_period)})\n"
@@ -686,7 +695,7 @@ def fig_footfalls(traj: GaitTrajectory, params: GaitParams, out_dir: Path) -> tu
         ax.step(traj.t, s, where="post", color=LEG_COLORS[k], lw=0.7)
         for _g, ff in boxes:
             ax.axvspan(ff.t0, ff.t1, color="0.45", alpha=0.35, lw=0)
-            ax.text(ff.times[LEGS[k]], 0.5, CIRCLED[ff.order[LEGS[k]] - 1], fontsize=8, ha="left", va="center")
+            ax.text(ff.times[LEGS[k]], 0.5, CIRCLED[ff.order[LEGS[k]] - 1], fontsize=9, ha="left", va="center")
         ax.set_ylim(-0.1, 1.15)
         ax.set_yticks([0, 1])
         ax.set_ylabel(LEG_LABELS[k], rotation=0, ha="right", va="center")
@@ -714,31 +723,39 @@ def fig_footfalls(traj: GaitTrajectory, params: GaitParams, out_dir: Path) -> tu
     top.suptitle("Fig. 19 — ground contact indicators (1 = stance, 0 = swing); grey boxes: one cycle "
                  "(LF heel-strike to the next) at each characteristic speed $v_i$, numbers: order of heel-strikes",
                  fontsize=10)
-    if boxes:
-        zaxs = np.atleast_1d(bottom.subplots(1, len(boxes)))
-        for ax, (g, ff) in zip(zaxs, boxes, strict=True):
-            period = ff.t1 - ff.t0
-            a, b = ff.t0 - 0.35 * period, ff.t1 + 0.35 * period
-            sel = (traj.t >= a) & (traj.t <= b)
-            ax.axvspan(ff.t0, ff.t1, color="0.8", zorder=0)
-            for k in range(4):
-                y0 = 3 - k
-                ax.fill_between(traj.t[sel], y0 + 0.1, y0 + 0.1 + 0.7 * traj.stance[sel, k], step="post",
-                                color=LEG_COLORS[k], alpha=0.8, lw=0)
-                ax.text(ff.times[LEGS[k]] + 0.01 * period, y0 + 0.45, CIRCLED[ff.order[LEGS[k]] - 1],
-                        fontsize=13, ha="left", va="center", color="k")
-            ax.set_yticks([3.45, 2.45, 1.45, 0.45], LEG_LABELS)
-            ax.set_ylim(0, 4)
-            ax.set_xlim(a, b)
-            ax.set_xlabel("time t (s)")
-            expect = table2_order(params.footfall_offsets[GAITS[g]])
-            seq = " ".join(f"{leg.upper()}{ff.order[leg]}" for leg in sorted(LEGS, key=lambda x: ff.order[x]))
-            ok = "= Table 2" if expect == ff.order else "≠ Table 2!"
-            v_here = float(np.interp(0.5 * (ff.t0 + ff.t1), traj.t, v_bl))
-            ax.set_title(f"$v_{g + 1}$ {GAIT_LABELS[g]}, v ≈ {v_here:.2f} BL/s\n"
-                         f"T = {period:.3f} s, duty {np.interp(ff.t0, traj.t, traj.duty):.2f}\n{seq} {ok}",
-                         fontsize=9)
-        bottom.suptitle("zoom on each boxed cycle (±35 % of a cycle); bars: stance", fontsize=10)
+    # always five zoom panels, one per gait, so a missing gait reads as "not reached", not as a gap
+    zaxs = np.atleast_1d(bottom.subplots(1, len(GAITS)))
+    by_gait = dict(boxes)
+    for g, ax in enumerate(zaxs):
+        ff = by_gait.get(g)
+        if ff is None:
+            ax.text(0.5, 0.5, f"$v_{g + 1}$ {GAIT_LABELS[g]}:\nno full cycle in the profile", ha="center",
+                    va="center", transform=ax.transAxes, fontsize=9, color="0.4")
+            ax.set_xticks([])
+            ax.set_yticks([])
+            continue
+        period = ff.t1 - ff.t0
+        a, b = ff.t0 - 0.35 * period, ff.t1 + 0.35 * period
+        sel = (traj.t >= a) & (traj.t <= b)
+        ax.axvspan(ff.t0, ff.t1, color="0.8", zorder=0)
+        for k in range(4):
+            y0 = 3 - k
+            ax.fill_between(traj.t[sel], y0 + 0.1, y0 + 0.1 + 0.7 * traj.stance[sel, k], step="post",
+                            color=LEG_COLORS[k], alpha=0.8, lw=0)
+            ax.text(ff.times[LEGS[k]] + 0.01 * period, y0 + 0.45, CIRCLED[ff.order[LEGS[k]] - 1],
+                    fontsize=13, ha="left", va="center", color="k")
+        ax.set_yticks([3.45, 2.45, 1.45, 0.45], LEG_LABELS)
+        ax.set_ylim(0, 4)
+        ax.set_xlim(a, b)
+        ax.set_xlabel("time t (s)")
+        expect = table2_order(params.footfall_offsets[GAITS[g]])
+        seq = " ".join(f"{leg.upper()}{ff.order[leg]}" for leg in sorted(LEGS, key=lambda x: ff.order[x]))
+        ok = "= Table 2" if expect == ff.order else "≠ Table 2!"
+        v_here = float(np.interp(0.5 * (ff.t0 + ff.t1), traj.t, v_bl))
+        ax.set_title(f"$v_{g + 1}$ {GAIT_LABELS[g]}, v ≈ {v_here:.2f} BL/s\n"
+                     f"T = {period:.3f} s, duty {np.interp(ff.t0, traj.t, traj.duty):.2f}\n{seq} {ok}",
+                     fontsize=9)
+    bottom.suptitle("zoom on each boxed cycle (±35 % of a cycle); bars: stance", fontsize=10)
     return _save(fig, out_dir, "fig19_footfalls.png"), notes
 
 
