@@ -18,7 +18,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from pydrake.geometry import HalfSpace, ProximityProperties, SceneGraph
-from pydrake.geometry import Role as _Role  # noqa: F401  (kept for users inspecting geometry)
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.plant import (
     AddMultibodyPlant,
@@ -30,7 +29,7 @@ from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, EventStatus, LeafSystem
-from pydrake.systems.primitives import Saturation, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import Adder, MatrixGain, Saturation, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
 from .core.generator import GaitTrajectory, generate
@@ -71,6 +70,8 @@ class PlantConfig:
     #: compliant point contact of the feet, N/m, and its Hunt-Crossley dissipation, s/m
     contact_stiffness: float = 5.0e4
     contact_dissipation: float = 2.0
+    #: SAP's contact dissipation time scale, s
+    contact_relaxation_time: float = 0.01
     #: initial trunk height, m; 0 = put the lowest foot exactly on the ground
     initial_height: float = 0.0
     #: start with the trunk moving at the first commanded speed (a walk started from rest needs
@@ -78,15 +79,15 @@ class PlantConfig:
     initial_speed_from_command: bool = True
     #: a foot counts as in contact above this normal force, N
     contact_force_threshold: float = 1.0
-    #: trunk-pitch balance layer beyond the paper (drake_gait.balance); off = paper-faithful
+    #: trunk-pitch balance layer beyond the paper (planar base); off = paper-faithful
     balance: bool = False
-    #: balance gains: hip/shoulder reference change per rad of trunk pitch and per rad/s
-    balance_kp: float = 1.0
+    #: balance gains: shoulder/hip reference change per rad of trunk pitch (rad/rad) and per rad/s
+    balance_kp: float = 0.5
     balance_kd: float = 0.05
 
     def contact_params(self) -> ContactParams:
         return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
-                             dissipation=self.contact_dissipation)
+                             dissipation=self.contact_dissipation, relaxation_time=self.contact_relaxation_time)
 
     def validate(self) -> None:
         if self.base not in ("planar", "free"):
@@ -109,7 +110,7 @@ class ClosedLoop:
     trunk_state: "TrunkStateSensor"
     generator: object
     config: PlantConfig
-    balance: object = None  # the balance LeafSystem when config.balance
+    balance: object = None  # the balance Adder (its output feeds the plant) when config.balance
     joint_map: JointMap = field(default_factory=lambda: QUADRUPED_JOINT_MAP)
 
 
@@ -222,10 +223,42 @@ def _add_ground(plant: MultibodyPlant, config: PlantConfig) -> None:
     # the ground is much stiffer than a foot so that the foot's compliance is what SAP sees
     props.AddProperty("material", "point_contact_stiffness", 100.0 * config.contact_stiffness)
     props.AddProperty("material", "hunt_crossley_dissipation", config.contact_dissipation)
+    props.AddProperty("material", "relaxation_time", config.contact_relaxation_time)
     props.AddProperty("material", "coulomb_friction", CoulombFriction(config.friction, config.friction))
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", props)
     plant.RegisterVisualGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground_visual",
                                  np.array([0.75, 0.8, 0.7, 1.0]))
+
+
+def _add_pitch_balance(builder: DiagramBuilder, plant: MultibodyPlant, model, config: PlantConfig, desired):
+    """Trunk-pitch feedback onto the shoulder and hip references (beyond the paper; C++ blocks).
+
+    With RPY pitch p (nose down positive) and rate w, every shoulder and hip reference gets
+    ``dq_model = balance_kp * p + balance_kd * w`` and its rate ``balance_kp * w``. A stance leg
+    whose hip is driven forward (dq < 0: foot forward) pushes the trunk nose-down through the
+    planted foot, so a nose-up trunk (p < 0) is answered by dq < 0. Planar base only: there the
+    pitch is the PlanarJoint's angle theta (nose up positive), p = -theta, and the whole law is
+    one MatrixGain on the plant state plus an Adder, no Python in the loop.
+    """
+    if config.base != "planar":
+        raise ValueError("PlantConfig.balance needs base = 'planar' (the law reads the planar joint's pitch)")
+    base = plant.GetJointByName("planar_base", model)
+    nq = plant.num_positions()
+    th, thd = base.position_start() + 2, nq + base.velocity_start() + 2
+    gain = np.zeros((24, plant.num_multibody_states()))
+    for k, name in enumerate(JOINT_NAMES):
+        if name.endswith(("shoulder", "hip")):
+            gain[k, th] = -config.balance_kp
+            gain[k, thd] = -config.balance_kd
+            gain[12 + k, thd] = -config.balance_kp
+    fb = builder.AddSystem(MatrixGain(gain))
+    fb.set_name("pitch_balance_gain")
+    add = builder.AddSystem(Adder(2, 24))
+    add.set_name("pitch_balance")
+    builder.Connect(plant.get_state_output_port(), fb.get_input_port())
+    builder.Connect(desired, add.get_input_port(0))
+    builder.Connect(fb.get_output_port(), add.get_input_port(1))
+    return add
 
 
 def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
@@ -256,13 +289,6 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
         builder.AddSystem(generator)
     desired = generator.GetOutputPort("desired_state") if generator is not None else None
 
-    balance = None
-    if config.balance and desired is not None:
-        from .balance import TrunkPitchBalance
-
-        balance = builder.AddSystem(TrunkPitchBalance(QUADRUPED_JOINT_MAP, config.balance_kp, config.balance_kd))
-        balance.set_name("trunk_pitch_balance")
-
     feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold))
     feet.set_name("foot_contact_sensor")
     builder.Connect(plant.get_contact_results_output_port(), feet.get_input_port(0))
@@ -271,10 +297,10 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     builder.Connect(plant.get_body_poses_output_port(), trunk.get_input_port(0))
     builder.Connect(plant.get_body_spatial_velocities_output_port(), trunk.get_input_port(1))
 
-    if balance is not None:
-        builder.Connect(desired, balance.GetInputPort("desired_state"))
-        builder.Connect(trunk.get_output_port(), balance.GetInputPort("trunk_state"))
-        desired = balance.GetOutputPort("desired_state")
+    balance = None
+    if config.balance and desired is not None:
+        balance = _add_pitch_balance(builder, plant, model, config, desired)
+        desired = balance.get_output_port()
 
     controller = None
     if config.controller == "plant_pd":

@@ -90,8 +90,10 @@ class ContactParams:
     friction: float = 1.0
     #: N/m; a foot carries ~50 N in a walk, so ~1 mm of penetration
     stiffness: float = 5.0e4
-    #: Hunt-Crossley dissipation, s/m
+    #: Hunt-Crossley dissipation, s/m (used by the "similar"/"lagged" approximations)
     dissipation: float = 2.0
+    #: linear dissipation time scale of SAP's compliant contact, s
+    relaxation_time: float = 0.01
 
 
 def segment_names(leg: str) -> tuple[str, ...]:
@@ -132,6 +134,7 @@ def _proximity(c: ContactParams) -> str:
     return f"""          <drake:proximity_properties>
             <drake:point_contact_stiffness>{c.stiffness:g}</drake:point_contact_stiffness>
             <drake:hunt_crossley_dissipation>{c.dissipation:g}</drake:hunt_crossley_dissipation>
+            <drake:relaxation_time>{c.relaxation_time:g}</drake:relaxation_time>
             <drake:mu_dynamic>{c.friction:g}</drake:mu_dynamic>
             <drake:mu_static>{c.friction:g}</drake:mu_static>
           </drake:proximity_properties>

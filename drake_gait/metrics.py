@@ -1,0 +1,195 @@
+"""Locomotion metrics from logged signals (pure numpy; no Drake).
+
+Inputs are plain arrays sampled at times ``t`` (n,): measured foot contact and desired stance
+(n, 4) in LEGS order (LF, LH, RF, RH), trunk x position (n,), commanded speed (n,). The closed
+loop (``drake_gait.closed_loop.simulate``) logs exactly these; the report calls these functions
+for metrics.json.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .core.equations import transition_bounds
+from .core.params import GAITS, LEGS, GaitParams
+
+
+def contact_agreement(measured, desired, mask=None) -> dict:
+    """Fraction of samples where measured contact equals desired stance.
+
+    Returns ``{"per_foot": {leg: fraction}, "overall": fraction, "samples": n}`` (fractions are
+    NaN when ``mask`` selects no sample).
+    """
+    m = np.asarray(measured) > 0.5
+    d = np.asarray(desired) > 0.5
+    if m.shape != d.shape or m.ndim != 2 or m.shape[1] != 4:
+        raise ValueError(f"measured {m.shape} and desired {d.shape} must both be (n, 4)")
+    sel = np.ones(len(m), bool) if mask is None else np.asarray(mask, bool)
+    eq = (m == d)[sel]
+    n = int(sel.sum())
+    per = eq.mean(axis=0) if n else np.full(4, np.nan)
+    return {"per_foot": {leg: float(v) for leg, v in zip(LEGS, per)},
+            "overall": float(eq.mean()) if n else float("nan"), "samples": n}
+
+
+def touchdowns(contact, t, min_off: float = 0.03) -> list[np.ndarray]:
+    """Touchdown times per leg: rising edges of contact that follow at least ``min_off`` s of
+    no contact (so a foot chattering on landing counts once)."""
+    c = np.asarray(contact) > 0.5
+    t = np.asarray(t, dtype=float)
+    out = []
+    for i in range(c.shape[1]):
+        on = np.flatnonzero(c[1:, i] & ~c[:-1, i]) + 1
+        off_end = np.flatnonzero(~c[1:, i] & c[:-1, i]) + 1  # first sample of each gap
+        times = []
+        for k in on:
+            gaps = off_end[off_end < k]
+            start = t[gaps[-1]] if gaps.size else t[0]
+            if t[k] - start >= min_off or not gaps.size:
+                times.append(t[k])
+        out.append(np.array(times))
+    return out
+
+
+def footfall_phases(contact, t, window=None, min_off: float = 0.03) -> np.ndarray:
+    """Mean touchdown phase of each leg after LF's, as a fraction of LF's stride, (4,) in [0, 1).
+
+    For every stride of LF (one touchdown to the next) inside ``window = (t0, t1)``, each leg's
+    first touchdown in that stride gives ``(t_leg - t_LF) / T_stride``; the phases are averaged on
+    the circle. NaN for a leg with no touchdown (or when LF makes fewer than two touchdowns).
+    """
+    t = np.asarray(t, dtype=float)
+    t0, t1 = (t[0], t[-1]) if window is None else window
+    td = [x[(x >= t0) & (x <= t1)] for x in touchdowns(contact, t, min_off)]
+    lf = td[0]
+    out = np.full(4, np.nan)
+    if len(lf) < 2:
+        return out
+    for i in range(4):
+        ph = []
+        for a, b in zip(lf[:-1], lf[1:]):
+            inside = td[i][(td[i] >= a) & (td[i] < b)]
+            if inside.size:
+                ph.append((inside[0] - a) / (b - a))
+        if ph:
+            ang = 2.0 * np.pi * np.array(ph)
+            out[i] = np.mod(np.arctan2(np.sin(ang).mean(), np.cos(ang).mean()) / (2.0 * np.pi), 1.0)
+    out[0] = 0.0
+    return out
+
+
+def circular_distance(a, b) -> np.ndarray:
+    """Distance between cycle fractions on the unit circle, in [0, 0.5]."""
+    d = np.mod(np.asarray(a) - np.asarray(b), 1.0)
+    return np.minimum(d, 1.0 - d)
+
+
+def order_groups(phases, tie: float = 0.08) -> list[list[str]]:
+    """Legs ordered by footfall phase from LF, legs within ``tie`` of a cycle grouped together
+    (a trot's diagonal pairs). Legs with a NaN phase are left out."""
+    ph = np.asarray(phases, dtype=float)
+    idx = [i for i in np.argsort(np.where(np.isnan(ph), np.inf, ph)) if not np.isnan(ph[i])]
+    groups: list[list[str]] = []
+    last = None
+    for i in idx:
+        if last is not None and ph[i] - last < tie:
+            groups[-1].append(LEGS[i])
+        else:
+            groups.append([LEGS[i]])
+        last = ph[i]
+    if len(groups) > 1 and 1.0 - (last or 0.0) < tie:  # a leg just before LF's next touchdown
+        groups[0] = groups[0] + groups.pop()
+    return [sorted(g, key=LEGS.index) for g in groups]
+
+
+def footfall_order(contact, t, window=None, tie: float = 0.08, min_off: float = 0.03) -> list[list[str]]:
+    """Measured footfall order in ``window``: ``order_groups(footfall_phases(...))``."""
+    return order_groups(footfall_phases(contact, t, window, min_off), tie)
+
+
+def expected_order(gait: str, params: GaitParams | None = None, tie: float = 0.08) -> list[list[str]]:
+    """Table 2's footfall order of ``gait`` in the same grouped form."""
+    p = params or GaitParams()
+    return order_groups(p.footfall_offsets[gait], tie)
+
+
+def phase_errors(phases, gait: str, params: GaitParams | None = None) -> np.ndarray:
+    """Circular distance (cycle fractions) between measured footfall phases and Table 2's."""
+    p = params or GaitParams()
+    return circular_distance(phases, p.footfall_offsets[gait])
+
+
+def band_edges(params: GaitParams | None = None) -> dict[str, tuple[float, float]]:
+    """Speed interval (m/s) of each gait's plateau (membership 1 of eqs 11-13): the walk from 0,
+    the rotary gallop up to infinity."""
+    p = params or GaitParams()
+    vs, ve = transition_bounds(np.array(p.characteristic_speeds_bl), p.transition_ratio)
+    out = {}
+    for i, g in enumerate(GAITS):
+        lo = 0.0 if i == 0 else vs[i] * p.body_length
+        hi = np.inf if i == len(GAITS) - 1 else ve[i] * p.body_length
+        out[g] = (float(lo), float(hi))
+    return out
+
+
+def band_mask(speed, params: GaitParams | None = None, gait: str | None = None):
+    """Boolean mask of samples whose speed lies in ``gait``'s plateau; without ``gait``, a dict of
+    masks for all five gaits."""
+    v = np.asarray(speed, dtype=float)
+    edges = band_edges(params)
+    masks = {g: (v >= lo) & (v <= hi) & (v > 0.0) for g, (lo, hi) in edges.items()}
+    return masks if gait is None else masks[gait]
+
+
+def mask_window(t, mask) -> tuple[float, float] | None:
+    """(first, last) time of the longest contiguous run of ``mask``; None if empty."""
+    m = np.asarray(mask, bool)
+    if not m.any():
+        return None
+    edges = np.diff(np.concatenate(([0], m.astype(int), [0])))
+    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1
+    k = int(np.argmax(ends - starts))
+    t = np.asarray(t, dtype=float)
+    return float(t[starts[k]]), float(t[ends[k]])
+
+
+def distance(x) -> float:
+    """Forward distance travelled, m (last minus first trunk x)."""
+    x = np.asarray(x, dtype=float)
+    return float(x[-1] - x[0]) if x.size else 0.0
+
+
+def mean_speed(t, x, mask=None) -> float:
+    """Mean forward speed (m/s) over the samples in ``mask`` (its longest contiguous run)."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(x, dtype=float)
+    if mask is None:
+        return distance(x) / (t[-1] - t[0]) if len(t) > 1 else float("nan")
+    w = mask_window(t, mask)
+    if w is None or w[1] <= w[0]:
+        return float("nan")
+    sel = (t >= w[0]) & (t <= w[1])
+    return float((x[sel][-1] - x[sel][0]) / (w[1] - w[0]))
+
+
+def band_summary(t, speed, x, measured, desired, params: GaitParams | None = None, tie: float = 0.08) -> dict:
+    """Per gait band: window, mean speed, contact agreement, measured and expected footfall order
+    and per-leg phase errors (everything the report puts in metrics.json)."""
+    out = {}
+    for g, m in band_mask(speed, params).items():
+        w = mask_window(t, m)
+        if w is None:
+            out[g] = None
+            continue
+        ph = footfall_phases(measured, t, w)
+        out[g] = {
+            "window": w,
+            "mean_speed": mean_speed(t, x, m),
+            "mean_command": float(np.mean(np.asarray(speed)[m])),
+            "contact_agreement": contact_agreement(measured, desired, m),
+            "footfall_phases": [float(v) for v in ph],
+            "footfall_order": order_groups(ph, tie),
+            "expected_order": expected_order(g, params, tie),
+            "phase_errors": [float(v) for v in phase_errors(ph, g, params)],
+        }
+    return out
