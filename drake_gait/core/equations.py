@@ -304,9 +304,10 @@ def phase_kernel(x, duty, swing, smooth: bool):
 # ---------------------------------------------------------------------------------------------
 
 
-def evaluate(master, v, vdot, c: CompiledParams):
+def evaluate(master, v, vdot, c: CompiledParams, q_out=None, qdot_out=None):
     """All outputs for master cycle phase(s) ``master`` in [0, 1), speed(s) ``v`` >= 0 (m/s) and
-    speed derivative(s) ``vdot`` (m/s^2). Leading shapes must agree.
+    speed derivative(s) ``vdot`` (m/s^2). Leading shapes must agree. ``q_out`` / ``qdot_out``
+    (optional, (..., 12)) receive q and qdot in place, saving the offline generator a copy.
 
     Returns a dict of arrays: q, qdot (..., 12); likelihoods (..., 5); offsets, phases, stance
     (..., 4); t_cycle, duty, rate (...).
@@ -330,10 +331,10 @@ def evaluate(master, v, vdot, c: CompiledParams):
     ds_leg = c.leg_q * vdot[..., None]
     # eqs 2-7: q = offset + s shape(phi); qdot = s shape'(phi) dphi/dt + shape(phi) ds/dt
     shape, dshape = harmonic_shapes(phi, c)
-    q = np.take(s_leg, c.leg_of_joint, axis=-1)
+    q = np.take(s_leg, c.leg_of_joint, axis=-1, out=q_out)
     q *= shape
     q += c.offset
-    qdot = np.take(s_leg * dphi_dt, c.leg_of_joint, axis=-1)
+    qdot = np.take(s_leg * dphi_dt, c.leg_of_joint, axis=-1, out=qdot_out)
     qdot *= dshape
     shape *= np.take(ds_leg, c.leg_of_joint, axis=-1)
     qdot += shape

@@ -268,15 +268,16 @@ def _evaluate_chunked(master: np.ndarray, v: np.ndarray, vdot: np.ndarray, c: Co
     n = len(master)
     if n <= _CHUNK:
         return evaluate(master, v, vdot, c)
-    first = evaluate(master[:_CHUNK], v[:_CHUNK], vdot[:_CHUNK], c)
-    out = {k: np.empty((n,) + a.shape[1:], dtype=a.dtype) for k, a in first.items()}
-    for k, a in first.items():
-        out[k][:_CHUNK] = a
-    for i in range(_CHUNK, n, _CHUNK):
-        part = evaluate(master[i:i + _CHUNK], v[i:i + _CHUNK], vdot[i:i + _CHUNK], c)
-        for k, a in part.items():
-            out[k][i:i + _CHUNK] = a
-    return out
+    q, qdot = np.empty((n, 12)), np.empty((n, 12))
+    out: dict = {}
+    for i in range(0, n, _CHUNK):
+        j = min(i + _CHUNK, n)
+        part = evaluate(master[i:j], v[i:j], vdot[i:j], c, q_out=q[i:j], qdot_out=qdot[i:j])
+        if not out:
+            out = {k: np.empty((n,) + a.shape[1:], dtype=a.dtype) for k, a in part.items() if k not in ("q", "qdot")}
+        for k, dst in out.items():
+            dst[i:j] = part[k]
+    return {"q": q, "qdot": qdot, **out}
 
 
 def generate(speeds, params: GaitParams | None = None, state: GeneratorState | None = None) -> GaitTrajectory:
