@@ -265,8 +265,8 @@ def _gait_labels(ax, t: np.ndarray, v_bl: np.ndarray, params: GaitParams, y: flo
         idx = np.flatnonzero(inside)
         if idx.size == 0:
             continue
-        run_end = idx[0] + np.argmax(np.append(np.diff(idx) > 1, True))
-        tm = 0.5 * (t[idx[0]] + t[idx[run_end - idx[0]] if run_end - idx[0] < idx.size else idx[-1]])
+        last = int(np.argmax(np.append(np.diff(idx) > 1, True)))  # end of the first contiguous run
+        tm = 0.5 * (t[idx[0]] + t[idx[last]])
         ax.text(tm, y, GAIT_SHORT[i], transform=ax.get_xaxis_transform(), ha="center", va="bottom",
                 fontsize=8, color=GAIT_COLORS[i])
 
