@@ -95,7 +95,7 @@ def make_generator(loaded: LoadedScenario, joint_map: JointMap):
     if loaded.scenario.generator == "fmu":
         from .systems import FmuGaitGenerator
 
-        return FmuGaitGenerator(loaded.fmu_path, params=loaded.gait_params, joint_map=joint_map)
+        return FmuGaitGenerator(loaded.gait_params, joint_map, loaded.fmu_path)
     return GaitGenerator(loaded.gait_params, joint_map)
 
 

@@ -219,13 +219,10 @@ def _fmu_path(spec: str, base: Path) -> Path:
     if spec:
         path = _resolve(base, spec)
     else:
-        from .systems import FmuGaitGenerator
+        from .systems.fmu_generator import default_fmu_path
 
-        default = getattr(FmuGaitGenerator, "default_fmu_path", None)
-        if default is None:
-            raise ScenarioError("key 'fmu' is needed: the FMU generator names no default FMU")
-        path = Path(default() if callable(default) else default)
-    if not path.exists():
+        path = default_fmu_path()  # the FMU of the current C sources, built into the user cache once
+    if not path.is_file():
         raise ScenarioError(f"key 'fmu': FMU '{path}' does not exist (build it with `drake-gait build-fmu`)")
     return path
 

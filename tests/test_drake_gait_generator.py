@@ -15,7 +15,7 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_gait.core import GaitParams, GeneratorState, SpeedInputError, TrajectoryGenerator
+from drake_gait.core import GaitParams, GeneratorState, SpeedInputError, TrajectoryGenerator, generate
 from drake_gait.core.params import JOINT_NAMES
 from drake_gait.joint_map import JointMap
 from drake_gait.systems import OUTPUT_PORTS, GaitGenerator, GaitGenerator_, GaitSpeedInputError
@@ -80,10 +80,20 @@ def test_ports_names_and_sizes_match_the_docstring():
     doc = yaml.safe_load("\n".join(line[12:] for line in block.splitlines()))
     assert doc["input_ports"] == ["speed"]
     assert doc["output_ports"] == [name for name, _ in OUTPUT_PORTS]
-    # one periodic update at the sample period, offset 0; no continuous state
     assert gen.num_continuous_states() == 0
-    periodic = gen.GetUniquePeriodicDiscreteUpdateAttribute()
-    assert (periodic.period_sec(), periodic.offset_sec()) == (T, 0.0)
+
+
+def test_one_update_per_sample_period_from_t0():
+    gen = GaitGenerator(GaitParams(sample_period=0.004))
+    ctx = gen.CreateDefaultContext()
+    gen.get_input_port(0).FixValue(ctx, [1.0])
+    sim = Simulator(gen, ctx)
+    sim.AdvanceTo(10 * 0.004)  # updates at 0, T, ..., 9T done; the one at 10T is pending
+    assert gen.generator_state(ctx).step == 10
+    sim.AdvanceTo(10.5 * 0.004)
+    assert gen.generator_state(ctx).step == 11
+    assert sim.get_num_unrestricted_updates() == 11 + 1  # and the initialization event
+    assert sim.get_num_discrete_updates() == 0
 
 
 def test_outputs_equal_the_core_sample_for_sample_over_a_ramp():
@@ -151,9 +161,10 @@ def test_initial_state_is_where_the_system_starts():
     _assert_logs_match_core(diagram, sim.get_context(), logs, gen.gait_params, gen.joint_map, start)
 
 
-def _tiny_leg_plant(builder, time_step=T):
+def _tiny_leg_plant(builder, time_step=T, sampled_ports=True):
     """12 revolute joints named and actuated in JOINT_NAMES order, PD-controlled by the plant, no gravity."""
-    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=time_step), builder)
+    config = MultibodyPlantConfig(time_step=time_step, use_sampled_output_ports=sampled_ports)
+    plant, _ = AddMultibodyPlant(config, builder)
     inst = plant.AddModelInstance("legs")
     inertia = SpatialInertia(0.1, np.zeros(3), UnitInertia.SolidSphere(0.05))
     for name in JOINT_NAMES:
@@ -187,6 +198,38 @@ def test_desired_state_plugs_into_the_plants_desired_state_input():
     assert np.abs(q - q_des).max() < 0.1
     assert [plant.get_joint_actuator(i).joint().name() for i in plant.GetJointActuatorIndices(inst)] == \
         list(JOINT_NAMES)
+
+
+@pytest.mark.parametrize("sampled_ports, delay", [(False, 0), (True, 1)])
+def test_plant_sees_the_same_samples_as_from_a_trajectory_source(sampled_ports, delay):
+    # The generator's update at t_k is applied before the plant's discrete step at t_k. A plant that reads
+    # its input in that step uses sample k, exactly what a C++ TrajectorySource of the offline trajectory
+    # with knots at the sample times gives it. A plant with sampled output ports (MultibodyPlantConfig's
+    # default) steps from its inputs as they were before the updates of t_k: sample k - 1, which the
+    # TrajectorySource reproduces with its knots one sample later. Same references, same motion.
+    profile = PiecewisePolynomial.FirstOrderHold([0.0, 0.4], np.array([[1.0, 3.0]]))
+    t = np.arange(401) * T
+    speeds = np.array([profile.value(tk)[0, 0] for tk in t])
+    traj = generate(speeds)
+    finals = []
+    for use_generator in (True, False):
+        builder = DiagramBuilder()
+        plant, inst = _tiny_leg_plant(builder, sampled_ports=sampled_ports)
+        if use_generator:
+            gen = builder.AddSystem(GaitGenerator())
+            src = builder.AddSystem(TrajectorySource(profile))
+            builder.Connect(src.get_output_port(), gen.get_input_port())
+            desired = gen.get_desired_state_output_port()
+        else:
+            playback = builder.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(
+                traj.t + delay * T, np.hstack([traj.q, traj.qdot]).T)))
+            desired = playback.get_output_port()
+        builder.Connect(desired, plant.get_desired_state_input_port(inst))
+        sim = Simulator(builder.Build())
+        plant.SetPositions(plant.GetMyMutableContextFromRoot(sim.get_mutable_context()), inst, traj.q[0])
+        sim.AdvanceTo(0.35)
+        finals.append(plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(sim.get_context())))
+    np.testing.assert_allclose(finals[0], finals[1], rtol=0, atol=1e-9)
 
 
 def test_clone_and_diagram_clone():

@@ -76,12 +76,18 @@ def GaitGenerator_(T):
         * ``gait_likelihoods`` (5), ``footfall_offsets`` (4), ``leg_phases`` (4, rad in [0, 2 pi)).
         * ``stance`` (4): 1.0 for a leg in stance, 0.0 in swing.
 
-        Timing: one periodic discrete update at ``params.sample_period`` (offset 0) is the only Python
-        callback. The update at t_k reads ``speed(t_k)``, takes the core's sample k
-        (``TrajectoryGenerator.step``) and writes every discrete state group; all outputs are state output
-        ports, so evaluating them runs no Python. After the update at t_k the outputs equal the core's
-        sample k; systems updated at the same instant (a discrete plant) see sample k-1, as with any Drake
-        discrete system.
+        Timing: one periodic update at ``params.sample_period`` (offset 0) is the only Python callback. The
+        update at t_k reads ``speed(t_k)``, takes the core's sample k (``TrajectoryGenerator.step``) and
+        writes every discrete state group; all outputs are state output ports, so evaluating them runs no
+        Python. After the update at t_k the outputs equal the core's sample k. The update is an
+        *unrestricted* one (as FmuGaitGenerator's): Drake applies those before the discrete updates of the
+        same instant, so a discrete system that reads its input in its update at t_k uses sample k -- e.g.
+        a MultibodyPlant with ``use_sampled_output_ports=False``, which then moves exactly as when fed by a
+        TrajectorySource of the offline trajectory with knots at t_k. A MultibodyPlant with sampled output
+        ports (``MultibodyPlantConfig``'s default) steps from its inputs as they were before the updates
+        of t_k, so it uses sample k-1 (one sample period of delay; a TrajectorySource reproduces it with
+        knots at t_(k+1)). Publish events at t_k (loggers) also run before the updates of t_k: they record
+        sample k-1.
 
         Before the first update: a freshly allocated context holds the outputs of ``peek(0)`` (the pose at
         standstill for the initial state). ``Simulator.Initialize()`` runs an initialization event that
@@ -121,9 +127,11 @@ def GaitGenerator_(T):
                 self._group_indices.append(index)
                 self.DeclareStateOutputPort(name, index)
             double = T is float
-            self.DeclarePeriodicDiscreteUpdateEvent(self._params.sample_period, 0.0,
-                                                    self._update if double else self._refuse)
-            self.DeclareInitializationDiscreteUpdateEvent(self._initialize if double else self._refuse)
+            # Unrestricted (not discrete) updates: the Simulator applies them before the discrete updates of
+            # the same instant, so a discrete system reading its input in its update at t_k sees sample k.
+            self.DeclarePeriodicUnrestrictedUpdateEvent(self._params.sample_period, 0.0,
+                                                        self._update if double else self._refuse)
+            self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize if double else self._refuse)
 
         def _construct_copy(self, other, converter=None):
             Impl._construct(self, other._params, other._joint_map, other._initial_state, converter=converter)
@@ -157,7 +165,7 @@ def GaitGenerator_(T):
             context.SetDiscreteState(self._memory_index, np.append(state.as_array(), math.nan))
 
         # ---- events ----------------------------------------------------------------------------
-        def _refuse(self, context, discrete_state):
+        def _refuse(self, context, state):
             raise TypeError(f"GaitGenerator_[{T.__name__}] cannot be updated: the generator computes in "
                             "double only (this instantiation exists for Clone())")
 
@@ -167,27 +175,26 @@ def GaitGenerator_(T):
                 raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
             return u
 
-        def _write_outputs(self, sample, discrete_state) -> None:
+        def _write_outputs(self, sample, state) -> None:
             for index, value in zip(self._group_indices, _outputs(sample, self._joint_map), strict=True):
-                discrete_state.get_mutable_vector(index).SetFromVector(value)
+                state.get_mutable_discrete_state(index).SetFromVector(value)
 
-        def _update(self, context, discrete_state):
+        def _update(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
             t = context.get_time()
             if memory[5] == t:
                 return  # this instant's sample is already in the state (re-initialised at t)
             self._gen.state = GeneratorState.from_array(memory[:5])
             sample = self._gen.step(self._speed(context, self._gen.state.step))
-            discrete_state.get_mutable_vector(self._memory_index).SetFromVector(
-                np.append(self._gen.state.as_array(), t))
-            self._write_outputs(sample, discrete_state)
+            state.get_mutable_discrete_state(self._memory_index).SetFromVector(np.append(self._gen.state.as_array(), t))
+            self._write_outputs(sample, state)
 
-        def _initialize(self, context, discrete_state):
+        def _initialize(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
             if not math.isnan(memory[5]):
                 return  # a context that has run keeps its outputs
             self._gen.state = GeneratorState.from_array(memory[:5])
-            self._write_outputs(self._gen.peek(self._speed(context, self._gen.state.step)), discrete_state)
+            self._write_outputs(self._gen.peek(self._speed(context, self._gen.state.step)), state)
 
     return Impl
 
