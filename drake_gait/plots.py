@@ -273,7 +273,7 @@ def _gait_labels(ax, t: np.ndarray, v_bl: np.ndarray, params: GaitParams, y: flo
 
 def _save(fig: Figure, out_dir: Path, name: str) -> Path:
     path = out_dir / name
-    fig.savefig(path, dpi=DPI)
+    fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 1})  # fast zlib: encoding was 10 % of the run
     return path
 
 
