@@ -72,6 +72,8 @@ class PlantConfig:
     contact_dissipation: float = 2.0
     #: SAP's contact dissipation time scale, s
     contact_relaxation_time: float = 0.01
+    #: MultibodyPlantConfig.sap_near_rigid_threshold (SAP's near-rigid contact regime; 0 = off)
+    sap_near_rigid_threshold: float = 1.0
     #: initial trunk height, m; 0 = put the lowest foot exactly on the ground
     initial_height: float = 0.0
     #: start with the trunk moving at the first commanded speed (a walk started from rest needs
@@ -272,7 +274,8 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     del params
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
-                             contact_model="point"), builder)
+                             contact_model="point", sap_near_rigid_threshold=config.sap_near_rigid_threshold),
+        builder)
     model = add_quadruped(plant, config.base, config.contact_params())
     _add_ground(plant, config)
     # (GetJointActuatorIndices(model) is empty before Finalize: scan all actuators)

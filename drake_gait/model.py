@@ -351,7 +351,7 @@ def set_base_pose(plant, context, model, base: str, x: float, z: float, pitch_no
         plant.SetFreeBodyPose(context, trunk, RigidTransform(RollPitchYaw(0.0, -pitch_nose_up, 0.0), [x, 0.0, z]))
         from pydrake.multibody.math import SpatialVelocity
 
-        plant.SetFreeBodySpatialVelocity(trunk, SpatialVelocity(np.zeros(3), np.array([vx, 0.0, 0.0])), context)
+        plant.SetFreeBodySpatialVelocity(context, trunk, SpatialVelocity(np.zeros(3), np.array([vx, 0.0, 0.0])))
 
 
 def standing_height(plant, context, model) -> float:

@@ -1,0 +1,160 @@
+"""Closed-loop locomotion on the simulated quadruped (SAP, 1 ms): walk, trot, the paper's ramp,
+the free-floating base, the explicit PD option and the fall monitor.
+
+Every metric comes from the plant's contact results (FootContactSensor) and the trunk pose; the
+generator's desired stance is only the reference the measured contact is compared with. The
+bounds are the measured values of docs/locomotion.md rounded down, not targets: the paper's
+open-loop references hop on Table 3's segments (docs/locomotion.md explains why), and the tests
+marked xfail state the brief's targets this configuration does not reach.
+"""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_gait import metrics as M
+from drake_gait.closed_loop import (
+    PlantConfig,
+    add_fall_monitor,
+    build_closed_loop,
+    initialize,
+    simulate,
+    trajectory_generator,
+)
+from drake_gait.core.generator import generate
+from drake_gait.core.params import GaitParams
+from drake_gait.core.profiles import paper_ramp
+
+PARAMS = GaitParams()
+SETTLE = 1.0  # s discarded at the start of constant-speed runs
+
+
+def _steady(run):
+    sel = run.t >= SETTLE
+    return sel, M.mean_speed(run.t[sel], run.column("x")[sel])
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return simulate(1.19, 3.0, PlantConfig(), PARAMS)
+
+
+@pytest.fixture(scope="module")
+def trot():
+    return simulate(2.69, 3.0, PlantConfig(), PARAMS)
+
+
+@pytest.fixture(scope="module")
+def ramp():
+    prof = paper_ramp()
+    return simulate(prof, prof.duration, PlantConfig(), PARAMS)
+
+
+def test_walk_moves_forward_upright(walk):
+    assert not walk.fall.fallen, walk.fall.reason
+    sel, v = _steady(walk)
+    assert v > 0.4  # measured 0.58 m/s for a 1.19 m/s command (the feet slip: docs/locomotion.md)
+    assert np.abs(walk.column("pitch")[sel]).max() < np.radians(10.0)
+    agree = M.contact_agreement(walk.contact[sel], walk.desired_stance[sel])
+    assert agree["overall"] >= 0.5  # measured 0.58
+    assert min(agree["per_foot"].values()) >= 0.4  # measured LF 0.48
+    assert walk.realtime_factor > 0.5
+
+
+def test_trot_moves_forward_upright(trot):
+    assert not trot.fall.fallen, trot.fall.reason
+    sel, v = _steady(trot)
+    assert v > 0.6  # measured 0.87 m/s for 2.69 m/s
+    assert np.abs(trot.column("pitch")[sel]).max() < np.radians(35.0)  # measured 28 deg (fall: 40 deg)
+    agree = M.contact_agreement(trot.contact[sel], trot.desired_stance[sel])
+    assert agree["overall"] >= 0.5  # measured 0.59
+
+
+@pytest.mark.xfail(strict=True, reason="paper references hop on Table 3's legs: contact agreement ~0.6, not 0.9")
+def test_walk_and_trot_reach_ninety_percent_contact_agreement(walk, trot):
+    for run in (walk, trot):
+        sel = run.t >= SETTLE
+        assert M.contact_agreement(run.contact[sel], run.desired_stance[sel])["overall"] >= 0.9
+
+
+def test_ramp_survives_walk_and_trot_bands_moving_forward(ramp):
+    bands = M.band_summary(ramp.t, ramp.speed_command, ramp.column("x"), ramp.contact, ramp.desired_stance, PARAMS)
+    trot_end = bands["trot"]["window"][1]
+    assert not ramp.fall.fallen or ramp.fall.time > trot_end, ramp.fall.reason
+    assert bands["walk"]["mean_speed"] > 0.1  # measured 0.23 m/s (mean command 0.55)
+    assert bands["trot"]["mean_speed"] > 0.5  # measured 0.94 m/s (mean command 2.57)
+    assert bands["walk"]["contact_agreement"]["overall"] >= 0.42  # measured 0.47
+    assert bands["trot"]["contact_agreement"]["overall"] >= 0.55  # measured 0.60
+
+
+@pytest.mark.xfail(strict=True, reason="measured footfall order does not follow Table 2 (docs/locomotion.md)")
+@pytest.mark.parametrize("gait_run", ["walk", "trot"])
+def test_constant_speed_footfall_order_is_table2(gait_run, request):
+    run = request.getfixturevalue(gait_run)
+    order = M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]))
+    assert order == M.expected_order(gait_run)
+
+
+@pytest.mark.xfail(strict=True, reason="measured footfall order does not follow Table 2 in every band")
+def test_ramp_footfall_order_is_table2_in_every_band(ramp):
+    bands = M.band_summary(ramp.t, ramp.speed_command, ramp.column("x"), ramp.contact, ramp.desired_stance, PARAMS)
+    for gait, summary in bands.items():
+        assert summary is not None, f"{gait} band not reached"
+        assert summary["footfall_order"] == summary["expected_order"], gait
+
+
+def test_ramp_first_failure_is_a_pitch_fall_after_the_trot_band(ramp):
+    # documented behaviour of the paper-faithful configuration: it pitches over at gallop-range
+    # speeds (docs/locomotion.md); this pins it so that a change is noticed
+    edges = M.band_edges(PARAMS)
+    assert ramp.fall.fallen
+    assert "pitch" in ramp.fall.reason
+    v_at_fall = float(np.interp(ramp.fall.time, ramp.t, ramp.speed_command))
+    assert v_at_fall > edges["trot"][1]
+
+
+@pytest.mark.xfail(strict=True, reason="the paper-faithful loop pitches over at canter/gallop speeds")
+def test_ramp_never_falls(ramp):
+    assert not ramp.fall.fallen
+
+
+def test_free_base_rolls_over_early():
+    prof = paper_ramp()
+    run = simulate(prof, 6.0, PlantConfig(base="free"), PARAMS)
+    assert run.fall.fallen
+    assert "roll" in run.fall.reason
+    assert run.fall.time < 6.0  # measured 3.6 s, in the walk band
+    assert np.abs(run.column("roll")).max() > 0.6
+
+
+def test_explicit_pd_block_walks():
+    run = simulate(1.19, 2.0, PlantConfig(controller="explicit_pd"), PARAMS)
+    assert not run.fall.fallen, run.fall.reason
+    _, v = _steady(run)
+    assert v > 0.2  # measured 0.38 m/s with the default explicit gains
+
+
+def test_explicit_pd_at_the_paper_gains_diverges_and_the_monitor_says_so():
+    # eq (27)'s gains as an explicit block at 1 ms (effort limits lifted so that saturation does
+    # not hide it): kd * dt / I = 2500 * 0.001 / 0.1 >> 2, the explicit update is unstable
+    cfg = PlantConfig(controller="explicit_pd", explicit_kp=15000.0, explicit_kd=2500.0, effort_scale=1000.0)
+    run = simulate(1.19, 0.5, cfg, PARAMS)
+    assert run.fall.fallen
+    assert "diverged" in run.fall.reason
+    assert run.fall.time < 0.1
+
+
+def test_fall_monitor_stops_a_fallen_robot_with_a_reason():
+    traj = generate(np.zeros(1001), PARAMS)
+    builder = DiagramBuilder()
+    loop = build_closed_loop(builder, PlantConfig(initial_height=0.15), trajectory_generator(traj), PARAMS)
+    simulator = Simulator(builder.Build())
+    initialize(loop, simulator.get_mutable_context())
+    monitor = add_fall_monitor(simulator, loop)
+    status = simulator.AdvanceTo(1.0)
+    assert monitor.fallen
+    assert "trunk height" in monitor.reason or "touches the ground" in monitor.reason
+    assert status.reason().name == "kReachedTerminationCondition"
+    assert simulator.get_context().get_time() < 0.1
+    assert "pitch" in monitor.criterion.describe()
