@@ -151,7 +151,7 @@ class GaitFmu:
                 slave.freeInstance()
             except Exception:  # noqa: BLE001 - freeing during interpreter shutdown must not raise
                 pass
-        if self._own_dir and getattr(self, "unzip_dir", None):
+        if getattr(self, "_own_dir", False) and getattr(self, "unzip_dir", None):
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
 
     def __del__(self):

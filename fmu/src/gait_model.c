@@ -135,7 +135,7 @@ GmStatus gm_outputs(GaitModel *m, const char *fn, const GaitSample **out) {
     }
     if (ensure_compiled(m, fn)) return GM_ERROR;
     if (!m->cur_valid) { /* direct feedthrough: sample n from the committed state and the current input */
-        gait_sample(&m->c, &m->d.st, clamped_speed(m), &m->cur, NULL);
+        gait_sample(&m->c, &m->d.st, clamped_speed(m), &m->cur, &m->cur_next);
         m->cur_valid = 1;
     }
     *out = &m->cur;
@@ -288,6 +288,11 @@ GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
     target = (int64_t)ceil(idx - GM_INSTANT_TOL);
     {
         double u = clamped_speed(m);
+        if (m->cur_valid && m->d.at_instant && m->d.n < target) { /* the outputs read at t are sample n */
+            m->d.last = m->cur;
+            m->d.st = m->cur_next;
+            m->d.n++;
+        }
         while (m->d.n < target) {
             GaitState next;
             gait_sample(&m->c, &m->d.st, u, &m->d.last, &next);

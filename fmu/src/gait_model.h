@@ -43,7 +43,8 @@ typedef struct {
     /* derived from d, rebuilt on demand */
     GaitCompiled c;
     int compiled;
-    GaitSample cur;
+    GaitSample cur;     /* sample n from the current input (valid while cur_valid) */
+    GaitState cur_next; /* and the state it leads to: doStep commits it without recomputing */
     int cur_valid;
     /* the host's, not part of an FMU state */
     GmLogFn log;
