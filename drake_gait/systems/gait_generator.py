@@ -46,6 +46,13 @@ def _outputs(sample, joint_map: JointMap) -> tuple[np.ndarray, ...]:
             sample.offsets, sample.phases, sample.stance.astype(float))
 
 
+def _fast_outputs(sample, sign: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, ...]:
+    # _outputs with the joint map's arrays at hand (JointMap.desired_state's arithmetic, fewer numpy calls)
+    q, qdot = sample.q, sample.qdot
+    return (np.concatenate((sign * q + offset, sign * qdot)), q, qdot, sample.likelihoods, sample.offsets,
+            sample.phases, sample.stance.astype(float))
+
+
 @TemplateSystem.define("GaitGenerator_", T_list=(float, AutoDiffXd))
 def GaitGenerator_(T):
     class Impl(LeafSystem_[T]):
@@ -112,6 +119,7 @@ def GaitGenerator_(T):
             LeafSystem_[T].__init__(self, converter=converter)
             self._params = params or GaitParams()
             self._joint_map = joint_map or IDENTITY
+            self._sign, self._offset = self._joint_map.sign, self._joint_map.offset
             self._initial_state = initial_state or GeneratorState()
             # The core object is a calculator only: its state is loaded from the context at every
             # update, so several contexts (and clones) never share memory through it.
@@ -176,8 +184,9 @@ def GaitGenerator_(T):
             return u
 
         def _write_outputs(self, sample, state) -> None:
-            for index, value in zip(self._group_indices, _outputs(sample, self._joint_map), strict=True):
-                state.get_mutable_discrete_state(index).SetFromVector(value)
+            for index, value in zip(self._group_indices, _fast_outputs(sample, self._sign, self._offset),
+                                    strict=True):
+                state.get_mutable_discrete_state(index).get_mutable_value()[:] = value
 
         def _update(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
@@ -186,7 +195,9 @@ def GaitGenerator_(T):
                 return  # this instant's sample is already in the state (re-initialised at t)
             self._gen.state = GeneratorState.from_array(memory[:5])
             sample = self._gen.step(self._speed(context, self._gen.state.step))
-            state.get_mutable_discrete_state(self._memory_index).SetFromVector(np.append(self._gen.state.as_array(), t))
+            memory = state.get_mutable_discrete_state(self._memory_index).get_mutable_value()
+            memory[:5] = self._gen.state.as_array()
+            memory[5] = t
             self._write_outputs(sample, state)
 
         def _initialize(self, context, state):

@@ -1,0 +1,116 @@
+"""What the Python GaitGenerator costs inside the closed loop, and the paper ramp's real-time factor.
+
+The same scenario diagram (speed source -> generator -> quadruped plant, sensors, loggers; no Meshcat) is
+simulated twice over the same time span:
+
+1. with the Python :class:`~drake_gait.systems.GaitGenerator` (one Python callback per sample);
+2. with the generator replaced by C++ ``TrajectorySource`` blocks playing back the identical precomputed
+   samples (``core.generate``) on the same ports, so the rest of the diagram does the same work.
+
+Playback knots sit one sample late (t_(k+1)): the plant's sampled ports step from the inputs as they were
+before the updates of t_k, i.e. from the generator's sample k-1 (see GaitGenerator's docstring), so both
+runs see identical references and the benchmark checks that they end in the same state.
+
+    .venv/bin/python benchmarks/bench_drake.py [--scenario diagrams/paper_ramp.yaml] [--duration 8] [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import TrajectorySource
+from pydrake.trajectories import PiecewisePolynomial
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from drake_gait.closed_loop import initialize  # noqa: E402
+from drake_gait.core.generator import TrajectoryGenerator, generate  # noqa: E402
+from drake_gait.model import QUADRUPED_JOINT_MAP  # noqa: E402
+from drake_gait.run import build, simulate, speed_source  # noqa: E402
+from drake_gait.scenario import load_scenario  # noqa: E402
+
+
+def playback_generator(loaded, joint_map):
+    """A Diagram with GaitGenerator's output ports, playing the offline samples with knots at t_(k+1)."""
+    _, t, v = speed_source(loaded)
+    traj = generate(v, loaded.gait_params)
+    knots = traj.t + loaded.gait_params.sample_period
+    b = DiagramBuilder()
+    signals = {"desired_state": (joint_map.desired_state(traj.q, traj.qdot), True),
+               "q_desired": (traj.q, True), "gait_likelihoods": (traj.likelihoods, True),
+               "stance": (traj.stance.astype(float), False)}
+    for name, (values, smooth) in signals.items():
+        make = PiecewisePolynomial.FirstOrderHold if smooth else PiecewisePolynomial.ZeroOrderHold
+        src = b.AddSystem(TrajectorySource(make(knots, np.asarray(values).T)))
+        src.set_name(f"playback_{name}")
+        b.ExportOutput(src.get_output_port(), name)
+    d = b.Build()
+    d.set_name("playback_generator")
+    return d
+
+
+def timed_run(loaded, duration: float, playback: bool) -> tuple[float, np.ndarray]:
+    """Wall time of AdvanceTo(duration) and the final plant state."""
+    generator = playback_generator(loaded, QUADRUPED_JOINT_MAP) if playback else None
+    built = build(loaded, None, generator)
+    sim = Simulator(built.diagram)
+    ctx = sim.get_mutable_context()
+    u0 = float(built.command[0])
+    first = TrajectoryGenerator(loaded.gait_params).peek(u0)
+    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0)
+    sim.Initialize()
+    start = time.perf_counter()
+    sim.AdvanceTo(duration)
+    wall = time.perf_counter() - start
+    plant = built.loop.plant
+    return wall, plant.GetPositionsAndVelocities(plant.GetMyContextFromRoot(ctx))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", default=str(ROOT / "diagrams" / "paper_ramp.yaml"))
+    ap.add_argument("--duration", type=float, default=8.0, help="simulated seconds per timed run")
+    ap.add_argument("--repeat", type=int, default=3, help="timed runs of each variant (the fastest counts)")
+    ap.add_argument("--no-rtf", action="store_true", help="skip the full paper-ramp real-time-factor run")
+    args = ap.parse_args(argv)
+
+    loaded = load_scenario(args.scenario)
+    loaded = dataclasses.replace(loaded, duration=min(args.duration, loaded.duration))
+    walls = {"python": [], "playback": []}
+    finals = {}
+    for _ in range(args.repeat):
+        for variant in ("python", "playback"):
+            wall, final = timed_run(loaded, loaded.duration, variant == "playback")
+            walls[variant].append(wall)
+            finals[variant] = final
+    best = {k: min(v) for k, v in walls.items()}
+    ratio = best["python"] / best["playback"]
+    samples = int(round(loaded.duration / loaded.gait_params.sample_period))
+    same = float(np.abs(finals["python"] - finals["playback"]).max())
+    print(f"scenario {loaded.name}, {loaded.duration:.1f} s simulated ({samples} generator samples), "
+          f"best of {args.repeat}")
+    print(f"  closed loop, Python GaitGenerator : {best['python']:7.3f} s wall")
+    print(f"  closed loop, C++ playback         : {best['playback']:7.3f} s wall")
+    print(f"  ratio python / playback           : {ratio:7.3f}   (target <= 1.25)")
+    print(f"  generator cost per sample         : {(best['python'] - best['playback']) / samples * 1e6:7.1f} us")
+    print(f"  max |final state difference|      : {same:.3g}   (same references -> same motion)")
+    if not args.no_rtf:
+        full = load_scenario(args.scenario)
+        run = simulate(full, record=False)
+        end = f"fell at {run.fall.time:.2f} s" if run.fall.fallen else "no fall"
+        print(f"paper-ramp scenario, full run ({full.duration:.0f} s requested, {run.sim_time:.2f} s simulated, "
+              f"{end}): real-time factor {run.realtime_factor:.2f}")
+    return 0 if math.isfinite(ratio) else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
