@@ -159,3 +159,11 @@ def test_clone_runs_the_same(fmu2):
         sim.AdvanceTo(0.2)
         results.append(log.FindLog(sim.get_context()).data())
     np.testing.assert_array_equal(results[0], results[1])
+
+
+def test_without_a_path_the_fmu_is_built_into_the_cache(tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    gen = FmuGaitGenerator()
+    assert gen.fmu_path.is_file() and tmp_path in gen.fmu_path.parents
+    again = FmuGaitGenerator()  # the second one reuses the cached build
+    assert again.fmu_path == gen.fmu_path

@@ -186,6 +186,7 @@ def test_fmi3_scalars_and_arrays_equal_the_core(fmu3, tmp_path):
 
 def test_libcosim_host_equals_fmpy(fmu2, unzipped2):
     """libcosim (C++ co-simulation library, via libcosimpy from PyPI) loads and steps the FMU like fmpy."""
+    pytest.importorskip("libcosimpy", reason="libcosimpy (PyPI) is the C++ host of this test")
     from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level

@@ -15,7 +15,7 @@ from fmu_fixtures import RawFmu2, make_fmu, random_profile
 from drake_gait.core import GaitParams, parameter_specs
 from drake_gait.systems.fmu_generator import FmuError
 
-fmus, fmu2, unzipped2 = fx.fmus, fx.fmu2, fx.unzipped2  # session fixtures
+fmus, fmu2, fmu3, unzipped2 = fx.fmus, fx.fmu2, fx.fmu3, fx.unzipped2  # session fixtures
 N_PARAMS = len(parameter_specs())
 PHASE_OFFSET = 24 + 20 + 8 + 8 * (N_PARAMS + 4)
 
@@ -153,3 +153,38 @@ def test_state_api_errors_raise_through_the_driver(fmu2, unzipped2, good_state):
     # the error state is left by restoring a good state (FMI 2.0 section 2.1.3)
     fmu.set_state_bytes(good_state)
     assert fmu.get_state_bytes() == good_state
+
+
+def test_fmi3_state_round_trip(fmu3, tmp_path):
+    from fmpy import extract, read_model_description
+    from fmpy.fmi3 import FMU3Slave
+
+
+    md = read_model_description(str(fmu3))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzip = extract(str(fmu3), unzipdir=str(tmp_path))
+
+    def slave(name):
+        s = FMU3Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+                      instanceName=name)
+        s.instantiate()
+        s.enterInitializationMode(startTime=0.0)
+        s.exitInitializationMode()
+        return s
+
+    def run(s, k0, n):
+        rows = []
+        for k in range(k0, k0 + n):
+            s.setFloat64([vr["speed"]], [0.002 * k])
+            rows.append(s.getFloat64([vr["q"], vr["qdot"]], nValues=24))
+            s.doStep(k * 0.001, 0.001)
+        return rows
+
+    a = slave("a")
+    run(a, 0, 300)
+    data = a.serializeFMUState(a.getFMUState())
+    b = slave("b")
+    b.setFMUState(b.deserializeFMUState(data))
+    assert run(a, 300, 300) == run(b, 300, 300)
+    for s in (a, b):
+        s.freeInstance()
