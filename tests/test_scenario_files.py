@@ -10,7 +10,7 @@ from drake_gait.core.profiles import Constant, SmoothRamp, Step, Tabulated
 from drake_gait.scenario import ScenarioError, load_scenario, parse_scenario
 
 DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
-EXPECTED = {"paper_ramp", "walk", "trot", "gallop", "speed_step", "free_base"}
+EXPECTED = {"paper_ramp", "walk", "trot", "gallop", "speed_step", "free_base", "walk_fmu"}
 
 
 def _write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
@@ -33,8 +33,10 @@ def test_every_shipped_scenario_loads():
     assert step.gait_params.speed_filter_time_constant > 0.0
     free = loaded["free_base"]
     assert free.scenario.plant.base == "free" and isinstance(free.profile, SmoothRamp)
-    for s in loaded.values():
-        assert s.scenario.generator == "python" and s.duration > 0.0
+    fmu = loaded["walk_fmu"]
+    assert fmu.scenario.generator == "fmu" and fmu.fmu_path.is_file() and fmu.profile == loaded["walk"].profile
+    for name, s in loaded.items():
+        assert s.scenario.generator == ("fmu" if name == "walk_fmu" else "python") and s.duration > 0.0
 
 
 def test_defaults_and_typed_fields(tmp_path):
