@@ -207,6 +207,7 @@ def _token() -> str:
     h = hashlib.sha256()
     for v in _variables():
         h.update(repr(v).encode())
+    h.update(Path(__file__).read_bytes())  # the generators of the XML and of the C tables
     for f in sorted(SRC_DIR.glob("*.[ch]")):
         h.update(f.name.encode())
         h.update(f.read_bytes())

@@ -215,3 +215,35 @@ def test_libcosim_host_equals_fmpy(fmu2, unzipped2):
         ref.do_step(k * T, T)
         r_reals, r_stance = ref.outputs()
         assert np.array_equal(reals, r_reals, equal_nan=False) and np.array_equal(stance, r_stance), k
+
+
+def _import_ecospy():
+    try:
+        import ecospy
+    except OSError as exc:  # the wheel's libecosc.so needs the system's libtbb.so.12 (Debian: apt install libtbb12)
+        pytest.skip(f"ecospy cannot load its library: {exc}")
+    except ImportError:
+        pytest.skip("ecospy is not installed")
+    return ecospy
+
+
+def test_ecos_host_equals_fmpy(fmu2, unzipped2):
+    """ECOS (C++ co-simulation engine, via ecospy from PyPI) loads and steps the FMU like fmpy."""
+    ecospy = _import_ecospy()
+    structure = ecospy.EcosSimulationStructure()
+    structure.add_model("gait", str(fmu2))
+    sim = ecospy.EcosSimulation(structure=structure, step_size=T)
+    sim.init()
+    u = np.concatenate([paper_ramp(1.0).sample(T)[1], random_profile(np.random.default_rng(6), 600)])
+    ref = make_fmu(fmu2, unzipped2)
+    for k, v in enumerate(u):  # set the input at t_k, step to t_{k+1}, read there
+        sim.set_real("gait::speed", float(v))
+        sim.step()
+        reals = np.array([sim.get_real(f"gait::{n}") for n in REAL_OUTPUTS])
+        stance = np.array([sim.get_bool(f"gait::{n}") for n in BOOL_OUTPUTS], dtype=bool)
+        ref.set_speed(float(v))
+        ref.do_step(k * T, T)
+        r_reals, r_stance = ref.outputs()
+        assert np.array_equal(reals, r_reals) and np.array_equal(stance, r_stance), k
+    sim.terminate()
+    sim.free()
