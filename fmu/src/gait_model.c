@@ -176,7 +176,9 @@ GmStatus gm_get_real(GaitModel *m, const char *fn, uint32_t vr, double *value) {
 GmStatus gm_set_real(GaitModel *m, const char *fn, uint32_t vr, double value) {
     char v[40], w[40], msg[512];
     int pi = param_index(vr);
-    gait_format_float(value, v, sizeof v);
+    v[0] = '\0';
+    if (!isfinite(value) || value < 0.0 || value > m->d.params[GP_max_speed])
+        gait_format_float(value, v, sizeof v); /* only messages need it: keep the hot path cheap */
     if (vr == GAIT_VR_SPEED) {
         double vmax = m->d.params[GP_max_speed];
         if (gm_check(m, fn, GM_INSTANTIATED | GM_INIT | GM_STEP)) return GM_ERROR;
@@ -264,12 +266,16 @@ GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
     if (gm_check(m, fn, GM_STEP)) return GM_ERROR;
     if (ensure_compiled(m, fn)) return GM_ERROR;
     T = m->c.sample_period;
-    gait_format_float(t, a, sizeof a);
-    gait_format_float(h, b, sizeof b);
-    if (!isfinite(t)) return gm_fail(m, "%s: currentCommunicationPoint = %s s is invalid: it must be finite", fn, a);
-    if (!(isfinite(h) && h >= 0.0))
+    if (!isfinite(t)) {
+        gait_format_float(t, a, sizeof a);
+        return gm_fail(m, "%s: currentCommunicationPoint = %s s is invalid: it must be finite", fn, a);
+    }
+    if (!(isfinite(h) && h >= 0.0)) {
+        gait_format_float(h, b, sizeof b);
         return gm_fail(m, "%s: communicationStepSize = %s s is invalid: it must be finite and >= 0", fn, b);
+    }
     if (fabs(t - m->d.time) > GM_SYNC_TOL * T) {
+        gait_format_float(t, a, sizeof a);
         gait_format_float(m->d.time, b, sizeof b);
         return gm_fail(m, "%s: currentCommunicationPoint = %s s does not match the FMU's time %s s", fn, a, b);
     }
