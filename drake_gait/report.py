@@ -153,7 +153,7 @@ def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
 
 
 def plot_speed(run: RunResult, path: Path) -> Path:
-    fig, ax = plt.subplots(figsize=(10, 4.2), constrained_layout=True)
+    fig, ax = plt.subplots(figsize=(10, 4.8), layout="constrained")
     _shade_bands(ax, run, legend=True)
     vx = _col(run, "vx")
     n = max(1, int(round(0.5 / run.loaded.scenario.log_period)))
@@ -168,7 +168,7 @@ def plot_speed(run: RunResult, path: Path) -> Path:
     # the raw trunk speed spikes at every touchdown: scale to the command, not to the spikes
     top = 1.25 * max(float(np.max(run.command)), float(np.nanmax(_moving_average(vx, n))), 0.1)
     ax.set_ylim(min(0.0, float(np.nanmin(_moving_average(vx, n)))) - 0.05, top)
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize=8, ncol=8, frameon=False)
+    fig.legend(loc="outside lower center", fontsize=8, ncol=5, frameon=False)
     ax.grid(alpha=0.3)
     fig.savefig(path, dpi=110)
     plt.close(fig)
@@ -197,22 +197,21 @@ def plot_joints(run: RunResult, path: Path) -> Path:
 
 
 def _zoom_windows(run: RunResult, n_max: int = 5) -> list[tuple[float, float, str]]:
-    """Windows of about three gait cycles: one per characteristic speed the command reaches (the paper's
-    grey boxes of Figure 19), or the last three cycles of a run that never reaches one."""
+    """Windows of about three gait cycles, one per gait the generator actually ran (the paper's grey boxes
+    of Figure 19): centred in the longest stretch where that gait's likelihood is at least 0.9."""
     params = run.loaded.gait_params
-    t, cmd = run.t, run.command
+    t = run.t
     out = []
-    for gait, v in zip(GAITS, params.characteristic_speeds(), strict=True):
-        hit = np.flatnonzero(cmd >= v)
-        if hit.size and abs(cmd[hit[0]] - v) < 0.05 * v + 1e-9:
-            tc = t[hit[0]]
-            width = 3.0 * (params.stance_stride / max(v, 1e-3) + params.swing_time)
-            out.append((max(t[0], tc - width / 2), min(t[-1], tc + width / 2), f"{gait.replace('_', ' ')} "
-                        f"(v = {v:.2f} m/s)"))
-    if not out and len(t) > 1:
-        v = max(float(cmd[-1]), 1e-3)
+    for i, gait in enumerate(GAITS):
+        w = metrics.mask_window(t, run.likelihoods[:, i] >= 0.9)
+        if w is None:
+            continue
+        tc = 0.5 * (w[0] + w[1])
+        v = max(float(np.interp(tc, t, run.command)), 1e-3)
         width = 3.0 * (params.stance_stride / v + params.swing_time)
-        out.append((max(t[0], t[-1] - width), t[-1], f"last cycles (command {cmd[-1]:.2f} m/s)"))
+        a, b = max(t[0], tc - width / 2), min(t[-1], tc + width / 2)
+        if b > a:
+            out.append((a, b, f"{gait.replace('_', ' ')} (command {v:.2f} m/s)"))
     return out[:n_max]
 
 
@@ -230,7 +229,7 @@ def _footfall_rows(ax, run: RunResult, sel: slice | np.ndarray) -> None:
 
 def plot_footfalls(run: RunResult, path: Path) -> Path:
     windows = _zoom_windows(run)
-    fig = plt.figure(figsize=(13, 7.5), constrained_layout=True)
+    fig = plt.figure(figsize=(13, 7.8), layout="constrained")
     grid = fig.add_gridspec(2, max(1, len(windows)), height_ratios=(1.0, 1.1))
     top = fig.add_subplot(grid[0, :])
     _footfall_rows(top, run, slice(None))
@@ -238,11 +237,11 @@ def plot_footfalls(run: RunResult, path: Path) -> Path:
     for a, b, _ in windows:
         top.axvspan(a, b, color="k", alpha=0.08, lw=0)
     agreement = metrics.contact_agreement(run.contact, run.stance)
-    top.set_title(f"{run.loaded.name}: desired stance vs measured foot contact, agreement "
-                  f"{agreement['overall']:.0%} (cf. the paper's Figure 19; shaded: the zoomed windows)", loc="left")
+    top.set_title(f"{run.loaded.name}: desired stance vs measured foot contact, agreement {agreement['overall']:.0%} "
+                  "(cf. the paper's Figure 19; shaded: the windows zoomed below)")
     top.set_xlabel("time (s)")
     top.set_xlim(run.t[0], max(run.t[-1], run.t[0] + 1e-3))
-    top.legend(loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize=8, ncol=3, frameon=False)
+    fig.legend(*top.get_legend_handles_labels(), loc="outside lower center", fontsize=8, ncol=3, frameon=False)
     for j, (a, b, label) in enumerate(windows):
         ax = fig.add_subplot(grid[1, j])
         sel = (run.t >= a) & (run.t <= b)
