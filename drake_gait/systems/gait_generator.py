@@ -184,9 +184,10 @@ def GaitGenerator_(T):
             return u
 
         def _write_outputs(self, sample, state) -> None:
+            groups = state.get_mutable_discrete_state()
             for index, value in zip(self._group_indices, _fast_outputs(sample, self._sign, self._offset),
                                     strict=True):
-                state.get_mutable_discrete_state(index).get_mutable_value()[:] = value
+                groups.get_mutable_value(index)[:] = value
 
         def _update(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
@@ -195,7 +196,7 @@ def GaitGenerator_(T):
                 return  # this instant's sample is already in the state (re-initialised at t)
             self._gen.state = GeneratorState.from_array(memory[:5])
             sample = self._gen.step(self._speed(context, self._gen.state.step))
-            memory = state.get_mutable_discrete_state(self._memory_index).get_mutable_value()
+            memory = state.get_mutable_discrete_state().get_mutable_value(self._memory_index)
             memory[:5] = self._gen.state.as_array()
             memory[5] = t
             self._write_outputs(sample, state)
