@@ -23,8 +23,8 @@ OUTPUT_PORTS: tuple[tuple[str, int], ...] = (
     ("leg_phases", len(LEGS)),
     ("stance", len(LEGS)),
 )
-#: Group 0: the five floats of :class:`GeneratorState` and the time of the last sample taken (NaN: none yet).
-MEMORY_SIZE = 6
+#: Group 0 (the memory) holds the five floats of :class:`GeneratorState` and the time of the last sample
+#: taken (NaN: none yet).
 
 
 class GaitSpeedInputError(SpeedInputError):
@@ -44,13 +44,6 @@ class GaitSpeedInputError(SpeedInputError):
 def _outputs(sample, joint_map: JointMap) -> tuple[np.ndarray, ...]:
     return (joint_map.desired_state(sample.q, sample.qdot), sample.q, sample.qdot, sample.likelihoods,
             sample.offsets, sample.phases, sample.stance.astype(float))
-
-
-def _fast_outputs(sample, sign: np.ndarray, offset: np.ndarray) -> tuple[np.ndarray, ...]:
-    # _outputs with the joint map's arrays at hand (JointMap.desired_state's arithmetic, fewer numpy calls)
-    q, qdot = sample.q, sample.qdot
-    return (np.concatenate((sign * q + offset, sign * qdot)), q, qdot, sample.likelihoods, sample.offsets,
-            sample.phases, sample.stance.astype(float))
 
 
 @TemplateSystem.define("GaitGenerator_", T_list=(float, AutoDiffXd))
@@ -119,7 +112,6 @@ def GaitGenerator_(T):
             LeafSystem_[T].__init__(self, converter=converter)
             self._params = params or GaitParams()
             self._joint_map = joint_map or IDENTITY
-            self._sign, self._offset = self._joint_map.sign, self._joint_map.offset
             self._initial_state = initial_state or GeneratorState()
             # The core object is a calculator only: its state is loaded from the context at every
             # update, so several contexts (and clones) never share memory through it.
@@ -185,8 +177,7 @@ def GaitGenerator_(T):
 
         def _write_outputs(self, sample, state) -> None:
             groups = state.get_mutable_discrete_state()
-            for index, value in zip(self._group_indices, _fast_outputs(sample, self._sign, self._offset),
-                                    strict=True):
+            for index, value in zip(self._group_indices, _outputs(sample, self._joint_map), strict=True):
                 groups.get_mutable_value(index)[:] = value
 
         def _update(self, context, state):
