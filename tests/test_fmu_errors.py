@@ -210,3 +210,9 @@ def test_null_arguments_are_errors_not_crashes(raw):
     raw.init()
     _expect_error(raw, raw.fmi2GetFMUstate(None), "argument FMUstate is NULL")
     assert raw.dll.fmi2DoStep(None, 0.0, 0.001, 1) == ERROR
+
+
+def test_percent_signs_in_messages_are_escaped_for_the_hosts_printf(raw):
+    cats = (ctypes.c_char_p * 1)(b"%s%n%s")
+    assert raw.fmi2SetDebugLogging(1, ctypes.c_size_t(1), cats) == ERROR
+    assert "unknown log category '%%s%%n%%s'" in raw.last_error()

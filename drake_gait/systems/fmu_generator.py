@@ -79,7 +79,7 @@ class GaitFmu:
         self.initialize(self.params, start_time)
 
     def _on_log(self, env, instance, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
+        text = message.decode("utf-8", "replace").replace("%%", "%") if message else ""  # FMI 2: a printf format
         self.log.append((int(status), category.decode() if category else "", text))
         if status == 1:
             warnings.warn(text, stacklevel=2)

@@ -15,8 +15,18 @@ typedef struct {
 } Inst;
 
 static void log_fmi2(void *glue, GmStatus status, const char *category, const char *message) {
+    /* An FMI 2 message is a printf format for the host: a '%' echoed from an argument (a log
+     * category, say) must not make the host read variadic arguments that were never passed. */
+    char esc[1600];
+    size_t i = 0, j = 0;
     Inst *s = (Inst *)glue;
-    if (s->cb.logger) s->cb.logger(s->cb.componentEnvironment, s->name, (fmi2Status)status, category, message);
+    if (!s->cb.logger) return;
+    for (; message[i] && j + 2 < sizeof esc; i++) {
+        if (message[i] == '%') esc[j++] = '%';
+        esc[j++] = message[i];
+    }
+    esc[j] = '\0';
+    s->cb.logger(s->cb.componentEnvironment, s->name, (fmi2Status)status, category, esc);
 }
 
 static void *alloc_mem(const fmi2CallbackFunctions *cb, size_t size) {

@@ -509,7 +509,7 @@ GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char *buf, 
         idx = (d.time - d.t_start) / T;
         if ((double)d.n != ceil(idx - GM_INSTANT_TOL) || d.at_instant != (fabs(idx - (double)d.n) <= GM_INSTANT_TOL))
             return gm_fail(m, "%s: serialized state rejected: sample counter does not match its time", fn);
-    } else if (d.n != 0) {
+    } else if (d.n != 0 || !d.at_instant) {
         return gm_fail(m, "%s: serialized state rejected: samples committed before initialization", fn);
     }
     s->magic = GM_SNAPSHOT_MAGIC;
