@@ -74,6 +74,12 @@ def test_outputs_equal_the_core_over_a_speed_ramp(fmu2):
     sim.AdvanceTo(1.5)
     n, worst = _check_against_core(sim.get_context(), logs, gen.gait_params, gen.joint_map)
     assert n == 1500
+    # the core's state inside the FMU state equals the core's own, bit for bit (phase included)
+    core = TrajectoryGenerator()
+    for u in logs["speed"].FindLog(sim.get_context()).data()[0][:-1]:
+        core.step(u)
+    got = gen.generator_state(gen.GetMyContextFromRoot(sim.get_context()))
+    np.testing.assert_array_equal(got.as_array(), core.state.as_array())
     print(f"FmuGaitGenerator, {n} samples: max |FMU - core| = {worst:.3g}")
 
 

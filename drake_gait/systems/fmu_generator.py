@@ -10,6 +10,7 @@ from __future__ import annotations
 import ctypes
 import math
 import shutil
+import struct
 import warnings
 from pathlib import Path
 
@@ -29,7 +30,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem_
 from pydrake.systems.scalar_conversion import TemplateSystem
 
-from ..core.generator import TrajectoryGenerator
+from ..core.generator import GeneratorState, TrajectoryGenerator
 from ..core.params import GAITS, JOINT_NAMES, LEGS, GaitParams, parameter_specs
 from ..joint_map import IDENTITY, JointMap
 from .gait_generator import OUTPUT_PORTS, GaitSpeedInputError
@@ -172,6 +173,16 @@ def _free(ptr):
     _libc.free(ptr)
 
 
+def decode_generator_state(data: bytes) -> GeneratorState:
+    """The tick counter and core state in a serialized FMU state (layout: docs/fmu.md)."""
+    n_params = len(parameter_specs())
+    if len(data) < 52 + 8 * (n_params + 8) or data[:8] != b"QGaitFMU":
+        raise ValueError(f"not a serialized QuadrupedGait FMU state ({len(data)} bytes)")
+    (n,) = struct.unpack_from("<q", data, 44)
+    phase, last_speed, filter_speed, filter_accel = struct.unpack_from("<4d", data, 52 + 8 * (n_params + 4))
+    return GeneratorState(n, phase, last_speed, filter_speed, filter_accel)
+
+
 def default_fmu_path() -> Path:
     """The FMI 2 FMU of the current sources, built into the user cache on first use."""
     from ..fmu_build import cached_fmu
@@ -281,6 +292,10 @@ def FmuGaitGenerator_(T):
             """The serialized FMU state held in ``context``."""
             return context.get_abstract_state(self._fmu_state_index).get_value()
 
+        def generator_state(self, context) -> GeneratorState:
+            """The core's state inside the FMU state held in ``context`` (as ``GaitGenerator.generator_state``)."""
+            return decode_generator_state(self.fmu_state(context))
+
         # ---- events ----------------------------------------------------------------------------
         def _refuse(self, context, state):
             raise TypeError(f"FmuGaitGenerator_[{T.__name__}] cannot be updated: the FMU computes in double "
@@ -339,4 +354,4 @@ def _unpack_core(sample, joint_map: JointMap) -> tuple[np.ndarray, ...]:
 FmuGaitGenerator = FmuGaitGenerator_[None]
 
 __all__ = ["BOOL_OUTPUTS", "FmuError", "FmuGaitGenerator", "FmuGaitGenerator_", "GaitFmu", "REAL_OUTPUTS",
-           "default_fmu_path"]
+           "decode_generator_state", "default_fmu_path"]
