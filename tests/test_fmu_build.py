@@ -5,6 +5,7 @@ from __future__ import annotations
 import re
 import subprocess
 import zipfile
+from xml.etree import ElementTree
 
 import fmu_fixtures as fx
 import numpy as np
@@ -104,15 +105,25 @@ def test_only_fmi_functions_are_exported(fmus, tmp_path):
             assert "sources/buildDescription.xml" in names
 
 
-def test_sources_compile_elsewhere(fmu2, tmp_path):
-    """The sources/ folder alone (as an importer unpacks it) compiles into a library exporting fmi2*."""
-    with zipfile.ZipFile(fmu2) as zf:
-        zf.extractall(tmp_path)
-    src = tmp_path / "sources"
-    out = tmp_path / "lib.so"
-    subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-o", str(out),
-                    *[str(f) for f in sorted(src.glob("*.c"))], "-lm"], check=True, cwd=src)
-    assert all(s.startswith("fmi2") for s in exported_symbols(out))
+def test_sources_compile_elsewhere(fmus, tmp_path):
+    """The sources/ folder alone (as an importer unpacks it) compiles into a library exporting only fmi2*/fmi3*;
+    for FMI 3 the file list is buildDescription.xml's."""
+    for fmu, prefix in zip(fmus, ("fmi2", "fmi3"), strict=True):
+        root = tmp_path / prefix
+        with zipfile.ZipFile(fmu) as zf:
+            zf.extractall(root)
+        src = root / "sources"
+        if prefix == "fmi3":
+            desc = ElementTree.parse(src / "buildDescription.xml").getroot()
+            files = [src / f.get("name") for f in desc.iter("SourceFile")]
+            options = desc.find(".//SourceFileSet").get("compilerOptions").split()
+        else:
+            files, options = sorted(src.glob("*.c")), []
+        out = root / "lib.so"
+        subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", *options, "-o", str(out),
+                        *map(str, files), "-lm"], check=True, cwd=src)
+        syms = exported_symbols(out)
+        assert f"{prefix}DoStep" in syms and all(s.startswith(prefix) for s in syms)
 
 
 def test_simulate_fmu_runs_the_paper_ramp(fmu2, fmu3):

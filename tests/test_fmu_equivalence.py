@@ -130,6 +130,22 @@ def test_communication_steps_other_than_T(fmu2, unzipped2, kind):
         assert_same(*rows[j], expected[k], f"t = {t}")
 
 
+def test_nonzero_start_time_shifts_the_sample_instants(fmu2, unzipped2):
+    """Sample k sits at t_start + k T: with t_start = 3.7 s and h = 0.7 ms the rule holds relative to t_start."""
+    t_start = 3.7
+    times = [t_start]
+    while times[-1] < t_start + 1.5:
+        times.append(times[-1] + 0.0007)
+    times = np.array(times)
+    inputs = 2.0 + np.sin(3.0 * (times - t_start))
+    fmu = make_fmu(fmu2, unzipped2, start_time=t_start)
+    rows = _drive(fmu, times, inputs)
+    rel = times - t_start
+    expected = _expected_at(rel, inputs, GaitParams(), int(math.floor(rel[-1] / T + 1e-9)) + 1)
+    for j, t in enumerate(rel):
+        assert_same(*rows[j], expected[int(math.floor(t / T + 1e-9))], f"t = {times[j]}")
+
+
 def test_two_instances_interleaved_stay_independent(fmu2, unzipped2):
     rng = np.random.default_rng(5)
     ua, ub = random_profile(rng, 800), random_profile(rng, 800)
