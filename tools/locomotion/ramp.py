@@ -1,6 +1,6 @@
 """Run the paper's ramp (0 -> 4.5 m/s over 20 s) through the closed loop and print per-band metrics.
 
-usage: .venv/bin/python tools/locomotion/ramp.py [planar|free] [balance] [balance_kp=0.5 ...]
+usage: .venv/bin/python tools/locomotion/ramp.py [planar|free] [balance] [balance_kp=0.5 ...] [p.circular_blend=1 ...]
 """
 import sys
 
@@ -13,8 +13,11 @@ from drake_gait.core.profiles import paper_ramp
 
 base = sys.argv[1] if len(sys.argv) > 1 else "planar"
 kw = dict(a.split("=") for a in sys.argv[2:] if "=" in a)
-cfg = PlantConfig(base=base, balance="balance" in sys.argv[2:], **{k: float(v) for k, v in kw.items()})
-params = GaitParams()
+cfg = PlantConfig(base=base, balance="balance" in sys.argv[2:],
+                  **{k: float(v) for k, v in kw.items() if not k.startswith("p.")})
+# p.<field>=value sets a GaitParams field (p.circular_blend=1, p.speed_filter_time_constant=0.5)
+params = GaitParams(**{k[2:]: (v == "1" if k[2:] in ("circular_blend", "smooth_kernel") else float(v))
+                       for k, v in kw.items() if k.startswith("p.")})
 prof = paper_ramp()
 run = simulate(prof, prof.duration, cfg, params)
 print(f"base {base} balance {cfg.balance}: fallen {run.fall.fallen} at {run.fall.time:.2f} s ({run.fall.reason}); "
