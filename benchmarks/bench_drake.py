@@ -37,6 +37,7 @@ from drake_gait.core.generator import TrajectoryGenerator, generate  # noqa: E40
 from drake_gait.model import QUADRUPED_JOINT_MAP  # noqa: E402
 from drake_gait.run import build, simulate, speed_source  # noqa: E402
 from drake_gait.scenario import load_scenario  # noqa: E402
+from drake_gait.systems import GaitGenerator  # noqa: E402
 
 
 def playback_generator(loaded, joint_map):
@@ -58,10 +59,20 @@ def playback_generator(loaded, joint_map):
     return d
 
 
-def timed_run(loaded, duration: float, playback: bool) -> tuple[float, np.ndarray]:
+def make_variant(loaded, variant: str):
+    """The generator system of a variant: "python" (GaitGenerator), "playback" (C++ sources), "fmu"."""
+    if variant == "playback":
+        return playback_generator(loaded, QUADRUPED_JOINT_MAP)
+    if variant == "fmu":
+        from drake_gait.systems import FmuGaitGenerator
+
+        return FmuGaitGenerator(loaded.gait_params, QUADRUPED_JOINT_MAP)
+    return GaitGenerator(loaded.gait_params, QUADRUPED_JOINT_MAP)
+
+
+def timed_run(loaded, duration: float, variant: str) -> tuple[float, np.ndarray]:
     """Wall time of AdvanceTo(duration) and the final plant state."""
-    generator = playback_generator(loaded, QUADRUPED_JOINT_MAP) if playback else None
-    built = build(loaded, None, generator)
+    built = build(loaded, None, make_variant(loaded, variant))
     sim = Simulator(built.diagram)
     ctx = sim.get_mutable_context()
     u0 = float(built.command[0])
@@ -81,15 +92,17 @@ def main(argv=None) -> int:
     ap.add_argument("--duration", type=float, default=8.0, help="simulated seconds per timed run")
     ap.add_argument("--repeat", type=int, default=3, help="timed runs of each variant (the fastest counts)")
     ap.add_argument("--no-rtf", action="store_true", help="skip the full paper-ramp real-time-factor run")
+    ap.add_argument("--fmu", action="store_true", help="also time FmuGaitGenerator (the C generator via fmpy)")
     args = ap.parse_args(argv)
 
     loaded = load_scenario(args.scenario)
     loaded = dataclasses.replace(loaded, duration=min(args.duration, loaded.duration))
-    walls = {"python": [], "playback": []}
+    variants = ("python", "playback") + (("fmu",) if args.fmu else ())
+    walls = {v: [] for v in variants}
     finals = {}
     for _ in range(args.repeat):
-        for variant in ("python", "playback"):
-            wall, final = timed_run(loaded, loaded.duration, variant == "playback")
+        for variant in variants:
+            wall, final = timed_run(loaded, loaded.duration, variant)
             walls[variant].append(wall)
             finals[variant] = final
     best = {k: min(v) for k, v in walls.items()}
@@ -103,6 +116,10 @@ def main(argv=None) -> int:
     print(f"  ratio python / playback           : {ratio:7.3f}   (target <= 1.25)")
     print(f"  generator cost per sample         : {(best['python'] - best['playback']) / samples * 1e6:7.1f} us")
     print(f"  max |final state difference|      : {same:.3g}   (same references -> same motion)")
+    if args.fmu:
+        print(f"  closed loop, FmuGaitGenerator     : {best['fmu']:7.3f} s wall, ratio to playback "
+              f"{best['fmu'] / best['playback']:.3f}, final state difference to Python "
+              f"{float(np.abs(finals['fmu'] - finals['python']).max()):.3g}")
     if not args.no_rtf:
         full = load_scenario(args.scenario)
         run = simulate(full, record=False)

@@ -108,7 +108,8 @@ def speed_source(loaded: LoadedScenario) -> tuple[TrajectorySource, np.ndarray, 
 
 
 def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None) -> Built:
-    """Build the scenario's diagram. ``generator`` overrides the scenario's (the benchmark's playback)."""
+    """Build the scenario's diagram. ``generator`` (a system with GaitGenerator's output ports, and its ``speed``
+    input if it has one) replaces the scenario's; the benchmark uses that for its variants."""
     joint_map = QUADRUPED_JOINT_MAP
     builder = DiagramBuilder()
     source, t_cmd, v_cmd = speed_source(loaded)
@@ -117,10 +118,9 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     if generator is None:
         generator = make_generator(loaded, joint_map)
         generator.set_name("gait_generator")
-        builder.AddSystem(generator)
+    builder.AddSystem(generator)
+    if generator.HasInputPort("speed"):  # a playback stand-in has no input
         builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
-    else:
-        builder.AddSystem(generator)
     loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params)
     plant = loop.plant
     ports = {
