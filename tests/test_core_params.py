@@ -89,6 +89,8 @@ INVALID = [
      "footfall_offset_trot_rf", "[0, 1)"),
     (dict(footfall_offsets={**GaitParams().footfall_offsets, "walk": (0.0, -0.25, 0.5, 0.25)}),
      "footfall_offset_walk_lh", "[0, 1)"),
+    (dict(circular_blend=True, footfall_offsets={**GaitParams().footfall_offsets, "trot": (0.0, 0.5, 0.5, 0.72)}),
+     "footfall_offset_trot_rh", "within 0.05 of half a cycle from footfall_offset_walk_rh = 0.25"),
 ]
 
 

@@ -157,6 +157,7 @@ INVALID_SETS = [
     {"speed_filter_time_constant": -1.0},
     {"q_hind": -0.2, "max_speed": 7.0},
     {"characteristic_speed_canter": 4.48, "transition_ratio": 0.6},
+    {"circular_blend": True, "footfall_offset_trot_rh": 0.52},
 ]
 
 
@@ -166,8 +167,8 @@ def test_invalid_parameter_sets_fail_with_the_cores_message(raw, changes):
         from_flat(changes)
     assert raw.fmi2SetupExperiment(0, 0.0, 0.0, 0, 0.0) == OK
     assert raw.fmi2EnterInitializationMode() == OK
-    for name, value in changes.items():
-        assert raw.set_real(name, value) == OK  # single values are accepted; the set is checked as a whole
+    for name, value in changes.items():  # single values are accepted; the set is checked as a whole
+        assert (raw.set_bool(name, value) if isinstance(value, bool) else raw.set_real(name, value)) == OK
     msg = _expect_error(raw, raw.fmi2ExitInitializationMode())
     assert msg == f"fmi2ExitInitializationMode: {exc.value}"
 

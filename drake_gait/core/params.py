@@ -271,6 +271,13 @@ def validate(p: GaitParams) -> None:
     for name, q in (("q_front", p.q_front), ("q_hind", p.q_hind)):
         _check(q * p.max_speed + 1.0 > 0.0, name, q,
                f"must keep the scaling factor q*v + 1 positive up to max_speed = {p.max_speed} m/s (q > {-1.0 / p.max_speed:.6g})")
+    if p.circular_blend:
+        # the circular mean of two offsets half a cycle apart is undefined (eq 15, circular option)
+        for a_gait, b_gait in zip(GAITS[:-1], GAITS[1:]):
+            for leg, a, b in zip(LEGS, p.footfall_offsets[a_gait], p.footfall_offsets[b_gait]):
+                _check(abs((b - a) % 1.0 - 0.5) >= 0.05, f"footfall_offset_{b_gait}_{leg}", b,
+                       f"must not lie within 0.05 of half a cycle from footfall_offset_{a_gait}_{leg} = {a} when "
+                       "circular_blend is on (the circular mean of opposite offsets is undefined)")
 
 
 # ---------------------------------------------------------------------------------------------

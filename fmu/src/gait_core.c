@@ -147,6 +147,26 @@ int gait_validate(const double p[GAIT_N_PARAMS], char *msg, size_t len) {
             }
         }
     }
+    if (p[GP_circular_blend] != 0.0) {
+        /* the circular mean of two offsets half a cycle apart is undefined (eq 15, circular option) */
+        for (g = 0; g + 1 < GAIT_N_GAITS; g++) {
+            for (l = 0; l < GAIT_N_LEGS; l++) {
+                double a = p[GP_footfall_offset_walk_lf + 4 * g + l];
+                double b = p[GP_footfall_offset_walk_lf + 4 * (g + 1) + l];
+                double gap = fmod(b - a, 1.0);
+                if (gap < 0.0) gap += 1.0;
+                if (fabs(gap - 0.5) < 0.05) {
+                    gait_format_float(a, num, sizeof num);
+                    snprintf(rule, sizeof rule,
+                             "must not lie within 0.05 of half a cycle from footfall_offset_%s_%s = %s when "
+                             "circular_blend is on (the circular mean of opposite offsets is undefined)",
+                             GAIT_NAMES[g], LEG_NAMES[l], num);
+                    snprintf(name, sizeof name, "footfall_offset_%s_%s", GAIT_NAMES[g + 1], LEG_NAMES[l]);
+                    return fail(msg, len, name, b, rule);
+                }
+            }
+        }
+    }
     return 0;
 }
 
