@@ -194,16 +194,34 @@ class TrunkStateSensor(LeafSystem):
 # ---------------------------------------------------------------------------------------------
 
 
-def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_JOINT_MAP) -> Diagram:
+def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_JOINT_MAP, hold: str = "foh") -> Diagram:
     """A Diagram with the GaitGenerator's ports ``desired_state`` (24), ``stance`` (4) and
-    ``speed`` (1), playing back an offline ``generate()`` result (first-order hold of q, qdot;
-    zero-order hold of stance, as the 1 kHz generator would)."""
+    ``speed`` (1), playing back an offline ``generate()`` result.
+
+    ``hold="foh"`` (default; the numbers in docs/locomotion.md) interpolates the samples linearly,
+    so the plant's step at t_k reads sample k. ``hold="zoh"`` reproduces what a plant stepping at
+    the sample period reads from a GaitGenerator fed by a constant speed source: at the step at t_k
+    the generator's periodic update has not happened yet, so the plant reads sample k-1 (sample 0
+    at t_0); that closed loop is then the same to round-off (tested).
+    """
+    if hold not in ("zoh", "foh"):
+        raise ValueError(f"hold = {hold!r} must be 'zoh' or 'foh'")
     b = DiagramBuilder()
     t = np.asarray(traj.t, dtype=float)
     ds = joint_map.desired_state(traj.q, traj.qdot)  # (n, 24)
-    src = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, ds.T)))
+    stance = traj.stance.T.astype(float)
+    if hold == "zoh":
+        # sample k holds over (t_k, t_{k+1}]: breaks shifted by one period, sample 0 also at t_0
+        dt = t[1] - t[0] if len(t) > 1 else 1.0
+        tb = np.concatenate(([t[0]], t + dt))
+        state_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((ds[:1], ds)).T)
+        stance_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((stance[:, :1], stance), axis=1))
+    else:
+        state_pp = PiecewisePolynomial.FirstOrderHold(t, ds.T)
+        stance_pp = PiecewisePolynomial.ZeroOrderHold(t, stance)
+    src = b.AddSystem(TrajectorySource(state_pp))
     src.set_name("reference_state")
-    st = b.AddSystem(TrajectorySource(PiecewisePolynomial.ZeroOrderHold(t, traj.stance.T.astype(float))))
+    st = b.AddSystem(TrajectorySource(stance_pp))
     st.set_name("reference_stance")
     sp = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, traj.speed[None, :])))
     sp.set_name("reference_speed")
@@ -476,10 +494,13 @@ def simulate(speeds, duration: float, config: PlantConfig | None = None, params:
     """
     config = config or PlantConfig()
     params = params or GaitParams()
+    n = int(round(duration / params.sample_period)) + 2
+    t = np.arange(n) * params.sample_period
+    v = np.asarray(speeds(t) if callable(speeds) else np.full(n, float(speeds)), dtype=float) * np.ones(n)
+    # the first pose comes from the core, not from the generator system's output: a system that
+    # sets its state in an initialization event (the GaitGenerator) has no valid output yet here
+    first = generate(v[:1], params)
     if generator is None:
-        n = int(round(duration / params.sample_period)) + 2
-        t = np.arange(n) * params.sample_period
-        v = np.asarray(speeds(t) if callable(speeds) else np.full(n, float(speeds)), dtype=float) * np.ones(n)
         generator = trajectory_generator(generate(v, params))
     builder = DiagramBuilder()
     loop = build_closed_loop(builder, config, generator, params)
@@ -495,7 +516,8 @@ def simulate(speeds, duration: float, config: PlantConfig | None = None, params:
     diagram = builder.Build()
     simulator = Simulator(diagram)
     ctx = simulator.get_mutable_context()
-    initialize(loop, ctx)
+    initialize(loop, ctx, desired_state=QUADRUPED_JOINT_MAP.desired_state(first.q[0], first.qdot[0]),
+               speed=float(first.speed[0]))
     mon = add_fall_monitor(simulator, loop, criterion)
     simulator.Initialize()
     t0 = time.perf_counter()

@@ -158,3 +158,28 @@ def test_fall_monitor_stops_a_fallen_robot_with_a_reason():
     assert status.reason().name == "kReachedTerminationCondition"
     assert simulator.get_context().get_time() < 0.1
     assert "pitch" in monitor.criterion.describe()
+
+
+def test_the_gait_generator_system_drives_the_same_loop_as_the_offline_reference():
+    # the Drake GaitGenerator (systems/) and the TrajectorySource stand-in give one physics: equal
+    # to round-off at first (the hopping gait then amplifies round-off, so only 0.3 s is compared)
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_gait.model import QUADRUPED_JOINT_MAP
+    from drake_gait.systems.gait_generator import GaitGenerator
+
+    b = DiagramBuilder()
+    speed = b.AddSystem(ConstantVectorSource([1.19]))
+    gen = b.AddSystem(GaitGenerator(PARAMS, QUADRUPED_JOINT_MAP))
+    b.Connect(speed.get_output_port(), gen.GetInputPort("speed"))
+    b.ExportOutput(gen.GetOutputPort("desired_state"), "desired_state")
+    b.ExportOutput(gen.GetOutputPort("stance"), "stance")
+    b.ExportOutput(speed.get_output_port(), "speed")
+    system_run = simulate(1.19, 0.3, PlantConfig(), PARAMS, generator=b.Build(), log_period=0.001)
+    offline = trajectory_generator(generate(np.full(302, 1.19), PARAMS), hold="zoh")
+    offline_run = simulate(1.19, 0.3, PlantConfig(), PARAMS, generator=offline, log_period=0.001)
+    np.testing.assert_allclose(system_run.trunk[:10], offline_run.trunk[:10], atol=1e-9)
+    pose = [0, 2, 4]  # x, z, pitch
+    np.testing.assert_allclose(system_run.trunk[:, pose], offline_run.trunk[:, pose], atol=2e-3)
+    np.testing.assert_array_equal(system_run.desired_stance, offline_run.desired_stance)
+    np.testing.assert_array_equal(system_run.contact[:10], offline_run.contact[:10])
