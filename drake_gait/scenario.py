@@ -7,8 +7,10 @@ physics (:class:`~drake_gait.closed_loop.PlantConfig`), the fall criterion and w
 
 Relative paths (``csv:PATH`` profiles, params files, FMUs) are resolved against the scenario file's
 folder. Every error names the offending key (``plant.time_step``) or path.
-"""
 
+(No ``from __future__ import annotations`` here: ``yaml_load_typed`` reads the dataclass field types,
+which must be real types, not strings.)
+"""
 
 import dataclasses
 import math
@@ -55,9 +57,10 @@ class Scenario:
     duration: float | None = None
     #: "python" (GaitGenerator) or "fmu" (FmuGaitGenerator)
     generator: str = "python"
-    #: the FMU for generator "fmu" (relative to the scenario file); "" = the FMU engineer's default build
+    #: the FMU for generator "fmu" (relative to the scenario file); "" = the FMU of the current C sources
     fmu: str = ""
-    #: generator parameters: a partial GaitParams mapping, or the path of a params file (YAML/JSON)
+    #: generator parameters: a partial GaitParams mapping, or the path of a params file (YAML/JSON);
+    #: checked by GaitParams.from_dict / GaitParams.load (yaml_load_typed never sees this key)
     params: Any = None
     #: physics and low-level control
     plant: PlantConfig = field(default_factory=PlantConfig)
