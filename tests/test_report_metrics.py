@@ -107,3 +107,24 @@ def test_short_real_run_distance_is_the_trunk_displacement():
     assert m["peak_torque_nm"]["overall"] > 0.0
     assert m["joint_rms_error_rad"]["overall"] == pytest.approx(
         float(np.sqrt(np.mean((run.q_measured - run.q_desired) ** 2))))
+
+
+def test_footfall_zooms_sit_in_each_gait_the_generator_ran():
+    from drake_gait.report import _zoom_windows
+
+    t = np.arange(3001) * DT  # 6 s: walk for 3 s, then trot
+    n = len(t)
+    lik = np.zeros((n, 5))
+    walk = t < 3.0
+    lik[walk, 0], lik[~walk, 1] = 1.0, 1.0
+    command = np.where(walk, 1.19, 2.69)
+    zeros4, zeros12 = np.zeros((n, 4)), np.zeros((n, 12))
+    run = _synthetic(t, command, 0.5 * t, zeros4, zeros4, zeros12, zeros12, zeros12)
+    run.likelihoods[:] = lik
+    windows = _zoom_windows(run)
+    assert [label.split(" (")[0] for *_, label in windows] == ["walk", "trot"]
+    (a0, b0, _), (a1, b1, _) = windows
+    assert (a0 + b0) / 2 == pytest.approx(1.5) and (a1 + b1) / 2 == pytest.approx(4.5)  # mid-stretch
+    p = run.loaded.gait_params
+    for (a, b, _), v in ((windows[0], 1.19), (windows[1], 2.69)):
+        assert b - a == pytest.approx(3 * (p.stance_stride / v + p.swing_time))  # three cycles, eq 18
