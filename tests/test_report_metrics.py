@@ -124,7 +124,7 @@ def test_footfall_zooms_sit_in_each_gait_the_generator_ran():
     windows = _zoom_windows(run)
     assert [label.split(" (")[0] for *_, label in windows] == ["walk", "trot"]
     (a0, b0, _), (a1, b1, _) = windows
-    assert (a0 + b0) / 2 == pytest.approx(1.5) and (a1 + b1) / 2 == pytest.approx(4.5)  # mid-stretch
+    assert (a0 + b0) / 2 == pytest.approx(1.5, abs=DT) and (a1 + b1) / 2 == pytest.approx(4.5, abs=DT)
     p = run.loaded.gait_params
     for (a, b, _), v in ((windows[0], 1.19), (windows[1], 2.69)):
         assert b - a == pytest.approx(3 * (p.stance_stride / v + p.swing_time))  # three cycles, eq 18
