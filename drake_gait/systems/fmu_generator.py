@@ -33,7 +33,7 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from ..core.generator import GeneratorState, TrajectoryGenerator
 from ..core.params import GAITS, JOINT_NAMES, LEGS, GaitParams, parameter_specs
 from ..joint_map import IDENTITY, JointMap
-from .gait_generator import OUTPUT_PORTS, GaitSpeedInputError
+from .gait_generator import GeneratorPorts
 
 #: the Real outputs in the order GaitFmu.sample() returns them
 REAL_OUTPUTS: tuple[str, ...] = (tuple(f"q_{j}" for j in JOINT_NAMES) + tuple(f"qdot_{j}" for j in JOINT_NAMES)
@@ -198,7 +198,7 @@ def _unpack(reals: np.ndarray, stance: np.ndarray, joint_map: JointMap) -> tuple
 
 @TemplateSystem.define("FmuGaitGenerator_", T_list=(float, AutoDiffXd))
 def FmuGaitGenerator_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(GeneratorPorts, LeafSystem_[T]):
         """:class:`GaitGenerator`'s twin computed by the C FMU; a drop-in with the same ports and timing.
 
         .. pydrake_system::
@@ -250,14 +250,7 @@ def FmuGaitGenerator_(T):
                 initial = b""
                 defaults = _unpack_core(TrajectoryGenerator(self._params).peek(0.0), self._joint_map)
                 self._loaded = None
-            self._speed_port = self.DeclareVectorInputPort("speed", 1)
-            self._memory_index = self.DeclareDiscreteState(np.array([0.0, math.nan]))
-            self._group_indices = []
-            for (name, size), value in zip(OUTPUT_PORTS, defaults, strict=True):
-                assert value.shape == (size,)
-                index = self.DeclareDiscreteState(np.asarray(value, dtype=float))
-                self._group_indices.append(index)
-                self.DeclareStateOutputPort(name, index)
+            self._declare_ports(np.array([0.0, math.nan]), defaults)
             self._fmu_state_index = self.DeclareAbstractState(AbstractValue.Make(initial))
             self.DeclarePeriodicUnrestrictedUpdateEvent(self._params.sample_period, 0.0,
                                                         self._update if double else self._refuse)
@@ -268,22 +261,8 @@ def FmuGaitGenerator_(T):
 
         # ---- accessors -------------------------------------------------------------------------
         @property
-        def gait_params(self) -> GaitParams:
-            return self._params
-
-        @property
-        def joint_map(self) -> JointMap:
-            return self._joint_map
-
-        @property
         def fmu_path(self) -> Path | None:
             return self._fmu_path
-
-        def get_speed_input_port(self):
-            return self._speed_port
-
-        def get_desired_state_output_port(self):
-            return self.GetOutputPort("desired_state")
 
         def samples_taken(self, context) -> int:
             return int(context.get_discrete_state(self._memory_index).value()[0])
@@ -306,16 +285,6 @@ def FmuGaitGenerator_(T):
             if data is not self._loaded and data != self._loaded:
                 self._fmu.set_state_bytes(data)
                 self._loaded = data
-
-        def _speed(self, context, index: int) -> float:
-            u = float(self._speed_port.Eval(context)[0])
-            if not math.isfinite(u):
-                raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
-            return u
-
-        def _write_outputs(self, values, state) -> None:
-            for index, value in zip(self._group_indices, values, strict=True):
-                state.get_mutable_discrete_state(index).SetFromVector(value)
 
         def _update(self, context, state):
             k_taken, t_last = context.get_discrete_state(self._memory_index).value()

@@ -46,9 +46,51 @@ def _outputs(sample, joint_map: JointMap) -> tuple[np.ndarray, ...]:
             sample.offsets, sample.phases, sample.stance.astype(float))
 
 
+class GeneratorPorts:
+    """What :class:`GaitGenerator` and ``FmuGaitGenerator`` share, as a mixin of their ``LeafSystem_[T]``:
+    the ``speed`` input, discrete group 0 as the generator's memory, one state output port per output
+    group (so evaluating an output runs no Python), the speed check and the output writer."""
+
+    def _declare_ports(self, memory: np.ndarray, defaults) -> None:
+        self._speed_port = self.DeclareVectorInputPort("speed", 1)
+        self._memory_index = self.DeclareDiscreteState(memory)
+        self._group_indices = []
+        for (name, size), value in zip(OUTPUT_PORTS, defaults, strict=True):
+            if np.shape(value) != (size,):
+                raise ValueError(f"output '{name}' must have {size} entries, not {np.shape(value)}")
+            index = self.DeclareDiscreteState(np.asarray(value, dtype=float))
+            self._group_indices.append(index)
+            self.DeclareStateOutputPort(name, index)
+
+    @property
+    def gait_params(self) -> GaitParams:
+        return self._params
+
+    @property
+    def joint_map(self) -> JointMap:
+        return self._joint_map
+
+    def get_speed_input_port(self):
+        return self._speed_port
+
+    def get_desired_state_output_port(self):
+        return self.GetOutputPort("desired_state")
+
+    def _speed(self, context, index: int) -> float:
+        u = float(self._speed_port.Eval(context)[0])
+        if not math.isfinite(u):
+            raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
+        return u
+
+    def _write_outputs(self, values, state) -> None:
+        groups = state.get_mutable_discrete_state()
+        for index, value in zip(self._group_indices, values, strict=True):
+            groups.get_mutable_value(index)[:] = value
+
+
 @TemplateSystem.define("GaitGenerator_", T_list=(float, AutoDiffXd))
 def GaitGenerator_(T):
-    class Impl(LeafSystem_[T]):
+    class Impl(GeneratorPorts, LeafSystem_[T]):
         """Speed-driven multi-gait joint-angle trajectories (Choi 2021) as a discrete-time Drake system.
 
         .. pydrake_system::
@@ -116,16 +158,8 @@ def GaitGenerator_(T):
             # The core object is a calculator only: its state is loaded from the context at every
             # update, so several contexts (and clones) never share memory through it.
             self._gen = TrajectoryGenerator(self._params, self._initial_state)
-            self._speed_port = self.DeclareVectorInputPort("speed", 1)
-            memory = np.append(self._initial_state.as_array(), math.nan)
-            self._memory_index = self.DeclareDiscreteState(memory)
             defaults = _outputs(self._gen.peek(0.0), self._joint_map)
-            self._group_indices = []
-            for (name, size), value in zip(OUTPUT_PORTS, defaults, strict=True):
-                assert value.shape == (size,)
-                index = self.DeclareDiscreteState(np.asarray(value, dtype=float))
-                self._group_indices.append(index)
-                self.DeclareStateOutputPort(name, index)
+            self._declare_ports(np.append(self._initial_state.as_array(), math.nan), defaults)
             double = T is float
             # Unrestricted (not discrete) updates: the Simulator applies them before the discrete updates of
             # the same instant, so a discrete system reading its input in its update at t_k sees sample k.
@@ -138,22 +172,8 @@ def GaitGenerator_(T):
 
         # ---- accessors -------------------------------------------------------------------------
         @property
-        def gait_params(self) -> GaitParams:
-            return self._params
-
-        @property
-        def joint_map(self) -> JointMap:
-            return self._joint_map
-
-        @property
         def initial_state(self) -> GeneratorState:
             return self._initial_state
-
-        def get_speed_input_port(self):
-            return self._speed_port
-
-        def get_desired_state_output_port(self):
-            return self.GetOutputPort("desired_state")
 
         def generator_state(self, context) -> GeneratorState:
             """The core's state held in ``context`` (the next sample's index, phase, speed memory)."""
@@ -169,17 +189,6 @@ def GaitGenerator_(T):
             raise TypeError(f"GaitGenerator_[{T.__name__}] cannot be updated: the generator computes in "
                             "double only (this instantiation exists for Clone())")
 
-        def _speed(self, context, index: int) -> float:
-            u = float(self._speed_port.Eval(context)[0])
-            if not math.isfinite(u):
-                raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
-            return u
-
-        def _write_outputs(self, sample, state) -> None:
-            groups = state.get_mutable_discrete_state()
-            for index, value in zip(self._group_indices, _outputs(sample, self._joint_map), strict=True):
-                groups.get_mutable_value(index)[:] = value
-
         def _update(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
             t = context.get_time()
@@ -190,14 +199,15 @@ def GaitGenerator_(T):
             memory = state.get_mutable_discrete_state().get_mutable_value(self._memory_index)
             memory[:5] = self._gen.state.as_array()
             memory[5] = t
-            self._write_outputs(sample, state)
+            self._write_outputs(_outputs(sample, self._joint_map), state)
 
         def _initialize(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
             if not math.isnan(memory[5]):
                 return  # a context that has run keeps its outputs
             self._gen.state = GeneratorState.from_array(memory[:5])
-            self._write_outputs(self._gen.peek(self._speed(context, self._gen.state.step)), state)
+            self._write_outputs(_outputs(self._gen.peek(self._speed(context, self._gen.state.step)), self._joint_map),
+                                state)
 
     return Impl
 
