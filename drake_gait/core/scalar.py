@@ -33,9 +33,9 @@ class ScalarTables:
     smooth: bool
     rise: tuple[tuple[float, float], ...]  # (slope, intercept) per gait, eq 13
     fall: tuple[tuple[float, float], ...]
-    offsets: tuple[tuple[float, ...], ...]  # (5, 4)
-    cos_offsets: tuple[tuple[float, ...], ...]
-    sin_offsets: tuple[tuple[float, ...], ...]
+    offsets_by_leg: tuple[tuple[float, ...], ...]  # (4, 5): Table 2 transposed
+    cos_by_leg: tuple[tuple[float, ...], ...]
+    sin_by_leg: tuple[tuple[float, ...], ...]
     joints: tuple[tuple[tuple[float, ...], ...], ...]  # per leg, 3 joints of (offset, k0..k4)
 
     @classmethod
@@ -50,8 +50,8 @@ class ScalarTables:
             smooth=p.smooth_kernel,
             rise=tuple(zip(c.rise_slope.tolist(), c.rise_icpt.tolist())),
             fall=tuple(zip(c.fall_slope.tolist(), c.fall_icpt.tolist())),
-            offsets=tuple(map(tuple, c.offsets.tolist())), cos_offsets=tuple(map(tuple, c.cos_offsets.tolist())),
-            sin_offsets=tuple(map(tuple, c.sin_offsets.tolist())), joints=joints,
+            offsets_by_leg=tuple(map(tuple, c.offsets.T.tolist())), cos_by_leg=tuple(map(tuple, c.cos_offsets.T.tolist())),
+            sin_by_leg=tuple(map(tuple, c.sin_offsets.T.tolist())), joints=joints,
         )
 
 
@@ -84,17 +84,19 @@ def evaluate_scalar(master: float, v: float, vdot: float, t: ScalarTables):
     dtotal = dm[0] + dm[1] + dm[2] + dm[3] + dm[4]
     big_m = [x / total for x in m]
     d_big_m = [(dx - bm * dtotal) / total for dx, bm in zip(dm, big_m)]
-    # eq 15
+    # eq 15 (the five-term dot products written out: generator expressions cost a microsecond each)
+    m0, m1, m2, m3, m4 = big_m
+    d0, d1, d2, d3, d4 = d_big_m
     if not t.circular:
-        r_df = [sum(big_m[g] * t.offsets[g][leg] for g in range(5)) for leg in range(4)]
-        dr_df = [sum(d_big_m[g] * t.offsets[g][leg] for g in range(5)) for leg in range(4)]
+        r_df = [m0 * a + m1 * b + m2 * c + m3 * d + m4 * e for a, b, c, d, e in t.offsets_by_leg]
+        dr_df = [d0 * a + d1 * b + d2 * c + d3 * d + d4 * e for a, b, c, d, e in t.offsets_by_leg]
     else:
         r_df, dr_df = [], []
-        for leg in range(4):
-            x = sum(big_m[g] * t.cos_offsets[g][leg] for g in range(5))
-            y = sum(big_m[g] * t.sin_offsets[g][leg] for g in range(5))
-            dx = sum(d_big_m[g] * t.cos_offsets[g][leg] for g in range(5))
-            dy = sum(d_big_m[g] * t.sin_offsets[g][leg] for g in range(5))
+        for (ca, cb, cc, cd, ce), (sa, sb, sc, sd, se) in zip(t.cos_by_leg, t.sin_by_leg):
+            x = m0 * ca + m1 * cb + m2 * cc + m3 * cd + m4 * ce
+            y = m0 * sa + m1 * sb + m2 * sc + m3 * sd + m4 * se
+            dx = d0 * ca + d1 * cb + d2 * cc + d3 * cd + d4 * ce
+            dy = d0 * sa + d1 * sb + d2 * sc + d3 * sd + d4 * se
             r_df.append(_wrap01(math.atan2(y, x) / _TWO_PI))
             dr_df.append((x * dy - y * dx) / (x * x + y * y) / _TWO_PI)
     # eqs 18-21
