@@ -14,6 +14,7 @@ run with a fall monitor and log measured contact, desired stance and the trunk s
 import dataclasses
 import math
 import time
+import types
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -29,7 +30,7 @@ from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, EventStatus, LeafSystem
-from pydrake.systems.primitives import Adder, MatrixGain, Saturation, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import Adder, Demultiplexer, MatrixGain, Saturation, TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
 from .core.generator import GaitTrajectory, generate
@@ -86,6 +87,28 @@ class PlantConfig:
     #: balance gains: shoulder/hip reference change per rad of trunk pitch (rad/rad) and per rad/s
     balance_kp: float = 0.5
     balance_kd: float = 0.05
+    #: stance layer beyond the paper (drake_gait.balance.StanceLayer, planar base): ground-consistent
+    #: stance by inverse kinematics with force-regulating penetration, clearance-enforced swing;
+    #: off = paper-faithful
+    stance_layer: bool = False
+    #: its parameters (drake_gait.balance.StanceGains): trunk height target (m), stance sweep (m),
+    #: swing clearance (m), height PD (N/m, N s/m), pitch PD (N m/rad, N m s/rad), force-to-
+    #: penetration stiffness (N/m)
+    stance_height: float = 0.44
+    stance_sweep: float = 0.42
+    stance_clearance: float = 0.04
+    stance_kz: float = 4000.0
+    stance_dz: float = 600.0
+    stance_kpitch: float = 800.0
+    stance_dpitch: float = 120.0
+    stance_k_eff: float = 3.0e4
+    stance_hold_height: float = 1.0
+    stance_hold_pitch: float = 1.0
+    stance_damp_height: float = 1.0
+    stance_damp_pitch: float = 1.0
+    stance_catch_up: float = 30.0
+    stance_ipitch: float = 0.0
+    stance_min_force: float = 15.0
 
     def contact_params(self) -> ContactParams:
         return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
@@ -98,6 +121,20 @@ class PlantConfig:
             raise ValueError(f"PlantConfig.controller = {self.controller!r} must be 'plant_pd' or 'explicit_pd'")
         if not self.time_step > 0.0:
             raise ValueError(f"PlantConfig.time_step = {self.time_step!r} must be > 0 s (SAP is discrete)")
+        if self.stance_layer and self.base != "planar":
+            raise ValueError("PlantConfig.stance_layer needs base = 'planar' (the layer reads the planar joint)")
+        if self.stance_layer and self.balance:
+            raise ValueError("PlantConfig.stance_layer and PlantConfig.balance are alternatives; set one")
+
+    def stance_gains(self):
+        from .balance import StanceGains
+
+        return StanceGains(height=self.stance_height, sweep=self.stance_sweep, clearance=self.stance_clearance,
+                           kz=self.stance_kz, dz=self.stance_dz, kpitch=self.stance_kpitch,
+                           dpitch=self.stance_dpitch, k_eff=self.stance_k_eff, hold_height=self.stance_hold_height,
+                           hold_pitch=self.stance_hold_pitch, damp_height=self.stance_damp_height,
+                           damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up,
+                           ipitch=self.stance_ipitch, min_force=self.stance_min_force)
 
 
 @dataclass
@@ -113,6 +150,7 @@ class ClosedLoop:
     generator: object
     config: PlantConfig
     balance: object = None  # the balance Adder (its output feeds the plant) when config.balance
+    stance_layer: object = None  # the StanceLayer (its output feeds the plant) when config.stance_layer
     joint_map: JointMap = field(default_factory=lambda: QUADRUPED_JOINT_MAP)
 
 
@@ -195,8 +233,9 @@ class TrunkStateSensor(LeafSystem):
 
 
 def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_JOINT_MAP, hold: str = "foh") -> Diagram:
-    """A Diagram with the GaitGenerator's ports ``desired_state`` (24), ``stance`` (4) and
-    ``speed`` (1), playing back an offline ``generate()`` result.
+    """A Diagram with the GaitGenerator's ports ``desired_state`` (24), ``q_desired``,
+    ``qdot_desired`` (12), ``leg_phases``, ``stance`` (4) and ``speed`` (1), playing back an
+    offline ``generate()`` result.
 
     ``hold="foh"`` (default; the numbers in docs/locomotion.md) interpolates the samples linearly,
     so the plant's step at t_k reads sample k. ``hold="zoh"`` reproduces what a plant stepping at
@@ -210,22 +249,39 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
     t = np.asarray(traj.t, dtype=float)
     ds = joint_map.desired_state(traj.q, traj.qdot)  # (n, 24)
     stance = traj.stance.T.astype(float)
+    # the stance layer's inputs: paper-convention references and the phases (held like the
+    # stance flags, so that a phase wrap is never interpolated through)
+    ref = np.concatenate([traj.q, traj.qdot], axis=1)
+    phases = np.asarray(traj.phases, dtype=float).T
     if hold == "zoh":
         # sample k holds over (t_k, t_{k+1}]: breaks shifted by one period, sample 0 also at t_0
         dt = t[1] - t[0] if len(t) > 1 else 1.0
         tb = np.concatenate(([t[0]], t + dt))
         state_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((ds[:1], ds)).T)
         stance_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((stance[:, :1], stance), axis=1))
+        ref_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((ref[:1], ref)).T)
+        phase_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((phases[:, :1], phases), axis=1))
     else:
         state_pp = PiecewisePolynomial.FirstOrderHold(t, ds.T)
         stance_pp = PiecewisePolynomial.ZeroOrderHold(t, stance)
+        ref_pp = PiecewisePolynomial.FirstOrderHold(t, ref.T)
+        phase_pp = PiecewisePolynomial.ZeroOrderHold(t, phases)
     src = b.AddSystem(TrajectorySource(state_pp))
     src.set_name("reference_state")
     st = b.AddSystem(TrajectorySource(stance_pp))
     st.set_name("reference_stance")
     sp = b.AddSystem(TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, traj.speed[None, :])))
     sp.set_name("reference_speed")
+    rf = b.AddSystem(TrajectorySource(ref_pp))
+    rf.set_name("reference_q_qdot")
+    split = b.AddSystem(Demultiplexer([12, 12]))
+    b.Connect(rf.get_output_port(), split.get_input_port())
+    pp = b.AddSystem(TrajectorySource(phase_pp))
+    pp.set_name("reference_phases")
     b.ExportOutput(src.get_output_port(), "desired_state")
+    b.ExportOutput(split.get_output_port(0), "q_desired")
+    b.ExportOutput(split.get_output_port(1), "qdot_desired")
+    b.ExportOutput(pp.get_output_port(), "leg_phases")
     b.ExportOutput(st.get_output_port(), "stance")
     b.ExportOutput(sp.get_output_port(), "speed")
     d = b.Build()
@@ -281,15 +337,38 @@ def _add_pitch_balance(builder: DiagramBuilder, plant: MultibodyPlant, model, co
     return add
 
 
+def _add_stance_layer(builder: DiagramBuilder, plant: MultibodyPlant, model, config: PlantConfig, generator,
+                      params: GaitParams | None):
+    from .balance import StanceLayer
+    from .model import set_leg_positions as _set_legs
+
+    # whole-body centre of mass ahead of the trunk frame, legs hanging straight (the lever arms of
+    # the load split are measured from it)
+    ctx = plant.CreateDefaultContext()
+    _set_legs(plant, ctx, model, np.zeros(12))
+    com_x = float(plant.CalcCenterOfMassPositionInWorld(ctx, [model])[0]
+                  - plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("trunk", model)).translation()[0])
+    layer = builder.AddSystem(StanceLayer(plant, model, config.stance_gains(), params, time_step=config.time_step,
+                                          com_x=com_x))
+    layer.set_name("stance_layer")
+    for name in ("q_desired", "qdot_desired", "stance", "leg_phases"):
+        builder.Connect(generator.GetOutputPort(name), layer.GetInputPort(name))
+    if generator.HasOutputPort("speed"):
+        builder.Connect(generator.GetOutputPort("speed"), layer.GetInputPort("speed"))
+    builder.Connect(plant.get_state_output_port(), layer.GetInputPort("plant_state"))
+    return layer
+
+
 def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
                       params: GaitParams | None = None) -> ClosedLoop:
     """Add plant + scene graph + ground + quadruped + control into ``builder`` and connect
     ``generator``'s ``desired_state`` output (the generator is added if it is not yet in
     ``builder``). ``params`` is accepted for symmetry with the generator and kept for callers; the
-    physics does not depend on it."""
+    physics does not depend on it, the stance layer (``config.stance_layer``) reads its stance
+    stride and swing time. A generator without a ``speed`` output (the GaitGenerator) leaves the
+    layer's ``speed`` input for the caller to connect (``drake_gait.run.build`` does)."""
     config = config or PlantConfig()
     config.validate()
-    del params
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
                              contact_model="point", sap_near_rigid_threshold=config.sap_near_rigid_threshold),
@@ -322,6 +401,10 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     if config.balance and desired is not None:
         balance = _add_pitch_balance(builder, plant, model, config, desired)
         desired = balance.get_output_port()
+    layer = None
+    if config.stance_layer and generator is not None:
+        layer = _add_stance_layer(builder, plant, model, config, generator, params)
+        desired = layer.GetOutputPort("desired_state")
 
     controller = None
     if config.controller == "plant_pd":
@@ -347,14 +430,19 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
         builder.Connect(sat.get_output_port(), plant.get_actuation_input_port(model))
 
     return ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=controller,
-                      foot_contact=feet, trunk_state=trunk, generator=generator, config=config, balance=balance)
+                      foot_contact=feet, trunk_state=trunk, generator=generator, config=config, balance=balance,
+                      stance_layer=layer)
 
 
-def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float | None = None) -> None:
+def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float | None = None,
+               reference=None) -> None:
     """Put the robot in the generator's first pose, feet on the ground, trunk level.
 
     ``desired_state`` defaults to the generator's output at the initial context; ``speed`` (m/s)
-    to the generator's ``speed`` output when it has one.
+    to the generator's ``speed`` output when it has one. With a stance layer, ``reference`` (the
+    generator's first sample: ``q``, ``qdot``, ``stance``, ``phases``, paper convention) is required:
+    the robot then starts in the layer's pose (every stance foot on the ground, trunk at the
+    layer's height) and the layer's output and memory start from it.
     """
     plant = loop.plant
     pctx = plant.GetMyMutableContextFromRoot(root_context)
@@ -367,6 +455,12 @@ def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float 
         if loop.generator is not None and loop.generator.HasOutputPort("speed"):
             gctx = loop.generator.GetMyContextFromRoot(root_context)
             speed = float(np.ravel(loop.generator.GetOutputPort("speed").Eval(gctx))[0])
+    if loop.stance_layer is not None:
+        if reference is None:
+            raise ValueError("initialize: a loop with a stance layer needs the generator's first sample (reference)")
+        q0, _ = loop.stance_layer.initial_pose(reference.q, reference.qdot, reference.stance, reference.phases, speed)
+        desired_state = np.concatenate([q0, np.zeros(12)])
+        loop.stance_layer.set_state(root_context, desired_state, reference.stance)
     set_leg_positions(plant, pctx, loop.model, desired_state[:12])
     for joint, qd in zip((plant.GetJointByName(n, loop.model) for n in JOINT_NAMES), desired_state[12:]):
         joint.set_angular_rate(pctx, float(qd))
@@ -483,6 +577,11 @@ class Run:
         return self.trunk[:, TRUNK_STATE_NAMES.index(name)]
 
 
+def _first_sample(traj: GaitTrajectory):
+    return types.SimpleNamespace(q=traj.q[0], qdot=traj.qdot[0], stance=traj.stance[0].astype(float),
+                                 phases=traj.phases[0], speed=float(traj.speed[0]))
+
+
 def simulate(speeds, duration: float, config: PlantConfig | None = None, params: GaitParams | None = None,
              log_period: float = 0.002, criterion: FallCriterion | None = None, generator=None) -> Run:
     """Run the closed loop over ``duration`` s.
@@ -517,7 +616,7 @@ def simulate(speeds, duration: float, config: PlantConfig | None = None, params:
     simulator = Simulator(diagram)
     ctx = simulator.get_mutable_context()
     initialize(loop, ctx, desired_state=QUADRUPED_JOINT_MAP.desired_state(first.q[0], first.qdot[0]),
-               speed=float(first.speed[0]))
+               speed=float(first.speed[0]), reference=_first_sample(first))
     mon = add_fall_monitor(simulator, loop, criterion)
     simulator.Initialize()
     t0 = time.perf_counter()

@@ -1,0 +1,388 @@
+"""Stance layer: a small balance layer beyond the paper, between the generator and the plant.
+
+The paper's joint references, on Table 3's legs, do not keep the stance feet on a line nor sweep
+them at one speed (docs/locomotion.md, findings 2-3); under eq 27's stiff PD the robot vaults from
+foot to foot. This layer keeps what the paper prescribes about *timing* (every leg's phase, its
+stance/swing flag, hence the footfall order and the duty factor) and the paw angle, and replaces
+the stance references by foot positions that are consistent with flat ground:
+
+* **Stance** (desired stance flag set): planar inverse kinematics (upper two segments, the paw at
+  the paper's absolute paw angle) puts the foot on the ground line *given the measured trunk pose*,
+  sweeping backward relative to its shoulder/hip linearly in the stance phase from ``+sweep/2`` to
+  ``-sweep/2`` (the same for all legs, so no foot has to slip). The trunk then moves at
+  ``sweep / T_st = (sweep / stance_stride) * v``: the stride geometry of these legs, not the dog's.
+  The foot is commanded ``delta_i`` *below* the ground: with stiff joints a commanded penetration
+  is a commanded force (``F_i ~ k_eff * delta_i``), so the layer is a virtual-force controller on
+  stiff joints. The forces come from a weighted least-squares split of a trunk height PD (plus the
+  weight) and a trunk pitch PD over the stance feet, ramped in after touchdown and out before
+  lift-off.
+* **Swing**: the paper's joint references (the basis functions), with the foot path corrected
+  linearly over the swing from where the foot actually lifted off to the planned touchdown point
+  (``+sweep/2`` ahead of the joint, on the ground), and a minimum ground clearance enforced in the
+  world (the measured trunk pose) except near touchdown.
+
+One Python callback per plant step (a periodic unrestricted update); the output is a state output
+port, so evaluating it runs no Python. Planar base only (the law reads the planar joint).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.systems.framework import LeafSystem
+
+from .core.equations import CompiledParams, basis, scaling_factors
+from .core.params import JOINT_NAMES, LEGS, GaitParams, leg_is_front
+from .joint_map import JointMap
+from .model import BODY_LENGTH, FOOT_RADIUS, JOINT_SIGN, PAPER_LIMITS, QUADRUPED_JOINT_MAP, leg_lengths
+
+GRAVITY = 9.81
+#: fraction of stance over which a touchdown's fore-aft error is blended out
+TOUCHDOWN_BLEND = 0.25
+#: the layer's joint targets stay this far inside the model's joint limits, rad (a target beyond
+#: a limit meets SAP's limit constraint, which kicks the robot)
+LIMIT_MARGIN = 0.02
+
+
+def _model_limits() -> np.ndarray:
+    out = []
+    for name in JOINT_NAMES:
+        j = name.split("_", 1)[1]
+        lo, hi = PAPER_LIMITS[j]
+        out.append(sorted((JOINT_SIGN[j] * lo, JOINT_SIGN[j] * hi)))
+    return np.array(out) + np.array([LIMIT_MARGIN, -LIMIT_MARGIN])
+
+
+@dataclass
+class StanceGains:
+    """Parameters of the stance layer (PlantConfig carries them as ``stance_*`` fields)."""
+
+    #: trunk-frame height target above the ground, m
+    height: float = 0.44
+    #: fore-aft sweep of every stance foot relative to its joint, m (the largest the legs reach)
+    sweep: float = 0.42
+    #: minimum swing-foot clearance above the ground, m
+    clearance: float = 0.04
+    #: trunk height PD: N/m and N s/m
+    kz: float = 4000.0
+    dz: float = 600.0
+    #: trunk pitch PD: N m/rad and N m s/rad
+    kpitch: float = 800.0
+    dpitch: float = 120.0
+    #: effective stiffness that turns a foot force into its commanded penetration, N/m
+    k_eff: float = 3.0e4
+    #: fraction of stance over which a foot's load ramps in after touchdown / out before lift-off
+    ramp_in: float = 0.08
+    ramp_out: float = 0.12
+    #: load a stance foot keeps at its ends (so the contact sensor sees it down until lift-off), N
+    min_force: float = 15.0
+    #: how much the stance legs hold the target height / level pitch kinematically (1) rather than
+    #: follow the measured trunk (0)
+    hold_height: float = 1.0
+    hold_pitch: float = 1.0
+    #: how much the stance legs' rate references ask for zero trunk height / pitch rate (1: the
+    #: joint dampers resist trunk motion) rather than follow the measured rates (0)
+    damp_height: float = 1.0
+    damp_pitch: float = 1.0
+    #: swing legs: rate reference added per rad of tracking error, 1/s
+    catch_up: float = 30.0
+    #: integral gain of the pitch loop, N m/(rad s) (a steady pitch torque: propulsion below the COM)
+    ipitch: float = 0.0
+
+
+def _fk(q1, q2, q3, lengths):
+    """Foot (x, z) relative to its joint in the trunk frame, from model angles."""
+    l1, l2, l3 = lengths
+    a1 = q1
+    a2 = a1 + q2
+    a3 = a2 + q3
+    return (-(l1 * math.sin(a1) + l2 * math.sin(a2) + l3 * math.sin(a3)),
+            -(l1 * math.cos(a1) + l2 * math.cos(a2) + l3 * math.cos(a3)))
+
+
+def _ik(x, z, a3, lengths, front: bool):
+    """Model angles (q1, q2, q3) that put the foot at (x, z) (trunk frame, relative to the joint)
+    with absolute paw angle ``a3``. The branch is the anatomical one: the front leg's elbow points
+    back, the hind leg's knee forward. Out-of-reach targets are pulled onto the reachable ring."""
+    l1, l2, l3 = lengths
+    b3 = -a3  # forward-positive absolute angles: a point at -L z goes to (L sin b, -L cos b)
+    wx, wz = x - l3 * math.sin(b3), z + l3 * math.cos(b3)
+    d = math.hypot(wx, wz)
+    d_lo, d_hi = abs(l1 - l2) + 0.02, 0.995 * (l1 + l2)
+    if d > d_hi or d < d_lo:
+        k = (d_hi if d > d_hi else d_lo) / max(d, 1e-9)
+        wx, wz, d = wx * k, wz * k, d * k
+    gamma = math.atan2(wx, -wz)
+    alpha = math.acos(max(-1.0, min(1.0, (l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d))))
+    b1 = gamma - alpha if front else gamma + alpha
+    ex, ez = l1 * math.sin(b1), -l1 * math.cos(b1)
+    b2 = math.atan2(wx - ex, -(wz - ez))
+    return -b1, -(b2 - b1), -(b3 - b2), (b1, b2, b3)
+
+
+def _rates(rdx, rdz, b, b3dot, lengths):
+    """Model joint rates for a trunk-frame foot velocity, the paw's absolute rate given."""
+    l1, l2, l3 = lengths
+    b1, b2, b3 = b
+    vx = rdx - l3 * math.cos(b3) * b3dot
+    vz = rdz - l3 * math.sin(b3) * b3dot
+    det = l1 * l2 * math.sin(b2 - b1)
+    if abs(det) < 0.05 * l1 * l2:
+        det = math.copysign(0.05 * l1 * l2, det if det != 0.0 else 1.0)
+    b1dot = (vx * l2 * math.sin(b2) - vz * l2 * math.cos(b2)) / det
+    b2dot = (l1 * math.cos(b1) * vz - l1 * math.sin(b1) * vx) / det
+    return -b1dot, -(b2dot - b1dot), -(b3dot - b2dot)
+
+
+def _clearance(u, height):
+    """Minimum swing-foot height above the ground over swing progress u, and its u-derivative:
+    rises over the first quarter, falls to zero over the last (the foot lands at u = 1)."""
+    if u < 0.25:
+        return height * math.sin(2.0 * math.pi * u), 2.0 * math.pi * height * math.cos(2.0 * math.pi * u)
+    if u > 0.75:
+        return height * math.sin(2.0 * math.pi * (1.0 - u)), -2.0 * math.pi * height * math.cos(2.0 * math.pi * (1.0 - u))
+    return height, 0.0
+
+
+def _smoothstep(u):
+    return u * u * (3.0 - 2.0 * u), 6.0 * u * (1.0 - u)
+
+
+class StanceLayer(LeafSystem):
+    """Ground-consistent stance and clearance-enforcing swing on top of the paper's references.
+
+    Inputs: ``q_desired``, ``qdot_desired`` (12, paper convention), ``stance`` (4), ``leg_phases``
+    (4, rad), ``speed`` (1, the speed the generator used, m/s), ``plant_state`` (the plant's
+    multibody state). Output: ``desired_state`` (24, model coordinates, the plant's
+    desired-state layout). State output ``forces`` (4): the vertical force asked of each foot, N.
+    """
+
+    def __init__(self, plant, model, gains: StanceGains | None = None, params: GaitParams | None = None,
+                 joint_map: JointMap = QUADRUPED_JOINT_MAP, time_step: float = 0.001, mass: float | None = None,
+                 com_x: float = -0.08):
+        super().__init__()
+        self._g = gains or StanceGains()
+        self._params = params or GaitParams()
+        self._c = CompiledParams.build(self._params)
+        self._map = joint_map
+        base = plant.GetJointByName("planar_base", model)
+        nq = plant.num_positions()
+        self._base_q = base.position_start()
+        self._base_v = nq + base.velocity_start()
+        joints = [plant.GetJointByName(n, model) for n in JOINT_NAMES]
+        self._jq = np.array([j.position_start() for j in joints])
+        self._jv = np.array([nq + j.velocity_start() for j in joints])
+        self._mass = float(mass if mass is not None else plant.CalcTotalMass(plant.CreateDefaultContext(), [model]))
+        self._com_x = com_x
+        self._lengths = [leg_lengths(leg) for leg in LEGS]
+        self._front = [leg_is_front(leg) for leg in LEGS]
+        self._joint_x = [BODY_LENGTH / 2.0 if f else -BODY_LENGTH / 2.0 for f in self._front]
+        self._dt = time_step
+        self._limits = _model_limits()
+        self._u = {name: self.DeclareVectorInputPort(name, size) for name, size in
+                   (("q_desired", 12), ("qdot_desired", 12), ("stance", 4), ("leg_phases", 4), ("speed", 1))}
+        self._u["plant_state"] = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+        self._out = self.DeclareDiscreteState(24)
+        self._forces = self.DeclareDiscreteState(4)
+        # per leg: last stance flag (NaN: none seen yet), touchdown x error (m), lift-off foot
+        # error (x, z) relative to the paper's swing path in the trunk frame (m), last phase (rad);
+        # then the pitch integral (rad s)
+        self._mem = self.DeclareDiscreteState(np.concatenate([np.full(4, np.nan), np.zeros(12), np.full(4, np.nan),
+                                                              [0.0]]))
+        self.DeclareStateOutputPort("desired_state", self._out)
+        self.DeclareStateOutputPort("forces", self._forces)
+        self.DeclarePeriodicUnrestrictedUpdateEvent(time_step, 0.0, self._update)
+
+    @property
+    def gains(self) -> StanceGains:
+        return self._g
+
+    # -- pieces ------------------------------------------------------------------------------
+
+    def _td_reference(self, v: float) -> np.ndarray:
+        """The paper's joint angles (model convention) at touchdown (phi = 0) for speed v."""
+        s_f, s_h = scaling_factors(v, self._params)
+        s = np.array([s_f if f else s_h for f in self._front])
+        q, _, _ = basis(np.zeros(4), s, self._c)
+        return self._map.to_model(q)
+
+    @staticmethod
+    def _split(x_feet, w, fz, my, f_min):
+        """Vertical forces of the stance feet (lever arms ``x_feet`` from the COM, weights ``w`` in
+        (0, 1]): the weighted least-norm solution of sum F = fz, sum F x = my, each F >= f_min.
+        The total has priority: a foot at its floor is fixed there and the rest re-solved (with
+        one foot left, or feet at one x, the moment is dropped)."""
+        f = np.full(len(w), float(f_min))
+        free = np.ones(len(w), bool)
+        for _ in range(len(w)):
+            rest_z = fz - f[~free].sum()
+            rest_m = my - (f * x_feet)[~free].sum()
+            wf, xf = w[free], x_feet[free]
+            a = np.array([[wf.sum(), (wf * xf).sum()], [(wf * xf).sum(), (wf * xf * xf).sum()]])
+            # feet at one x (a front or a hind pair) cannot make a moment about the COM: regularise
+            a[1, 1] += 0.02 * max(wf.sum(), 1e-9)
+            lam = np.linalg.solve(a, np.array([rest_z, rest_m]))
+            f_free = wf * (lam[0] + lam[1] * xf)
+            low = f_free < f_min
+            if not low.any():
+                f[free] = f_free
+                break
+            idx = np.flatnonzero(free)
+            free[idx[low]] = False
+            if not free.any():
+                break
+        return f
+
+    def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem):
+        """One update: returns (desired_state (24), forces (4), new memory (16))."""
+        g = self._g
+        q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
+        bq, bv = self._base_q, self._base_v
+        _, z, th = x_state[bq], x_state[bq + 1], x_state[bq + 2]
+        vz, thd = x_state[bv + 1], x_state[bv + 2]
+        c, s = math.cos(th), math.sin(th)
+        q_meas = x_state[self._jq]
+        mem = np.array(mem, dtype=float)
+        prev = mem[:4]
+        # progress rates of each leg's stance/swing (1/s) from its phase advance: exact for either
+        # phase kernel and for a smoothed speed
+        ph = np.asarray(phases, dtype=float)
+        if np.isnan(mem[16:20]).any():
+            rate = np.where(np.asarray(stance) > 0.5, v / self._params.stance_stride, 1.0 / self._params.swing_time)
+        else:
+            rate = np.mod(ph - mem[16:20], 2.0 * math.pi) / (math.pi * self._dt)
+        q_td = None
+        out_q, out_qd = np.empty(12), np.empty(12)
+        # stance legs are sized for this trunk height and pitch: hold_* = 1 holds the targets
+        # (rigid legs), 0 follows the measured trunk (the feet stay on the ground, the load split
+        # alone regulates height and pitch)
+        z_r = g.hold_height * g.height + (1.0 - g.hold_height) * z
+        zd_r = (1.0 - g.damp_height) * vz
+        th_r = (1.0 - g.hold_pitch) * th
+        thd_r = (1.0 - g.damp_pitch) * thd
+
+        # stance load split: trunk height and pitch PD
+        st = np.asarray(stance) > 0.5
+        sigma = np.clip(ph / math.pi, 0.0, 1.0)
+        w = np.where(st, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 0.0, 1.0), 0.0)
+        w = np.where(st, np.maximum(w, 1e-3), 0.0)
+        x_lever = np.array([self._joint_x[i] * c + (g.sweep / 2.0 - g.sweep * sigma[i]) - self._com_x * c
+                            for i in range(4)])
+        forces = np.zeros(4)
+        if st.any():
+            fz = self._mass * GRAVITY + g.kz * (g.height - z) - g.dz * vz
+            # nose-up positive torque answers a nose-down error
+            my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20]
+            fz = max(fz, 0.0)
+            forces[st] = self._split(x_lever[st], w[st], fz, my, g.min_force)
+
+        for i in range(4):
+            lengths = self._lengths[i]
+            j = slice(3 * i, 3 * i + 3)
+            jx = self._joint_x[i]
+            # joint position and velocity in the world (jz = 0 in the trunk frame)
+            jwz = z + jx * s
+            jwvz = vz + thd * jx * c
+            a3 = q_ref[3 * i] + q_ref[3 * i + 1] + q_ref[3 * i + 2]
+            b3dot = -(qd_ref[3 * i] + qd_ref[3 * i + 1] + qd_ref[3 * i + 2])
+            if st[i]:
+                if not prev[i] > 0.5 and not math.isnan(prev[i]):  # touchdown: record the x error
+                    fx, fzz = _fk(*q_meas[j], lengths)
+                    mem[4 + i] = c * fx - s * fzz - g.sweep / 2.0
+                blend = max(0.0, 1.0 - sigma[i] / TOUCHDOWN_BLEND)
+                dx = g.sweep / 2.0 - g.sweep * sigma[i] + mem[4 + i] * blend
+                ddx = -g.sweep * rate[i] - (mem[4 + i] / TOUCHDOWN_BLEND * rate[i] if blend > 0.0 else 0.0)
+                # the joint height the leg is sized for: the target (hold) or the measured one (follow)
+                zj = z_r + jx * math.sin(th_r)
+                zjd = zd_r + jx * math.cos(th_r) * thd_r
+                dz = FOOT_RADIUS - forces[i] / g.k_eff - zj
+                ddz = -zjd
+            else:
+                u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)
+                rx, rz = _fk(*q_ref[j], lengths)
+                if prev[i] > 0.5 or math.isnan(prev[i]):  # lift-off: error of the actual foot vs the paper's
+                    mx, mz = _fk(*q_meas[j], lengths)
+                    mem[8 + 2 * i], mem[9 + 2 * i] = mx - rx, mz - rz
+                if q_td is None:
+                    q_td = self._td_reference(v)
+                tx, tz = _fk(*q_td[j], lengths)
+                # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
+                gx, gz = g.sweep / 2.0, FOOT_RADIUS - jwz
+                px, pz = c * gx + s * gz, -s * gx + c * gz
+                wgt, wdot = _smoothstep(u)
+                ex = (1.0 - wgt) * mem[8 + 2 * i] + wgt * (px - tx)
+                ez = (1.0 - wgt) * mem[9 + 2 * i] + wgt * (pz - tz)
+                fx, fzz = rx + ex, rz + ez
+                # the paper's foot velocity (trunk frame) from its joint rates, plus the correction's
+                b = (-q_ref[3 * i], -(q_ref[3 * i] + q_ref[3 * i + 1]), -a3)
+                bd = (-qd_ref[3 * i], -(qd_ref[3 * i] + qd_ref[3 * i + 1]), b3dot)
+                rdx = sum(lk * math.cos(bk) * bdk for lk, bk, bdk in zip(lengths, b, bd))
+                rdz = sum(lk * math.sin(bk) * bdk for lk, bk, bdk in zip(lengths, b, bd))
+                rdx += wdot * rate[i] * ((px - tx) - mem[8 + 2 * i])
+                rdz += wdot * rate[i] * ((pz - tz) - mem[9 + 2 * i])
+                # world-aligned foot relative to the joint; clearance is enforced in the world
+                dx, dz = c * fx - s * fzz, s * fx + c * fzz
+                ddx = c * rdx - s * rdz - thd * (s * fx + c * fzz)
+                ddz = s * rdx + c * rdz + thd * (c * fx - s * fzz)
+                lift, lift_rate = _clearance(u, g.clearance)
+                if jwz + dz < FOOT_RADIUS + lift:
+                    dz = FOOT_RADIUS + lift - jwz
+                    ddz = lift_rate * rate[i] - jwvz
+            # back to the trunk frame (r = R^T d; r' = R^T d' + R^T' d)
+            rx_, rz_ = c * dx + s * dz, -s * dx + c * dz
+            rdx_ = c * ddx + s * ddz + thd * (-s * dx + c * dz)
+            rdz_ = -s * ddx + c * ddz + thd * (-c * dx - s * dz)
+            q1, q2, q3, bb = _ik(rx_, rz_, a3, lengths, self._front[i])
+            out_q[j] = (q1, q2, q3)
+            out_qd[j] = _rates(rdx_, rdz_, bb, b3dot, lengths)
+            if not st[i]:
+                # eq 27's Kd/Kp = 0.17 s closes a position error that slowly; a swing that lags
+                # lands late, so the swing rate reference also asks to close the lag
+                out_qd[j] += g.catch_up * (out_q[j] - q_meas[j])
+            mem[i] = 1.0 if st[i] else 0.0
+        mem[16:20] = ph
+        # the pitch integral (anti-windup: at most 0.1 rad s) runs while a foot is down
+        if st.any():
+            mem[20] = min(max(mem[20] + th * self._dt, -0.1), 0.1)
+        clipped = np.clip(out_q, self._limits[:, 0], self._limits[:, 1])
+        out_qd[clipped != out_q] = 0.0
+        return np.concatenate([clipped, out_qd]), forces, mem
+
+    def _update(self, context, state):
+        ev = {k: p.Eval(context) for k, p in self._u.items()}
+        mem = context.get_discrete_state(self._mem).get_value()
+        out, forces, mem = self.compute(ev["q_desired"], ev["qdot_desired"], ev["stance"], ev["leg_phases"],
+                                        float(ev["speed"][0]), ev["plant_state"], mem)
+        state.get_mutable_discrete_state(self._out).set_value(out)
+        state.get_mutable_discrete_state(self._forces).set_value(forces)
+        state.get_mutable_discrete_state(self._mem).set_value(mem)
+
+    def initial_pose(self, q_paper, qdot_paper, stance, phases, v) -> tuple[np.ndarray, float]:
+        """Model joint angles (12) and trunk height that put every stance foot on the ground
+        (unloaded) at the layer's stance positions, trunk level at ``gains.height``."""
+        g = self._g
+        q_ref = self._map.to_model(q_paper)
+        q = np.empty(12)
+        sigma = np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0)
+        for i in range(4):
+            j = slice(3 * i, 3 * i + 3)
+            a3 = q_ref[3 * i] + q_ref[3 * i + 1] + q_ref[3 * i + 2]
+            if stance[i] > 0.5:
+                x, z = g.sweep / 2.0 - g.sweep * sigma[i], FOOT_RADIUS - g.height
+            else:
+                x, z = _fk(*q_ref[j], self._lengths[i])
+                z = max(z, FOOT_RADIUS + g.clearance - g.height)
+            q[j] = _ik(x, z, a3, self._lengths[i], self._front[i])[:3]
+        return np.clip(q, self._limits[:, 0], self._limits[:, 1]), g.height
+
+    def set_state(self, context, desired_state, stance) -> None:
+        """Start the layer's output and memory from a known desired state (before Initialize)."""
+        ctx = self.GetMyMutableContextFromRoot(context)
+        ctx.get_mutable_discrete_state(self._out).set_value(np.asarray(desired_state, dtype=float))
+        mem = np.concatenate([np.asarray(stance, dtype=float), np.zeros(12), np.full(4, np.nan), [0.0]])
+        ctx.get_mutable_discrete_state(self._mem).set_value(mem)
+
+
+__all__ = ["StanceGains", "StanceLayer"]

@@ -1,0 +1,55 @@
+"""Short closed-loop runs with the stance layer (drake_gait.balance) while tuning it.
+
+usage: .venv/bin/python tools/locomotion/stance.py SPEED|ramp [DURATION] [stance_height=0.38 ...] [t0=T]
+       (t0: start of the metrics window; constant-speed runs default to 1 s)
+"""
+import sys
+
+import numpy as np
+
+from drake_gait import metrics as M
+from drake_gait.closed_loop import PlantConfig, simulate
+from drake_gait.core.params import GaitParams
+from drake_gait.core.profiles import paper_ramp
+
+
+def main() -> None:
+    speed = sys.argv[1] if len(sys.argv) > 1 else "1.19"
+    duration = float(sys.argv[2]) if len(sys.argv) > 2 and "=" not in sys.argv[2] else 3.0
+    kw = dict(a.split("=") for a in sys.argv[2:] if "=" in a)
+    t0 = float(kw.pop("t0", 0.0 if speed == "ramp" else 1.0))
+    cfg = PlantConfig(stance_layer=True, **{k: float(v) for k, v in kw.items()})
+    params = GaitParams()
+    prof = paper_ramp() if speed == "ramp" else None
+    if prof is not None and duration == 3.0:
+        duration = prof.duration
+    run = simulate(prof if prof else float(speed), duration, cfg, params)
+    sel = run.t >= min(t0, run.t[-1] / 2)
+    agree = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
+    print(f"fall {run.fall.fallen} {run.fall.time:.3f} {run.fall.reason}; rtf {run.realtime_factor:.2f}; "
+          f"v {M.mean_speed(run.t[sel], run.column('x')[sel]):.3f} (cmd {run.speed_command[sel].mean():.2f}); "
+          f"agree {agree['overall']:.3f} {np.round(list(agree['per_foot'].values()), 3)}; "
+          f"pitch max {np.degrees(np.abs(run.column('pitch')[sel]).max()):.1f} deg; "
+          f"z {run.column('z')[sel].min():.3f}-{run.column('z')[sel].max():.3f}")
+    if prof is None:
+        gait = {1.19: "walk", 2.69: "trot"}.get(float(speed))
+        order = M.footfall_order(run.contact, run.t, (t0, run.t[-1]))
+        print("order", order, "expected", M.expected_order(gait) if gait else "-",
+              "phases", np.round(M.footfall_phases(run.contact, run.t, (t0, run.t[-1])), 3))
+        m, d = run.contact[sel] > 0.5, run.desired_stance[sel] > 0.5
+        print("air during stance", np.round((~m & d).mean(0), 3), "contact during swing", np.round((m & ~d).mean(0), 3))
+    else:
+        for g, s in M.band_summary(run.t, run.speed_command, run.column("x"), run.contact, run.desired_stance,
+                                   params).items():
+            if s is None:
+                print(g, "not reached")
+                continue
+            ca = s["contact_agreement"]
+            print(f"{g:18s} {s['window'][0]:5.2f}-{s['window'][1]:5.2f} s cmd {s['mean_command']:.2f} "
+                  f"v {s['mean_speed']:.2f} ratio {s['mean_speed'] / s['mean_command']:.2f} agree {ca['overall']:.3f} "
+                  f"{np.round(list(ca['per_foot'].values()), 3)} order {s['footfall_order']} "
+                  f"expected {s['expected_order']}")
+
+
+if __name__ == "__main__":
+    main()
