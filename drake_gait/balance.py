@@ -41,6 +41,10 @@ from .model import BODY_LENGTH, FOOT_RADIUS, JOINT_SIGN, PAPER_LIMITS, QUADRUPED
 GRAVITY = 9.81
 #: fraction of stance over which a touchdown's fore-aft error is blended out
 TOUCHDOWN_BLEND = 0.25
+#: |sin| of the knee/elbow angle below which the rate solution is bounded
+SINGULAR = 0.25
+#: bound on the layer's joint rate references, rad/s (an out-of-reach target must not fling a leg)
+MAX_RATE = 20.0
 #: the layer's joint targets stay this far inside the model's joint limits, rad (a target beyond
 #: a limit meets SAP's limit constraint, which kicks the robot)
 LIMIT_MARGIN = 0.02
@@ -77,19 +81,22 @@ class StanceGains:
     ramp_in: float = 0.08
     ramp_out: float = 0.12
     #: load a stance foot keeps at its ends (so the contact sensor sees it down until lift-off), N
-    min_force: float = 15.0
+    min_force: float = 40.0
     #: how much the stance legs hold the target height / level pitch kinematically (1) rather than
     #: follow the measured trunk (0)
-    hold_height: float = 1.0
-    hold_pitch: float = 1.0
+    hold_height: float = 0.1
+    hold_pitch: float = 0.3
     #: how much the stance legs' rate references ask for zero trunk height / pitch rate (1: the
     #: joint dampers resist trunk motion) rather than follow the measured rates (0)
     damp_height: float = 1.0
     damp_pitch: float = 1.0
     #: swing legs: rate reference added per rad of tracking error, 1/s
     catch_up: float = 30.0
+    catch_up_stance: float = 10.0
     #: integral gain of the pitch loop, N m/(rad s) (a steady pitch torque: propulsion below the COM)
-    ipitch: float = 0.0
+    ipitch: float = 8000.0
+    #: a stance foot's load is capped at min_force + ramp weight * landing_cap * weight (0: no cap)
+    landing_cap: float = 0.0
 
 
 def _fk(q1, q2, q3, lengths):
@@ -128,9 +135,10 @@ def _rates(rdx, rdz, b, b3dot, lengths):
     b1, b2, b3 = b
     vx = rdx - l3 * math.cos(b3) * b3dot
     vz = rdz - l3 * math.sin(b3) * b3dot
+    # near a straight knee/elbow the rates of a given foot velocity blow up; bounded there
     det = l1 * l2 * math.sin(b2 - b1)
-    if abs(det) < 0.05 * l1 * l2:
-        det = math.copysign(0.05 * l1 * l2, det if det != 0.0 else 1.0)
+    if abs(det) < SINGULAR * l1 * l2:
+        det = math.copysign(SINGULAR * l1 * l2, det if det != 0.0 else 1.0)
     b1dot = (vx * l2 * math.sin(b2) - vz * l2 * math.cos(b2)) / det
     b2dot = (l1 * math.cos(b1) * vz - l1 * math.sin(b1) * vx) / det
     return -b1dot, -(b2dot - b1dot), -(b3dot - b2dot)
@@ -252,7 +260,10 @@ class StanceLayer(LeafSystem):
         if np.isnan(mem[16:20]).any():
             rate = np.where(np.asarray(stance) > 0.5, v / self._params.stance_stride, 1.0 / self._params.swing_time)
         else:
-            rate = np.mod(ph - mem[16:20], 2.0 * math.pi) / (math.pi * self._dt)
+            # wrapped to (-pi, pi]: while the gait's footfall offsets blend a leg's phase may
+            # step back a little, which must not read as a whole cycle in one step
+            step = np.mod(ph - mem[16:20] + math.pi, 2.0 * math.pi) - math.pi
+            rate = np.clip(step / (math.pi * self._dt), 0.0, 4.0 / self._params.swing_time)
         q_td = None
         out_q, out_qd = np.empty(12), np.empty(12)
         # stance legs are sized for this trunk height and pitch: hold_* = 1 holds the targets
@@ -277,6 +288,9 @@ class StanceLayer(LeafSystem):
             my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20]
             fz = max(fz, 0.0)
             forces[st] = self._split(x_lever[st], w[st], fz, my, g.min_force)
+            if g.landing_cap > 0.0:
+                # a foot that has just landed (or is about to lift) takes its load gradually
+                forces[st] = np.minimum(forces[st], g.min_force + w[st] * g.landing_cap * self._mass * GRAVITY)
 
         for i in range(4):
             lengths = self._lengths[i]
@@ -337,10 +351,10 @@ class StanceLayer(LeafSystem):
             q1, q2, q3, bb = _ik(rx_, rz_, a3, lengths, self._front[i])
             out_q[j] = (q1, q2, q3)
             out_qd[j] = _rates(rdx_, rdz_, bb, b3dot, lengths)
-            if not st[i]:
-                # eq 27's Kd/Kp = 0.17 s closes a position error that slowly; a swing that lags
-                # lands late, so the swing rate reference also asks to close the lag
-                out_qd[j] += g.catch_up * (out_q[j] - q_meas[j])
+            # eq 27's Kd/Kp = 0.17 s closes a position error that slowly: a swing that lags lands
+            # late, a stance foot that bounced stays up, so the rate reference also asks to close
+            # the error
+            out_qd[j] += (g.catch_up_stance if st[i] else g.catch_up) * (out_q[j] - q_meas[j])
             mem[i] = 1.0 if st[i] else 0.0
         mem[16:20] = ph
         # the pitch integral (anti-windup: at most 0.1 rad s) runs while a foot is down
@@ -348,6 +362,7 @@ class StanceLayer(LeafSystem):
             mem[20] = min(max(mem[20] + th * self._dt, -0.1), 0.1)
         clipped = np.clip(out_q, self._limits[:, 0], self._limits[:, 1])
         out_qd[clipped != out_q] = 0.0
+        np.clip(out_qd, -MAX_RATE, MAX_RATE, out=out_qd)
         return np.concatenate([clipped, out_qd]), forces, mem
 
     def _update(self, context, state):

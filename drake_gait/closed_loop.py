@@ -102,13 +102,15 @@ class PlantConfig:
     stance_kpitch: float = 800.0
     stance_dpitch: float = 120.0
     stance_k_eff: float = 3.0e4
-    stance_hold_height: float = 1.0
-    stance_hold_pitch: float = 1.0
+    stance_hold_height: float = 0.1
+    stance_hold_pitch: float = 0.3
     stance_damp_height: float = 1.0
     stance_damp_pitch: float = 1.0
     stance_catch_up: float = 30.0
-    stance_ipitch: float = 0.0
-    stance_min_force: float = 15.0
+    stance_catch_up_stance: float = 10.0
+    stance_ipitch: float = 8000.0
+    stance_min_force: float = 40.0
+    stance_landing_cap: float = 0.0
 
     def contact_params(self) -> ContactParams:
         return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
@@ -133,8 +135,9 @@ class PlantConfig:
                            kz=self.stance_kz, dz=self.stance_dz, kpitch=self.stance_kpitch,
                            dpitch=self.stance_dpitch, k_eff=self.stance_k_eff, hold_height=self.stance_hold_height,
                            hold_pitch=self.stance_hold_pitch, damp_height=self.stance_damp_height,
-                           damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up,
-                           ipitch=self.stance_ipitch, min_force=self.stance_min_force)
+                           damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up, catch_up_stance=self.stance_catch_up_stance,
+                           ipitch=self.stance_ipitch, min_force=self.stance_min_force,
+                           landing_cap=self.stance_landing_cap)
 
 
 @dataclass

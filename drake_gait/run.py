@@ -36,7 +36,7 @@ from .systems import GaitGenerator
 #: (logger name, what it logs)
 LOGS = {
     "command": "commanded forward speed, m/s (the speed source)",
-    "desired_state": "generator desired_state: model q then qdot (24)",
+    "desired_state": "desired_state the plant tracks: model q then qdot (24), the generator's or the stance layer's",
     "q_desired": "generator q_desired, paper convention (12)",
     "likelihoods": "generator gait_likelihoods (5)",
     "stance": "generator desired stance, 1/0 (4)",
@@ -122,10 +122,15 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     if generator.HasInputPort("speed"):  # a playback stand-in has no input
         builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
     loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params)
+    if loop.stance_layer is not None and not generator.HasOutputPort("speed"):
+        # the GaitGenerator has no speed output; the stance layer reads the command (the speed the
+        # generator uses unless its speed smoother is on; the layer only uses it for eq 9's s_H)
+        builder.Connect(source.get_output_port(), loop.stance_layer.GetInputPort("speed"))
     plant = loop.plant
     ports = {
         "command": source.get_output_port(),
-        "desired_state": generator.GetOutputPort("desired_state"),
+        "desired_state": (loop.stance_layer.GetOutputPort("desired_state") if loop.stance_layer is not None
+                          else generator.GetOutputPort("desired_state")),
         "q_desired": generator.GetOutputPort("q_desired"),
         "likelihoods": generator.GetOutputPort("gait_likelihoods"),
         "stance": generator.GetOutputPort("stance"),
@@ -194,7 +199,8 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
     # generator's initialization event will also output it.
     u0 = float(built.command[0])
     first = TrajectoryGenerator(loaded.gait_params).peek(u0)
-    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0)
+    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0,
+               reference=first)
     monitor = add_fall_monitor(simulator, built.loop, loaded.scenario.fall)
     fps = loaded.scenario.meshcat.frames_per_second
     if built.visualizer is not None:

@@ -1,0 +1,13 @@
+# paper_ramp.yaml with the stance layer beyond the paper (drake_gait.balance.StanceLayer): the
+# paper's phases, stance/swing timing and paw angles, but every stance foot placed on the ground by
+# inverse kinematics and swept backward at one rate, the load split by a height/pitch controller,
+# the swing kept clear of the ground. docs/locomotion.md compares it with the paper-faithful run.
+description: "paper ramp 0 -> 7.5 body lengths/s, planar base, stance layer (beyond the paper)"
+profile: paper-ramp
+duration: null
+generator: python
+plant:
+  base: planar
+  stance_layer: true
+meshcat:
+  record: true
