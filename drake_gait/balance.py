@@ -219,9 +219,9 @@ class StanceLayer(LeafSystem):
     @staticmethod
     def _split(x_feet, w, fz, my, f_min):
         """Vertical forces of the stance feet (lever arms ``x_feet`` from the COM, weights ``w`` in
-        (0, 1]): the weighted least-norm solution of sum F = fz, sum F x = my, each F >= f_min.
-        The total has priority: a foot at its floor is fixed there and the rest re-solved (with
-        one foot left, or feet at one x, the moment is dropped)."""
+        (0, 1]): ``F_i = w_i (a + b x_i)`` with sum F = fz exactly and sum F x = my softened by a
+        ridge on b (feet at one x, a front or a hind pair, cannot make a moment and then share
+        equally), each F >= f_min: a foot below its floor is fixed there and the rest re-solved."""
         f = np.full(len(w), float(f_min))
         free = np.ones(len(w), bool)
         for _ in range(len(w)):

@@ -1,0 +1,191 @@
+"""The stance layer beyond the paper (drake_gait.balance, PlantConfig.stance_layer) on the planar base.
+
+Every number is measured from the plant's contact results and trunk pose, through the report
+pipeline (``drake_gait.run.simulate``: the scenario file -> GaitGenerator -> stance layer -> plant),
+the same path ``drake-gait run`` takes. The bounds are the measured values of docs/locomotion.md
+rounded down; the brief's targets that the layer does not reach are strict xfails with the
+measured numbers in their reasons.
+"""
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_gait import metrics as M
+from drake_gait.balance import StanceGains, StanceLayer, _fk, _ik, _rates
+from drake_gait.closed_loop import PlantConfig, simulate
+from drake_gait.core.params import GaitParams
+from drake_gait.run import simulate as run_scenario
+from drake_gait.scenario import load_scenario
+
+DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
+PARAMS = GaitParams()
+SETTLE = 1.0  # s discarded at the start of constant-speed runs
+#: the trunk speed the layer's stride geometry predicts, as a fraction of the command: every stance
+#: foot sweeps `sweep` backward while eq 19's stance time assumes the dog's stance_stride
+STRIDE_RATIO = StanceGains().sweep / PARAMS.stance_stride
+
+
+def _run(name):
+    return run_scenario(load_scenario(DIAGRAMS / f"{name}.yaml"), record=False)
+
+
+@pytest.fixture(scope="module")
+def walk_b():
+    return _run("walk_balanced")
+
+
+@pytest.fixture(scope="module")
+def trot_b():
+    return _run("trot_balanced")
+
+
+@pytest.fixture(scope="module")
+def ramp_b():
+    run = _run("paper_ramp_balanced")
+    bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, PARAMS)
+    return run, bands
+
+
+# ---- the layer's pieces ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("front", [True, False])
+def test_inverse_kinematics_puts_the_foot_where_asked_on_the_anatomical_branch(front):
+    lengths = (0.2, 0.2, 0.1)
+    for x, z, a3 in ((0.21, -0.42, -0.7), (0.0, -0.42, 0.0), (-0.21, -0.42, 0.6), (0.1, -0.3, 0.3)):
+        q1, q2, q3, _ = _ik(x, z, a3, lengths, front)
+        assert _fk(q1, q2, q3, lengths) == pytest.approx((x, z), abs=1e-9)
+        assert q1 + q2 + q3 == pytest.approx(a3)
+        # the front elbow points back (model elbow < 0), the hind knee forward (model knee > 0)
+        assert (q2 < 0.0) if front else (q2 > 0.0)
+
+
+def test_rate_solution_is_the_derivative_of_the_inverse_kinematics():
+    lengths, eps = (0.2, 0.2, 0.1), 1e-6
+    x, z, a3, vx, vz, a3dot = 0.1, -0.38, 0.2, 0.7, -0.3, 1.5
+    q0 = np.array(_ik(x, z, a3, lengths, True)[:3])
+    q1 = np.array(_ik(x + vx * eps, z + vz * eps, a3 + a3dot * eps, lengths, True)[:3])
+    rates = _rates(vx, vz, _ik(x, z, a3, lengths, True)[3], -a3dot, lengths)
+    np.testing.assert_allclose(rates, (q1 - q0) / eps, rtol=1e-4, atol=1e-4)
+
+
+def test_load_split_meets_the_total_shifts_load_with_the_moment_and_keeps_every_foot_loaded():
+    x = np.array([0.45, -0.15, 0.30])  # lever arms from the COM: two front feet, one hind
+    w = np.ones(3)
+    level = StanceLayer._split(x, w, 206.0, 0.0, 40.0)
+    nose_up = StanceLayer._split(x, w, 206.0, 20.0, 40.0)
+    assert level.sum() == pytest.approx(206.0) and nose_up.sum() == pytest.approx(206.0)
+    assert (nose_up * x).sum() > (level * x).sum() + 10.0  # the moment moves load forward
+    # a front pair alone (one x) cannot make a moment: equal shares, finite
+    pair = StanceLayer._split(np.array([0.38, 0.38]), np.ones(2), 206.0, 50.0, 40.0)
+    np.testing.assert_allclose(pair, [103.0, 103.0], rtol=1e-6)
+    # a moment the feet cannot make with positive loads: the floor holds, the total has priority
+    f = StanceLayer._split(x, w, 206.0, 200.0, 40.0)
+    assert f.min() >= 40.0 - 1e-9 and f.sum() == pytest.approx(206.0)
+
+
+def test_scenario_files_turn_the_layer_on_only_in_the_balanced_scenarios():
+    for path in DIAGRAMS.glob("*.yaml"):
+        assert load_scenario(path).scenario.plant.stance_layer == path.stem.endswith("_balanced"), path.name
+
+
+def test_stance_layer_refuses_the_free_base_and_the_pitch_balance_together():
+    with pytest.raises(ValueError, match="planar"):
+        PlantConfig(stance_layer=True, base="free").validate()
+    with pytest.raises(ValueError, match="alternatives"):
+        PlantConfig(stance_layer=True, balance=True).validate()
+
+
+# ---- constant walk and trot (issue 3 with the layer on) ----------------------------------------
+
+
+@pytest.mark.parametrize("gait", ["walk", "trot"])
+def test_balanced_walk_and_trot_move_forward_upright_in_table2_order(gait, request):
+    run = request.getfixturevalue(f"{gait}_b")
+    assert not run.fall.fallen, run.fall.reason
+    sel = run.t >= SETTLE
+    v = M.mean_speed(run.t[sel], run.trunk[sel, 0])
+    # measured 0.79 m/s of 1.19 (walk), 1.83 of 2.69 (trot): the stride geometry, 0.64 of the command
+    assert abs(v / run.command[sel].mean() - STRIDE_RATIO) < 0.08
+    assert np.abs(run.trunk[sel, 4]).max() < math.radians(6.0)  # measured < 3 deg (paper trot: 28)
+    agree = M.contact_agreement(run.contact[sel], run.stance[sel])
+    assert agree["overall"] >= 0.84  # measured 0.869 walk, 0.863 trot (paper: 0.58, 0.59)
+    assert min(agree["per_foot"].values()) >= 0.72  # measured LF 0.749 walk, RF 0.786 trot
+    order = M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]))
+    assert order == M.expected_order(gait)
+
+
+@pytest.mark.xfail(strict=True, reason="front feet agree only ~0.75-0.79 (walk LF 0.749, trot RF 0.786): "
+                                       "they leave the ground late in stance (docs/locomotion.md)")
+@pytest.mark.parametrize("gait", ["walk", "trot"])
+def test_balanced_walk_and_trot_reach_ninety_percent_per_foot(gait, request):
+    run = request.getfixturevalue(f"{gait}_b")
+    sel = run.t >= SETTLE
+    agree = M.contact_agreement(run.contact[sel], run.stance[sel])
+    assert min(agree["per_foot"].values()) >= 0.9
+
+
+def test_layer_beats_the_paper_faithful_loop_side_by_side():
+    cfg = PlantConfig(stance_layer=True)
+    for speed in (1.19, 2.69):
+        paper = simulate(speed, 2.5, PlantConfig(), PARAMS)
+        layer = simulate(speed, 2.5, cfg, PARAMS)
+        agree = [M.contact_agreement(r.contact[r.t >= SETTLE], r.desired_stance[r.t >= SETTLE])["overall"]
+                 for r in (paper, layer)]
+        pitch = [np.abs(r.column("pitch")[r.t >= SETTLE]).max() for r in (paper, layer)]
+        assert agree[1] >= agree[0] + 0.2, (speed, agree)  # measured 0.58 -> 0.87, 0.59 -> 0.88
+        if speed > 2.0:  # the paper's trot pitches 28 deg; both walks stay within 2 deg
+            assert pitch[1] < 0.5 * pitch[0], (speed, pitch)
+
+
+# ---- the paper's ramp ----------------------------------------------------------------------------
+
+
+def test_balanced_ramp_runs_through_the_transverse_gallop_band_moving_forward(ramp_b):
+    run, bands = ramp_b
+    through = bands["transverse_gallop"]["window"][1]
+    assert not run.fall.fallen or run.fall.time > through, run.fall.reason  # measured: fall at 16.24 s
+    for gait in ("walk", "trot", "canter", "transverse_gallop"):
+        ratio = bands[gait]["mean_speed"] / bands[gait]["mean_command"]
+        # measured 0.70, 0.69, 0.66, 0.56: the stride geometry (0.64) up to the canter
+        assert 0.5 < ratio < 0.75, (gait, ratio)
+
+
+@pytest.mark.parametrize("gait, bound", [("walk", 0.85), ("trot", 0.82), ("canter", 0.78),
+                                         ("transverse_gallop", 0.72)])
+def test_balanced_ramp_contact_agreement_per_band(ramp_b, gait, bound):
+    # measured overall 0.871, 0.843, 0.808, 0.744
+    _, bands = ramp_b
+    assert bands[gait]["contact_agreement"]["overall"] >= bound
+
+
+@pytest.mark.parametrize("gait", ["trot", "canter"])
+def test_balanced_ramp_footfall_order_is_table2(ramp_b, gait):
+    _, bands = ramp_b
+    assert bands[gait]["footfall_order"] == bands[gait]["expected_order"]
+
+
+@pytest.mark.xfail(strict=True, reason="walk band (0.55 m/s mean): LF+RF, RH, LH measured (front feet "
+                                       "re-touch within a stance); transverse gallop: LF, RF+RH, LH; the rotary "
+                                       "band is not reached (fall at 16.24 s)")
+@pytest.mark.parametrize("gait", ["walk", "transverse_gallop", "rotary_gallop"])
+def test_balanced_ramp_footfall_order_is_table2_in_the_other_bands(ramp_b, gait):
+    _, bands = ramp_b
+    assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
+
+
+@pytest.mark.xfail(strict=True, reason="pitches over at 16.24 s (4.3 m/s, start of the rotary gallop band; "
+                                       "paper-faithful: 17.44 s)")
+def test_balanced_ramp_never_falls(ramp_b):
+    run, _ = ramp_b
+    assert not run.fall.fallen
+
+
+@pytest.mark.xfail(strict=True, reason="overall 0.813 until the fall; per foot 0.755 0.843 0.769 0.883")
+def test_balanced_ramp_reaches_ninety_percent_agreement(ramp_b):
+    run, _ = ramp_b
+    agree = M.contact_agreement(run.contact, run.stance)
+    assert agree["overall"] >= 0.9 and min(agree["per_foot"].values()) >= 0.9
