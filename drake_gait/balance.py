@@ -73,8 +73,8 @@ class StanceGains:
     kz: float = 4000.0
     dz: float = 600.0
     #: trunk pitch PD: N m/rad and N m s/rad
-    kpitch: float = 800.0
-    dpitch: float = 120.0
+    kpitch: float = 1500.0
+    dpitch: float = 200.0
     #: effective stiffness that turns a foot force into its commanded penetration, N/m
     k_eff: float = 3.0e4
     #: fraction of stance over which a foot's load ramps in after touchdown / out before lift-off

@@ -56,6 +56,12 @@ class PlantConfig:
     base: str = "planar"
     #: discrete step of the plant (SAP), s
     time_step: float = 0.001
+    #: MultibodyPlantConfig.use_sampled_output_ports. False: the plant's step at t_k reads the
+    #: generator's sample k (the GaitGenerator updates before the plant at each instant), exactly as
+    #: the offline stand-in (trajectory_generator, hold="foh") feeds it, so `drake-gait run` and
+    #: closed_loop.simulate run one physics. True (Drake's default) delays the reference one sample,
+    #: which alone moved the paper-faithful trot.yaml's pitch-over from none (8 s) to 2.1 s
+    sampled_output_ports: bool = False
     #: "plant_pd" (implicit PD inside SAP, the paper's gains) or "explicit_pd" (a PidController block)
     controller: str = "plant_pd"
     #: eq (27) gains of the plant PD, N m/rad and N m s/rad
@@ -99,8 +105,8 @@ class PlantConfig:
     stance_clearance: float = 0.04
     stance_kz: float = 4000.0
     stance_dz: float = 600.0
-    stance_kpitch: float = 800.0
-    stance_dpitch: float = 120.0
+    stance_kpitch: float = 1500.0
+    stance_dpitch: float = 200.0
     stance_k_eff: float = 3.0e4
     stance_hold_height: float = 0.1
     stance_hold_pitch: float = 0.3
@@ -241,10 +247,10 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
     offline ``generate()`` result.
 
     ``hold="foh"`` (default; the numbers in docs/locomotion.md) interpolates the samples linearly,
-    so the plant's step at t_k reads sample k. ``hold="zoh"`` reproduces what a plant stepping at
-    the sample period reads from a GaitGenerator fed by a constant speed source: at the step at t_k
-    the generator's periodic update has not happened yet, so the plant reads sample k-1 (sample 0
-    at t_0); that closed loop is then the same to round-off (tested).
+    so the plant's step at t_k reads sample k: what a plant with unsampled output ports
+    (``PlantConfig.sampled_output_ports = False``, the default) reads from a GaitGenerator, the
+    same loop to round-off (tested). ``hold="zoh"`` reproduces a plant with Drake's sampled output
+    ports, which reads sample k-1 at t_k (sample 0 at t_0).
     """
     if hold not in ("zoh", "foh"):
         raise ValueError(f"hold = {hold!r} must be 'zoh' or 'foh'")
@@ -374,7 +380,8 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     config.validate()
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
-                             contact_model="point", sap_near_rigid_threshold=config.sap_near_rigid_threshold),
+                             contact_model="point", sap_near_rigid_threshold=config.sap_near_rigid_threshold,
+                             use_sampled_output_ports=config.sampled_output_ports),
         builder)
     model = add_quadruped(plant, config.base, config.contact_params())
     _add_ground(plant, config)

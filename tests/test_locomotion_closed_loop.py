@@ -5,7 +5,8 @@ Every metric comes from the plant's contact results (FootContactSensor) and the 
 generator's desired stance is only the reference the measured contact is compared with. The
 bounds are the measured values of docs/locomotion.md rounded down, not targets: the paper's
 open-loop references hop on Table 3's segments (docs/locomotion.md explains why), and the tests
-marked xfail state the brief's targets this configuration does not reach.
+marked xfail state the brief's targets this configuration does not reach. The stance layer beyond
+the paper (PlantConfig.stance_layer) is tested in tests/test_locomotion_balanced.py.
 """
 
 import numpy as np
@@ -162,24 +163,38 @@ def test_fall_monitor_stops_a_fallen_robot_with_a_reason():
 
 def test_the_gait_generator_system_drives_the_same_loop_as_the_offline_reference():
     # the Drake GaitGenerator (systems/) and the TrajectorySource stand-in give one physics: equal
-    # to round-off at first (the hopping gait then amplifies round-off, so only 0.3 s is compared)
+    # to round-off at first (the hopping gait then amplifies round-off, so only 0.3 s is compared).
+    # The plant's unsampled output ports (PlantConfig.sampled_output_ports = False) let its step at
+    # t_k read the generator's sample k, as the first-order-hold stand-in does
     from pydrake.systems.primitives import ConstantVectorSource
 
     from drake_gait.model import QUADRUPED_JOINT_MAP
     from drake_gait.systems.gait_generator import GaitGenerator
 
-    b = DiagramBuilder()
-    speed = b.AddSystem(ConstantVectorSource([1.19]))
-    gen = b.AddSystem(GaitGenerator(PARAMS, QUADRUPED_JOINT_MAP))
-    b.Connect(speed.get_output_port(), gen.GetInputPort("speed"))
-    b.ExportOutput(gen.GetOutputPort("desired_state"), "desired_state")
-    b.ExportOutput(gen.GetOutputPort("stance"), "stance")
-    b.ExportOutput(speed.get_output_port(), "speed")
-    system_run = simulate(1.19, 0.3, PlantConfig(), PARAMS, generator=b.Build(), log_period=0.001)
-    offline = trajectory_generator(generate(np.full(302, 1.19), PARAMS), hold="zoh")
+    def system():
+        b = DiagramBuilder()
+        speed = b.AddSystem(ConstantVectorSource([1.19]))
+        gen = b.AddSystem(GaitGenerator(PARAMS, QUADRUPED_JOINT_MAP))
+        b.Connect(speed.get_output_port(), gen.GetInputPort("speed"))
+        b.ExportOutput(gen.GetOutputPort("desired_state"), "desired_state")
+        b.ExportOutput(gen.GetOutputPort("stance"), "stance")
+        b.ExportOutput(speed.get_output_port(), "speed")
+        return b.Build()
+
+    system_run = simulate(1.19, 0.3, PlantConfig(), PARAMS, generator=system(), log_period=0.001)
+    offline = trajectory_generator(generate(np.full(302, 1.19), PARAMS), hold="foh")
     offline_run = simulate(1.19, 0.3, PlantConfig(), PARAMS, generator=offline, log_period=0.001)
     np.testing.assert_allclose(system_run.trunk[:10], offline_run.trunk[:10], atol=1e-9)
     pose = [0, 2, 4]  # x, z, pitch
     np.testing.assert_allclose(system_run.trunk[:, pose], offline_run.trunk[:, pose], atol=2e-3)
-    np.testing.assert_array_equal(system_run.desired_stance, offline_run.desired_stance)
+    # loggers publish before the generator's update at t_k: the system's stance log shows sample
+    # k-1 where the stand-in's shows sample k
+    np.testing.assert_array_equal(system_run.desired_stance[1:], offline_run.desired_stance[:-1])
     np.testing.assert_array_equal(system_run.contact[:10], offline_run.contact[:10])
+    # with Drake's sampled output ports the plant reads the previous sample: the zero-order-hold
+    # stand-in reproduces that loop instead
+    sampled = PlantConfig(sampled_output_ports=True)
+    system_run = simulate(1.19, 0.05, sampled, PARAMS, generator=system(), log_period=0.001)
+    offline = trajectory_generator(generate(np.full(302, 1.19), PARAMS), hold="zoh")
+    offline_run = simulate(1.19, 0.05, sampled, PARAMS, generator=offline, log_period=0.001)
+    np.testing.assert_allclose(system_run.trunk[:10], offline_run.trunk[:10], atol=1e-9)
