@@ -67,6 +67,8 @@ class StanceGains:
     height: float = 0.44
     #: fore-aft sweep of every stance foot relative to its joint, m (the largest the legs reach)
     sweep: float = 0.42
+    #: the sweeps' centres move toward the COM by this much (front back, hind forward), m
+    shift: float = 0.0
     #: minimum swing-foot clearance above the ground, m
     clearance: float = 0.04
     #: trunk height PD: N/m and N s/m
@@ -189,6 +191,8 @@ class StanceLayer(LeafSystem):
         self._joint_x = [BODY_LENGTH / 2.0 if f else -BODY_LENGTH / 2.0 for f in self._front]
         self._dt = time_step
         self._limits = _model_limits()
+        # each sweep's centre relative to its joint: front feet shifted back, hind feet forward
+        self._centre = [-self._g.shift if f else self._g.shift for f in self._front]
         self._u = {name: self.DeclareVectorInputPort(name, size) for name, size in
                    (("q_desired", 12), ("qdot_desired", 12), ("stance", 4), ("leg_phases", 4), ("speed", 1))}
         self._u["plant_state"] = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
@@ -279,7 +283,7 @@ class StanceLayer(LeafSystem):
         sigma = np.clip(ph / math.pi, 0.0, 1.0)
         w = np.where(st, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 0.0, 1.0), 0.0)
         w = np.where(st, np.maximum(w, 1e-3), 0.0)
-        x_lever = np.array([self._joint_x[i] * c + (g.sweep / 2.0 - g.sweep * sigma[i]) - self._com_x * c
+        x_lever = np.array([self._joint_x[i] * c + (g.sweep / 2.0 + self._centre[i] - g.sweep * sigma[i]) - self._com_x * c
                             for i in range(4)])
         forces = np.zeros(4)
         if st.any():
@@ -304,9 +308,9 @@ class StanceLayer(LeafSystem):
             if st[i]:
                 if not prev[i] > 0.5 and not math.isnan(prev[i]):  # touchdown: record the x error
                     fx, fzz = _fk(*q_meas[j], lengths)
-                    mem[4 + i] = c * fx - s * fzz - g.sweep / 2.0
+                    mem[4 + i] = c * fx - s * fzz - (g.sweep / 2.0 + self._centre[i])
                 blend = max(0.0, 1.0 - sigma[i] / TOUCHDOWN_BLEND)
-                dx = g.sweep / 2.0 - g.sweep * sigma[i] + mem[4 + i] * blend
+                dx = g.sweep / 2.0 + self._centre[i] - g.sweep * sigma[i] + mem[4 + i] * blend
                 ddx = -g.sweep * rate[i] - (mem[4 + i] / TOUCHDOWN_BLEND * rate[i] if blend > 0.0 else 0.0)
                 # the joint height the leg is sized for: the target (hold) or the measured one (follow)
                 zj = z_r + jx * math.sin(th_r)
@@ -323,7 +327,7 @@ class StanceLayer(LeafSystem):
                     q_td = self._td_reference(v)
                 tx, tz = _fk(*q_td[j], lengths)
                 # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
-                gx, gz = g.sweep / 2.0, FOOT_RADIUS - jwz
+                gx, gz = g.sweep / 2.0 + self._centre[i], FOOT_RADIUS - jwz
                 px, pz = c * gx + s * gz, -s * gx + c * gz
                 wgt, wdot = _smoothstep(u)
                 ex = (1.0 - wgt) * mem[8 + 2 * i] + wgt * (px - tx)
@@ -385,7 +389,7 @@ class StanceLayer(LeafSystem):
             j = slice(3 * i, 3 * i + 3)
             a3 = q_ref[3 * i] + q_ref[3 * i + 1] + q_ref[3 * i + 2]
             if stance[i] > 0.5:
-                x, z = g.sweep / 2.0 - g.sweep * sigma[i], FOOT_RADIUS - g.height
+                x, z = g.sweep / 2.0 + self._centre[i] - g.sweep * sigma[i], FOOT_RADIUS - g.height
             else:
                 x, z = _fk(*q_ref[j], self._lengths[i])
                 z = max(z, FOOT_RADIUS + g.clearance - g.height)

@@ -117,6 +117,7 @@ class PlantConfig:
     stance_ipitch: float = 8000.0
     stance_min_force: float = 40.0
     stance_landing_cap: float = 0.0
+    stance_shift: float = 0.0
 
     def contact_params(self) -> ContactParams:
         return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
@@ -143,7 +144,7 @@ class PlantConfig:
                            hold_pitch=self.stance_hold_pitch, damp_height=self.stance_damp_height,
                            damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up, catch_up_stance=self.stance_catch_up_stance,
                            ipitch=self.stance_ipitch, min_force=self.stance_min_force,
-                           landing_cap=self.stance_landing_cap)
+                           landing_cap=self.stance_landing_cap, shift=self.stance_shift)
 
 
 @dataclass
