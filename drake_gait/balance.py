@@ -13,13 +13,19 @@ the stance references by foot positions that are consistent with flat ground:
   ``sweep / T_st = (sweep / stance_stride) * v``: the stride geometry of these legs, not the dog's.
   The foot is commanded ``delta_i`` *below* the ground: with stiff joints a commanded penetration
   is a commanded force (``F_i ~ k_eff * delta_i``), so the layer is a virtual-force controller on
-  stiff joints. The forces come from a weighted least-squares split of a trunk height PD (plus the
-  weight) and a trunk pitch PD over the stance feet, ramped in after touchdown and out before
-  lift-off.
+  stiff joints. The forces come from a weighted least-norm split of a trunk height PD (plus the
+  weight) and a trunk pitch PID over the stance feet, ramped in after touchdown and out before
+  lift-off, each at least ``min_force``. The leg is sized for a joint height blended between the
+  target and the measured one (``hold_*``); its rate references ask for zero trunk height and pitch
+  rate (``damp_*``: eq 27's large Kd then damps the trunk).
 * **Swing**: the paper's joint references (the basis functions), with the foot path corrected
   linearly over the swing from where the foot actually lifted off to the planned touchdown point
   (``+sweep/2`` ahead of the joint, on the ground), and a minimum ground clearance enforced in the
   world (the measured trunk pose) except near touchdown.
+* Eq 27's Kd/Kp = 0.17 s closes a position error slowly, so every rate reference also asks to
+  close the leg's tracking error (``catch_up``, ``catch_up_stance``, 1/s).
+
+docs/locomotion.md (finding 15) gives each choice with the numbers before and after.
 
 One Python callback per plant step (a periodic unrestricted update); the output is a state output
 port, so evaluating it runs no Python. Planar base only (the law reads the planar joint).
@@ -74,7 +80,7 @@ class StanceGains:
     #: trunk height PD: N/m and N s/m
     kz: float = 4000.0
     dz: float = 600.0
-    #: trunk pitch PD: N m/rad and N m s/rad
+    #: trunk pitch PID: N m/rad, N m s/rad (and ipitch below)
     kpitch: float = 1500.0
     dpitch: float = 200.0
     #: effective stiffness that turns a foot force into its commanded penetration, N/m
