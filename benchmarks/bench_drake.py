@@ -41,10 +41,12 @@ from drake_gait.systems import GaitGenerator  # noqa: E402
 
 
 def playback_generator(loaded, joint_map):
-    """A Diagram with GaitGenerator's output ports, playing the offline samples with knots at t_(k+1)."""
+    """A Diagram with GaitGenerator's output ports, playing the offline samples at the instants the
+    plant reads them: knots at t_k when the plant reads its inputs in its own step (unsampled output
+    ports, the default), at t_(k+1) when it steps from the values before the updates of t_k."""
     _, t, v = speed_source(loaded)
     traj = generate(v, loaded.gait_params)
-    knots = traj.t + loaded.gait_params.sample_period
+    knots = traj.t + (loaded.gait_params.sample_period if loaded.scenario.plant.sampled_output_ports else 0.0)
     b = DiagramBuilder()
     signals = {"desired_state": (joint_map.desired_state(traj.q, traj.qdot), True),
                "q_desired": (traj.q, True), "gait_likelihoods": (traj.likelihoods, True),
