@@ -7,9 +7,10 @@ simulated twice over the same time span:
 2. with the generator replaced by C++ ``TrajectorySource`` blocks playing back the identical precomputed
    samples (``core.generate``) on the same ports, so the rest of the diagram does the same work.
 
-Playback knots sit one sample late (t_(k+1)): the plant's sampled ports step from the inputs as they were
-before the updates of t_k, i.e. from the generator's sample k-1 (see GaitGenerator's docstring), so both
-runs see identical references and the benchmark checks that they end in the same state.
+Playback knots sit where the plant reads the generator: at t_k when the plant steps on sample k (the
+default unrestricted update with unsampled plant ports), one sample late at t_(k+1) when it steps on sample
+k-1 (sampled ports, or ``GaitGenerator(update="discrete")``, timed as a second pair). Both runs of a pair see
+identical references, and the benchmark checks that they end in the same state.
 
     .venv/bin/python benchmarks/bench_drake.py [--scenario diagrams/paper_ramp.yaml] [--duration 8] [--repeat 3]
 """
@@ -40,13 +41,13 @@ from drake_gait.scenario import load_scenario  # noqa: E402
 from drake_gait.systems import GaitGenerator  # noqa: E402
 
 
-def playback_generator(loaded, joint_map):
+def playback_generator(loaded, joint_map, latency: bool):
     """A Diagram with GaitGenerator's output ports, playing the offline samples at the instants the
-    plant reads them: knots at t_k when the plant reads its inputs in its own step (unsampled output
-    ports, the default), at t_(k+1) when it steps from the values before the updates of t_k."""
+    plant reads them: knots at t_k when the plant steps on sample k, at t_(k+1) when it steps on
+    sample k - 1 (``latency``: sampled output ports, or a discrete-update generator)."""
     _, t, v = speed_source(loaded)
     traj = generate(v, loaded.gait_params)
-    knots = traj.t + (loaded.gait_params.sample_period if loaded.scenario.plant.sampled_output_ports else 0.0)
+    knots = traj.t + (loaded.gait_params.sample_period if latency else 0.0)
     b = DiagramBuilder()
     signals = {"desired_state": (joint_map.desired_state(traj.q, traj.qdot), True),
                "q_desired": (traj.q, True), "gait_likelihoods": (traj.likelihoods, True),
@@ -63,8 +64,11 @@ def playback_generator(loaded, joint_map):
 
 def make_variant(loaded, variant: str):
     """The generator system of a variant: "python" (GaitGenerator), "playback" (C++ sources), "fmu"."""
-    if variant == "playback":
-        return playback_generator(loaded, QUADRUPED_JOINT_MAP)
+    if variant.startswith("playback"):
+        latency = loaded.scenario.plant.sampled_output_ports or variant.endswith("discrete")
+        return playback_generator(loaded, QUADRUPED_JOINT_MAP, latency)
+    if variant == "python_discrete":
+        return GaitGenerator(loaded.gait_params, QUADRUPED_JOINT_MAP, update="discrete")
     if variant == "fmu":
         from drake_gait.systems import FmuGaitGenerator
 
@@ -99,7 +103,7 @@ def main(argv=None) -> int:
 
     loaded = load_scenario(args.scenario)
     loaded = dataclasses.replace(loaded, duration=min(args.duration, loaded.duration))
-    variants = ("python", "playback") + (("fmu",) if args.fmu else ())
+    variants = ("python", "playback", "python_discrete", "playback_discrete") + (("fmu",) if args.fmu else ())
     walls = {v: [] for v in variants}
     finals = {}
     for _ in range(args.repeat):
@@ -118,6 +122,15 @@ def main(argv=None) -> int:
     print(f"  ratio python / playback           : {ratio:7.3f}   (target <= 1.25)")
     print(f"  generator cost per sample         : {(best['python'] - best['playback']) / samples * 1e6:7.1f} us")
     print(f"  max |final state difference|      : {same:.3g}   (same references -> same motion)")
+    ratio_d = best["python_discrete"] / best["playback_discrete"]
+    same_d = float(np.abs(finals["python_discrete"] - finals["playback_discrete"]).max())
+    print("  GaitGenerator(update='discrete'), the plant one sample behind (as any discrete controller):")
+    print(f"  closed loop, Python GaitGenerator : {best['python_discrete']:7.3f} s wall")
+    print(f"  closed loop, C++ playback         : {best['playback_discrete']:7.3f} s wall")
+    print(f"  ratio python / playback           : {ratio_d:7.3f}   (target <= 1.25)")
+    print(f"  generator cost per sample         : "
+          f"{(best['python_discrete'] - best['playback_discrete']) / samples * 1e6:7.1f} us")
+    print(f"  max |final state difference|      : {same_d:.3g}")
     if args.fmu:
         print(f"  closed loop, FmuGaitGenerator     : {best['fmu']:7.3f} s wall, ratio to playback "
               f"{best['fmu'] / best['playback']:.3f}, final state difference to Python "

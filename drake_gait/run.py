@@ -96,7 +96,7 @@ def make_generator(loaded: LoadedScenario, joint_map: JointMap):
         from .systems import FmuGaitGenerator
 
         return FmuGaitGenerator(loaded.gait_params, joint_map, loaded.fmu_path)
-    return GaitGenerator(loaded.gait_params, joint_map)
+    return GaitGenerator(loaded.gait_params, joint_map, update=loaded.scenario.generator_update)
 
 
 def speed_source(loaded: LoadedScenario) -> tuple[TrajectorySource, np.ndarray, np.ndarray]:

@@ -27,6 +27,7 @@ from pydrake.common.yaml import yaml_load_typed
 from .closed_loop import FallCriterion, PlantConfig
 from .core.params import GaitParams, ParameterError
 from .core.profiles import ProfileError, SpeedProfile, parse_profile
+from .systems.gait_generator import UPDATE_KINDS
 
 GENERATORS = ("python", "fmu")
 
@@ -59,6 +60,9 @@ class Scenario:
     generator: str = "python"
     #: the FMU for generator "fmu" (relative to the scenario file); "" = the FMU of the current C sources
     fmu: str = ""
+    #: how the Python generator takes its samples: "unrestricted" (the plant steps on sample k) or
+    #: "discrete" (on sample k - 1, one sample of latency; cheaper, see GaitGenerator)
+    generator_update: str = "unrestricted"
     #: generator parameters: a partial GaitParams mapping, or the path of a params file (YAML/JSON);
     #: checked by GaitParams.from_dict / GaitParams.load (yaml_load_typed never sees this key)
     params: Any = None
@@ -194,6 +198,11 @@ def parse_scenario(text: str, path: Path) -> LoadedScenario:
         scenario.params = params_raw
         if scenario.generator not in GENERATORS:
             raise ScenarioError(f"key 'generator' = {scenario.generator!r} must be one of {', '.join(GENERATORS)}")
+        if scenario.generator_update not in UPDATE_KINDS:
+            raise ScenarioError(f"key 'generator_update' = {scenario.generator_update!r} must be one of "
+                                f"{', '.join(UPDATE_KINDS)}")
+        if scenario.generator == "fmu" and scenario.generator_update != "unrestricted":
+            raise ScenarioError("key 'generator_update' applies to generator 'python' only")
         if scenario.duration is not None and not scenario.duration > 0.0:
             raise ScenarioError(f"key 'duration' = {scenario.duration!r} must be > 0 s (or null)")
         if not scenario.log_period > 0.0:

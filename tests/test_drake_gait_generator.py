@@ -96,8 +96,10 @@ def test_one_update_per_sample_period_from_t0():
     assert sim.get_num_discrete_updates() == 0
 
 
-def test_outputs_equal_the_core_sample_for_sample_over_a_ramp():
-    gen = GaitGenerator()
+@pytest.mark.parametrize("update", ["unrestricted", "discrete"])
+def test_outputs_equal_the_core_sample_for_sample_over_a_ramp(update):
+    gen = GaitGenerator(update=update)
+    assert gen.update_kind == update
     diagram, logs = _logged_diagram(gen, _ramp_source(0.0, 4.5, 1.5))  # walk to rotary gallop
     sim = Simulator(diagram)
     sim.AdvanceTo(1.5)
@@ -200,13 +202,16 @@ def test_desired_state_plugs_into_the_plants_desired_state_input():
         list(JOINT_NAMES)
 
 
-@pytest.mark.parametrize("sampled_ports, delay", [(False, 0), (True, 1)])
-def test_plant_sees_the_same_samples_as_from_a_trajectory_source(sampled_ports, delay):
+@pytest.mark.parametrize("sampled_ports, update, delay", [(False, "unrestricted", 0), (True, "unrestricted", 1),
+                                                         (False, "discrete", 1), (True, "discrete", 1)])
+def test_plant_sees_the_same_samples_as_from_a_trajectory_source(sampled_ports, update, delay):
     # The generator's update at t_k is applied before the plant's discrete step at t_k. A plant that reads
     # its input in that step uses sample k, exactly what a C++ TrajectorySource of the offline trajectory
     # with knots at the sample times gives it. A plant with sampled output ports (MultibodyPlantConfig's
     # default) steps from its inputs as they were before the updates of t_k: sample k - 1, which the
-    # TrajectorySource reproduces with its knots one sample later. Same references, same motion.
+    # TrajectorySource reproduces with its knots one sample later. A discrete-update generator is updated
+    # together with the plant, from the same context: sample k - 1 whatever the plant's port mode.
+    # Same references, same motion.
     profile = PiecewisePolynomial.FirstOrderHold([0.0, 0.4], np.array([[1.0, 3.0]]))
     t = np.arange(401) * T
     speeds = np.array([profile.value(tk)[0, 0] for tk in t])
@@ -216,7 +221,7 @@ def test_plant_sees_the_same_samples_as_from_a_trajectory_source(sampled_ports, 
         builder = DiagramBuilder()
         plant, inst = _tiny_leg_plant(builder, sampled_ports=sampled_ports)
         if use_generator:
-            gen = builder.AddSystem(GaitGenerator())
+            gen = builder.AddSystem(GaitGenerator(update=update))
             src = builder.AddSystem(TrajectorySource(profile))
             builder.Connect(src.get_output_port(), gen.get_input_port())
             desired = gen.get_desired_state_output_port()
@@ -232,13 +237,20 @@ def test_plant_sees_the_same_samples_as_from_a_trajectory_source(sampled_ports, 
     np.testing.assert_allclose(finals[0], finals[1], rtol=0, atol=1e-9)
 
 
-def test_clone_and_diagram_clone():
+def test_unknown_update_kind_is_refused():
+    with pytest.raises(ValueError, match="update = 'continuous' must be one of"):
+        GaitGenerator(update="continuous")
+
+
+@pytest.mark.parametrize("update", ["unrestricted", "discrete"])
+def test_clone_and_diagram_clone(update):
     params = GaitParams(q_hind=0.2)
-    gen = GaitGenerator(params, initial_state=GeneratorState(phase=0.25))
+    gen = GaitGenerator(params, initial_state=GeneratorState(phase=0.25), update=update)
     wrapped = gen.Clone()
     clone = wrapped.unwrap()  # pydrake returns a Python leaf system's clone inside a one-system diagram
     assert isinstance(clone, GaitGenerator) and clone is not gen
     assert clone.gait_params == params and clone.initial_state == gen.initial_state
+    assert clone.update_kind == update
     assert [clone.get_output_port(i).get_name() for i in range(clone.num_output_ports())] == \
         [n for n, _ in OUTPUT_PORTS]
     assert [wrapped.get_output_port(i).size() for i in range(wrapped.num_output_ports())] == \

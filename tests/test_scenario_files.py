@@ -88,6 +88,8 @@ def test_unknown_keys_are_named(tmp_path, text, message):
     ("plant: {base: flying}\n", r"key 'plant'.*base = 'flying' must be 'planar' or 'free'"),
     ("meshcat: {record: 1}\n", r"key 'meshcat.record' = 1 must be a bool"),
     ("generator: matlab\n", r"key 'generator' = 'matlab' must be one of python, fmu"),
+    ("generator_update: eventually\n", r"key 'generator_update' = 'eventually' must be one of unrestricted, discrete"),
+    ("generator: fmu\ngenerator_update: discrete\n", r"key 'generator_update' applies to generator 'python' only"),
     ("params: {q_hind: fast}\n", r"key 'params.q_hind'.*must be a number"),
     ("params: 7\n", r"key 'params' = 7 must be a mapping of GaitParams fields or a params file path"),
     ("params: {transition_ratio: 0.7}\n", r"key 'params.transition_ratio'"),

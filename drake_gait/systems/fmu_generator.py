@@ -299,7 +299,7 @@ def FmuGaitGenerator_(T):
             self._loaded = data
             state.get_mutable_abstract_state(self._fmu_state_index).set_value(data)
             state.get_mutable_discrete_state(self._memory_index).SetFromVector(np.array([k + 1.0, t]))
-            self._write_outputs(_unpack(reals, stance, self._joint_map), state)
+            self._write_outputs(_unpack(reals, stance, self._joint_map), state.get_mutable_discrete_state())
 
         def _initialize(self, context, state):
             k_taken, t_last = context.get_discrete_state(self._memory_index).value()
@@ -309,7 +309,7 @@ def FmuGaitGenerator_(T):
             self._load(context)
             self._fmu.set_speed(u)  # a peek: sample k from the current input, nothing committed
             self._loaded = None  # the instance's input now differs from the context's bytes
-            self._write_outputs(_unpack(*self._fmu.outputs(), self._joint_map), state)
+            self._write_outputs(_unpack(*self._fmu.outputs(), self._joint_map), state.get_mutable_discrete_state())
 
     return Impl
 

@@ -25,6 +25,9 @@ OUTPUT_PORTS: tuple[tuple[str, int], ...] = (
 )
 #: Group 0 (the memory) holds the five floats of :class:`GeneratorState` and the time of the last sample
 #: taken (NaN: none yet).
+#: How the periodic sample is taken: "unrestricted" (the default; a discrete plant stepping at t_k sees
+#: sample k) or "discrete" (it sees sample k - 1; no other state is touched, so it is cheaper in a loop).
+UPDATE_KINDS: tuple[str, ...] = ("unrestricted", "discrete")
 
 
 class GaitSpeedInputError(SpeedInputError):
@@ -82,8 +85,8 @@ class GeneratorPorts:
             raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
         return u
 
-    def _write_outputs(self, values, state) -> None:
-        groups = state.get_mutable_discrete_state()
+    def _write_outputs(self, values, groups) -> None:
+        """Write the output groups into ``groups`` (the DiscreteValues being updated)."""
         for index, value in zip(self._group_indices, values, strict=True):
             groups.get_mutable_value(index)[:] = value
 
@@ -121,9 +124,15 @@ def GaitGenerator_(T):
         Timing: one periodic update at ``params.sample_period`` (offset 0) is the only Python callback. The
         update at t_k reads ``speed(t_k)``, takes the core's sample k (``TrajectoryGenerator.step``) and
         writes every discrete state group; all outputs are state output ports, so evaluating them runs no
-        Python. After the update at t_k the outputs equal the core's sample k. The update is an
-        *unrestricted* one (as FmuGaitGenerator's): Drake applies those before the discrete updates of the
-        same instant, so a discrete system that reads its input in its update at t_k uses sample k -- e.g.
+        Python. After the update at t_k the outputs equal the core's sample k. By default (``update=
+        "unrestricted"``) the update is an unrestricted one (as FmuGaitGenerator's): Drake applies those
+        before the discrete updates of the same instant, so a discrete system that reads its input in its
+        update at t_k uses sample k, at the price of Drake treating the whole diagram state as changed (a
+        plant's state-dependent caches are then computed again in its step). ``update="discrete"`` takes
+        the sample in a discrete update, computed from the same context as every other discrete update of
+        t_k: systems updated at t_k then see sample k-1 (one sample of latency, as with any discrete
+        controller) and the closed loop runs markedly faster (benchmarks/bench_drake.py). With the
+        default, a discrete system that reads its input in its update at t_k uses sample k -- e.g.
         a MultibodyPlant with ``use_sampled_output_ports=False``, which then moves exactly as when fed by a
         TrajectorySource of the offline trajectory with knots at t_k. A MultibodyPlant with sampled output
         ports (``MultibodyPlantConfig``'s default) steps from its inputs as they were before the updates
@@ -150,8 +159,11 @@ def GaitGenerator_(T):
         """
 
         def _construct(self, params: GaitParams | None = None, joint_map: JointMap | None = None,
-                       initial_state: GeneratorState | None = None, converter=None):
+                       initial_state: GeneratorState | None = None, update: str = "unrestricted", converter=None):
             LeafSystem_[T].__init__(self, converter=converter)
+            if update not in UPDATE_KINDS:
+                raise ValueError(f"GaitGenerator update = {update!r} must be one of {UPDATE_KINDS}")
+            self._update_kind = update
             self._params = params or GaitParams()
             self._joint_map = joint_map or IDENTITY
             self._initial_state = initial_state or GeneratorState()
@@ -161,14 +173,34 @@ def GaitGenerator_(T):
             defaults = _outputs(self._gen.peek(0.0), self._joint_map)
             self._declare_ports(np.append(self._initial_state.as_array(), math.nan), defaults)
             double = T is float
-            # Unrestricted (not discrete) updates: the Simulator applies them before the discrete updates of
-            # the same instant, so a discrete system reading its input in its update at t_k sees sample k.
-            self.DeclarePeriodicUnrestrictedUpdateEvent(self._params.sample_period, 0.0,
-                                                        self._update if double else self._refuse)
-            self.DeclareInitializationUnrestrictedUpdateEvent(self._initialize if double else self._refuse)
+            update_cb = self._update if double else self._refuse
+            init_cb = self._initialize if double else self._refuse
+            if update == "unrestricted":
+                # Applied before the discrete updates of the same instant: a discrete plant stepping at
+                # t_k from its input sees sample k. Drake then treats the whole state as changed, so the
+                # plant's state-dependent caches are computed again in its step (benchmarks/bench_drake.py).
+                self.DeclarePeriodicUnrestrictedUpdateEvent(self._params.sample_period, 0.0, update_cb)
+                self.DeclareInitializationUnrestrictedUpdateEvent(init_cb)
+            else:
+                # Computed from the same context as the other discrete updates of t_k: a plant stepping at
+                # t_k sees sample k - 1 (one sample of latency, as any discrete controller), and nothing but
+                # discrete state is touched.
+                self.DeclarePeriodicDiscreteUpdateEvent(
+                    self._params.sample_period, 0.0,
+                    (lambda context, discrete: update_cb(context, discrete)) if double else self._refuse)
+                self.DeclareInitializationDiscreteUpdateEvent(
+                    (lambda context, discrete: init_cb(context, discrete)) if double else self._refuse)
 
         def _construct_copy(self, other, converter=None):
-            Impl._construct(self, other._params, other._joint_map, other._initial_state, converter=converter)
+            Impl._construct(self, other._params, other._joint_map, other._initial_state, other._update_kind,
+                            converter=converter)
+
+        @property
+        def update_kind(self) -> str:
+            return self._update_kind
+
+        def _groups(self, state):
+            return state if self._update_kind == "discrete" else state.get_mutable_discrete_state()
 
         # ---- accessors -------------------------------------------------------------------------
         @property
@@ -196,10 +228,11 @@ def GaitGenerator_(T):
                 return  # this instant's sample is already in the state (re-initialised at t)
             self._gen.state = GeneratorState.from_array(memory[:5])
             sample = self._gen.step(self._speed(context, self._gen.state.step))
-            memory = state.get_mutable_discrete_state().get_mutable_value(self._memory_index)
+            groups = self._groups(state)
+            memory = groups.get_mutable_value(self._memory_index)
             memory[:5] = self._gen.state.as_array()
             memory[5] = t
-            self._write_outputs(_outputs(sample, self._joint_map), state)
+            self._write_outputs(_outputs(sample, self._joint_map), groups)
 
         def _initialize(self, context, state):
             memory = context.get_discrete_state(self._memory_index).value()
@@ -207,7 +240,7 @@ def GaitGenerator_(T):
                 return  # a context that has run keeps its outputs
             self._gen.state = GeneratorState.from_array(memory[:5])
             self._write_outputs(_outputs(self._gen.peek(self._speed(context, self._gen.state.step)), self._joint_map),
-                                state)
+                                self._groups(state))
 
     return Impl
 
