@@ -11,6 +11,8 @@ the stance references by foot positions that are consistent with flat ground:
   sweeping backward relative to its shoulder/hip linearly in the stance phase from ``+sweep/2`` to
   ``-sweep/2`` (the same for all legs, so no foot has to slip). The trunk then moves at
   ``sweep / T_st = (sweep / stance_stride) * v``: the stride geometry of these legs, not the dog's.
+  At gallop speeds the sweep shrinks (``sweep_fast``, ``StanceGains.sweep_at``): where one foot or
+  none is down, feet nearer their joints pitch the trunk less (the ramp then no longer falls).
   The foot is commanded ``delta_i`` *below* the ground: with stiff joints a commanded penetration
   is a commanded force (``F_i ~ k_eff * delta_i``), so the layer is a virtual-force controller on
   stiff joints. The forces come from a weighted least-norm split of a trunk height PD (plus the
@@ -90,10 +92,15 @@ class StanceGains:
     ramp_out: float = 0.12
     #: load a stance foot keeps at its ends (so the contact sensor sees it down until lift-off), N
     min_force: float = 40.0
+    #: the front feet's floor instead, N (at 40 N they are commanded only ~1.3 mm into the ground;
+    #: a higher floor presses them deeper but pitches the trunk nose-up: finding 17)
+    min_force_front: float = 40.0
     #: how much the stance legs hold the target height / level pitch kinematically (1) rather than
     #: follow the measured trunk (0)
     hold_height: float = 0.1
     hold_pitch: float = 0.3
+    #: the front legs' pitch hold instead of hold_pitch (see compute)
+    hold_pitch_front: float = 0.3
     #: how much the stance legs' rate references ask for zero trunk height / pitch rate (1: the
     #: joint dampers resist trunk motion) rather than follow the measured rates (0)
     damp_height: float = 1.0
@@ -105,6 +112,19 @@ class StanceGains:
     ipitch: float = 8000.0
     #: a stance foot's load is capped at min_force + ramp weight * landing_cap * weight (0: no cap)
     landing_cap: float = 0.0
+    #: at gallop speeds the sweep shrinks to sweep_fast (0: never), linearly in the commanded speed
+    #: from sweep_fast_from to sweep_fast_to (m/s): a shorter sweep keeps the feet nearer their
+    #: joints, so propulsion and the landings pitch the trunk less where few feet are down
+    sweep_fast: float = 0.34
+    sweep_fast_from: float = 2.8
+    sweep_fast_to: float = 3.2
+
+    def sweep_at(self, v: float) -> float:
+        """The stance sweep (m) at commanded speed ``v`` (m/s)."""
+        if self.sweep_fast <= 0.0:
+            return self.sweep
+        u = min(max((v - self.sweep_fast_from) / max(self.sweep_fast_to - self.sweep_fast_from, 1e-9), 0.0), 1.0)
+        return self.sweep + u * (self.sweep_fast - self.sweep)
 
 
 def _fk(q1, q2, q3, lengths):
@@ -231,8 +251,10 @@ class StanceLayer(LeafSystem):
         """Vertical forces of the stance feet (lever arms ``x_feet`` from the COM, weights ``w`` in
         (0, 1]): ``F_i = w_i (a + b x_i)`` with sum F = fz exactly and sum F x = my softened by a
         ridge on b (feet at one x, a front or a hind pair, cannot make a moment and then share
-        equally), each F >= f_min: a foot below its floor is fixed there and the rest re-solved."""
-        f = np.full(len(w), float(f_min))
+        equally), each F >= its floor ``f_min`` (scalar or per foot): a foot below its floor is fixed
+        there and the rest re-solved."""
+        f = np.broadcast_to(np.asarray(f_min, dtype=float), (len(w),)).copy()
+        floor = f.copy()
         free = np.ones(len(w), bool)
         for _ in range(len(w)):
             rest_z = fz - f[~free].sum()
@@ -243,7 +265,7 @@ class StanceLayer(LeafSystem):
             a[1, 1] += 0.02 * max(wf.sum(), 1e-9)
             lam = np.linalg.solve(a, np.array([rest_z, rest_m]))
             f_free = wf * (lam[0] + lam[1] * xf)
-            low = f_free < f_min
+            low = f_free < floor[free]
             if not low.any():
                 f[free] = f_free
                 break
@@ -256,6 +278,8 @@ class StanceLayer(LeafSystem):
     def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem):
         """One update: returns (desired_state (24), forces (4), new memory (16))."""
         g = self._g
+        # (the sweep moves with the speed only on a ramp, at most ~0.02 m/s: its rate is left out)
+        sweep = g.sweep_at(v)
         q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
         bq, bv = self._base_q, self._base_v
         _, z, th = x_state[bq], x_state[bq + 1], x_state[bq + 2]
@@ -282,6 +306,11 @@ class StanceLayer(LeafSystem):
         z_r = g.hold_height * g.height + (1.0 - g.hold_height) * z
         zd_r = (1.0 - g.damp_height) * vz
         th_r = (1.0 - g.hold_pitch) * th
+        # the front legs may hold the pitch less than the hind ones: held, a nose-up of 0.03 rad
+        # raises their targets hold * 0.38 m * 0.03 (3 mm at 0.3), above their ~1.3 mm commanded
+        # penetration. Following it (0) brings them back mid-stance, which breaks the walk's
+        # footfall order, so the default is hold_pitch (docs/locomotion.md, finding 17)
+        th_r_front = (1.0 - g.hold_pitch_front) * th
         thd_r = (1.0 - g.damp_pitch) * thd
 
         # stance load split: trunk height and pitch PD
@@ -289,7 +318,7 @@ class StanceLayer(LeafSystem):
         sigma = np.clip(ph / math.pi, 0.0, 1.0)
         w = np.where(st, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 0.0, 1.0), 0.0)
         w = np.where(st, np.maximum(w, 1e-3), 0.0)
-        x_lever = np.array([self._joint_x[i] * c + (g.sweep / 2.0 + self._centre[i] - g.sweep * sigma[i]) - self._com_x * c
+        x_lever = np.array([self._joint_x[i] * c + (sweep / 2.0 + self._centre[i] - sweep * sigma[i]) - self._com_x * c
                             for i in range(4)])
         forces = np.zeros(4)
         if st.any():
@@ -297,7 +326,8 @@ class StanceLayer(LeafSystem):
             # nose-up positive torque answers a nose-down error
             my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20]
             fz = max(fz, 0.0)
-            forces[st] = self._split(x_lever[st], w[st], fz, my, g.min_force)
+            floors = np.array([g.min_force_front if f else g.min_force for f in self._front])
+            forces[st] = self._split(x_lever[st], w[st], fz, my, floors[st])
             if g.landing_cap > 0.0:
                 # a foot that has just landed (or is about to lift) takes its load gradually
                 forces[st] = np.minimum(forces[st], g.min_force + w[st] * g.landing_cap * self._mass * GRAVITY)
@@ -314,13 +344,14 @@ class StanceLayer(LeafSystem):
             if st[i]:
                 if not prev[i] > 0.5 and not math.isnan(prev[i]):  # touchdown: record the x error
                     fx, fzz = _fk(*q_meas[j], lengths)
-                    mem[4 + i] = c * fx - s * fzz - (g.sweep / 2.0 + self._centre[i])
+                    mem[4 + i] = c * fx - s * fzz - (sweep / 2.0 + self._centre[i])
                 blend = max(0.0, 1.0 - sigma[i] / TOUCHDOWN_BLEND)
-                dx = g.sweep / 2.0 + self._centre[i] - g.sweep * sigma[i] + mem[4 + i] * blend
-                ddx = -g.sweep * rate[i] - (mem[4 + i] / TOUCHDOWN_BLEND * rate[i] if blend > 0.0 else 0.0)
+                dx = sweep / 2.0 + self._centre[i] - sweep * sigma[i] + mem[4 + i] * blend
+                ddx = -sweep * rate[i] - (mem[4 + i] / TOUCHDOWN_BLEND * rate[i] if blend > 0.0 else 0.0)
                 # the joint height the leg is sized for: the target (hold) or the measured one (follow)
-                zj = z_r + jx * math.sin(th_r)
-                zjd = zd_r + jx * math.cos(th_r) * thd_r
+                th_i = th_r_front if self._front[i] else th_r
+                zj = z_r + jx * math.sin(th_i)
+                zjd = zd_r + jx * math.cos(th_i) * thd_r
                 dz = FOOT_RADIUS - forces[i] / g.k_eff - zj
                 ddz = -zjd
             else:
@@ -333,7 +364,7 @@ class StanceLayer(LeafSystem):
                     q_td = self._td_reference(v)
                 tx, tz = _fk(*q_td[j], lengths)
                 # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
-                gx, gz = g.sweep / 2.0 + self._centre[i], FOOT_RADIUS - jwz
+                gx, gz = sweep / 2.0 + self._centre[i], FOOT_RADIUS - jwz
                 px, pz = c * gx + s * gz, -s * gx + c * gz
                 wgt, wdot = _smoothstep(u)
                 ex = (1.0 - wgt) * mem[8 + 2 * i] + wgt * (px - tx)
@@ -388,6 +419,7 @@ class StanceLayer(LeafSystem):
         """Model joint angles (12) and trunk height that put every stance foot on the ground
         (unloaded) at the layer's stance positions, trunk level at ``gains.height``."""
         g = self._g
+        sweep = g.sweep_at(v)
         q_ref = self._map.to_model(q_paper)
         q = np.empty(12)
         sigma = np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0)
@@ -395,7 +427,7 @@ class StanceLayer(LeafSystem):
             j = slice(3 * i, 3 * i + 3)
             a3 = q_ref[3 * i] + q_ref[3 * i + 1] + q_ref[3 * i + 2]
             if stance[i] > 0.5:
-                x, z = g.sweep / 2.0 + self._centre[i] - g.sweep * sigma[i], FOOT_RADIUS - g.height
+                x, z = sweep / 2.0 + self._centre[i] - sweep * sigma[i], FOOT_RADIUS - g.height
             else:
                 x, z = _fk(*q_ref[j], self._lengths[i])
                 z = max(z, FOOT_RADIUS + g.clearance - g.height)

@@ -110,14 +110,26 @@ class PlantConfig:
     stance_k_eff: float = 3.0e4
     stance_hold_height: float = 0.1
     stance_hold_pitch: float = 0.3
+    #: the front legs' pitch hold (0: they follow the measured pitch; docs/locomotion.md finding 17)
+    stance_hold_pitch_front: float = 0.3
     stance_damp_height: float = 1.0
     stance_damp_pitch: float = 1.0
     stance_catch_up: float = 30.0
     stance_catch_up_stance: float = 10.0
     stance_ipitch: float = 8000.0
     stance_min_force: float = 40.0
+    #: the front feet's force floor, N (the hind feet keep stance_min_force)
+    stance_min_force_front: float = 40.0
     stance_landing_cap: float = 0.0
+    #: fractions of stance over which a foot's load ramps in after touchdown / out before lift-off
+    stance_ramp_in: float = 0.08
+    stance_ramp_out: float = 0.12
     stance_shift: float = 0.0
+    #: the sweep at gallop speeds (0: stance_sweep at every speed), m, reached linearly in the
+    #: commanded speed between stance_sweep_fast_from and stance_sweep_fast_to, m/s
+    stance_sweep_fast: float = 0.34
+    stance_sweep_fast_from: float = 2.8
+    stance_sweep_fast_to: float = 3.2
 
     def contact_params(self) -> ContactParams:
         return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
@@ -141,10 +153,15 @@ class PlantConfig:
         return StanceGains(height=self.stance_height, sweep=self.stance_sweep, clearance=self.stance_clearance,
                            kz=self.stance_kz, dz=self.stance_dz, kpitch=self.stance_kpitch,
                            dpitch=self.stance_dpitch, k_eff=self.stance_k_eff, hold_height=self.stance_hold_height,
-                           hold_pitch=self.stance_hold_pitch, damp_height=self.stance_damp_height,
+                           hold_pitch=self.stance_hold_pitch, hold_pitch_front=self.stance_hold_pitch_front,
+                           damp_height=self.stance_damp_height,
                            damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up, catch_up_stance=self.stance_catch_up_stance,
                            ipitch=self.stance_ipitch, min_force=self.stance_min_force,
-                           landing_cap=self.stance_landing_cap, shift=self.stance_shift)
+                           min_force_front=self.stance_min_force_front,
+                           landing_cap=self.stance_landing_cap, ramp_in=self.stance_ramp_in, ramp_out=self.stance_ramp_out,
+                           shift=self.stance_shift,
+                           sweep_fast=self.stance_sweep_fast, sweep_fast_from=self.stance_sweep_fast_from,
+                           sweep_fast_to=self.stance_sweep_fast_to)
 
 
 @dataclass

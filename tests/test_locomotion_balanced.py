@@ -144,42 +144,57 @@ def test_layer_beats_the_paper_faithful_loop_side_by_side():
 # ---- the paper's ramp ----------------------------------------------------------------------------
 
 
-def test_balanced_ramp_runs_through_the_walk_trot_and_canter_bands_moving_forward(ramp_b):
-    run, bands = ramp_b
-    through = bands["canter"]["window"][1]
-    assert not run.fall.fallen or run.fall.time > through, run.fall.reason  # measured: fall at 14.69 s
-    for gait in ("walk", "trot", "canter"):
-        ratio = bands[gait]["mean_speed"] / bands[gait]["mean_command"]
-        # measured 0.70, 0.68, 0.65: the stride geometry (sweep / stance_stride = 0.64)
-        assert abs(ratio - STRIDE_RATIO) < 0.08, (gait, ratio)
+def _stride_ratio(v):
+    """The stride geometry's speed ratio at commanded speed ``v``: the layer's sweep there (it shrinks
+    from 0.42 to 0.34 m between 2.8 and 3.2 m/s) over eq 19's stance stride."""
+    return StanceGains().sweep_at(v) / PARAMS.stance_stride
 
 
-@pytest.mark.parametrize("gait, bound", [("walk", 0.85), ("trot", 0.80), ("canter", 0.77)])
+def test_balanced_ramp_never_falls(ramp_b):
+    # measured: no fall over the 20 s (with a constant 0.42 m sweep: pitch-over at 14.69 s, 3.7 m/s).
+    # A sensitive point: sweep_fast 0.33 or 0.35 m, or reaching it at 3.1 / 3.3 m/s, fall at
+    # 14.65-16.3 s (docs/locomotion.md, finding 17)
+    run, _ = ramp_b
+    assert not run.fall.fallen, run.fall.reason
+
+
+@pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
+def test_balanced_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp_b, gait):
+    _, bands = ramp_b
+    assert bands[gait] is not None, gait
+    ratio = bands[gait]["mean_speed"] / bands[gait]["mean_command"]
+    # measured 0.70, 0.68, 0.58, 0.48, 0.52 of the command (geometry 0.64, 0.64, 0.52, 0.52, 0.52)
+    assert ratio > 0.4, (gait, ratio)
+    assert abs(ratio - _stride_ratio(bands[gait]["mean_command"])) < 0.08, (gait, ratio)
+
+
+@pytest.mark.parametrize("gait, bound", [("walk", 0.85), ("trot", 0.80), ("canter", 0.84),
+                                         ("transverse_gallop", 0.74), ("rotary_gallop", 0.77)])
 def test_balanced_ramp_contact_agreement_per_band(ramp_b, gait, bound):
-    # measured overall 0.879, 0.829, 0.797 (paper-faithful: 0.53, 0.59, 0.59)
+    # measured overall 0.879, 0.829, 0.867, 0.765, 0.799 (paper-faithful: 0.53, 0.59, 0.59, 0.60, 0.62)
     _, bands = ramp_b
     assert bands[gait]["contact_agreement"]["overall"] >= bound
 
 
 @pytest.mark.xfail(strict=True, reason="measured in the ramp's bands: walk LF+RF, RH, LH; trot LF, RH, LH+RF; "
-                                       "canter LF only (the others re-touch irregularly); transverse gallop "
-                                       "(0.4 s before the fall) LF, LH; rotary gallop not reached. Constant "
-                                       "walk and trot do match (test above)")
+                                       "canter none (fewer than two clean LF touchdowns); transverse and rotary "
+                                       "gallop LF+RF, RH, LH. Constant walk and trot do match (test above)")
 @pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
 def test_balanced_ramp_footfall_order_is_table2_in_every_band(ramp_b, gait):
     _, bands = ramp_b
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
 
 
-@pytest.mark.xfail(strict=True, reason="pitches over at 14.69 s (3.7 m/s, start of the transverse gallop band; "
-                                       "paper-faithful: 17.44 s)")
-def test_balanced_ramp_never_falls(ramp_b):
-    run, _ = ramp_b
-    assert not run.fall.fallen
-
-
-@pytest.mark.xfail(strict=True, reason="overall 0.813 until the fall; per foot LF 0.757 LH 0.850 RF 0.762 RH 0.883")
+@pytest.mark.xfail(strict=True, reason="overall 0.820 over the whole ramp; per foot LF 0.769 LH 0.869 RF 0.767 RH 0.875")
 def test_balanced_ramp_reaches_ninety_percent_agreement(ramp_b):
     run, _ = ramp_b
     agree = M.contact_agreement(run.contact, run.stance)
     assert agree["overall"] >= 0.9 and min(agree["per_foot"].values()) >= 0.9
+
+
+def test_gallop_sweep_shrinks_only_above_the_trot():
+    g = StanceGains()
+    assert g.sweep_at(1.19) == g.sweep_at(2.69) == g.sweep == pytest.approx(0.42)
+    assert g.sweep_at(3.0) == pytest.approx(0.38)
+    assert g.sweep_at(3.2) == g.sweep_at(4.5) == pytest.approx(0.34)
+    assert StanceGains(sweep_fast=0.0).sweep_at(4.5) == pytest.approx(0.42)

@@ -1,7 +1,9 @@
 """Run scenario files through the report pipeline (drake_gait.run.simulate, the GaitGenerator) without
-recording and print fall, speed, contact agreement and the measured footfall order per gait band.
+recording and print fall, speed, contact agreement and the measured footfall order per gait band
+(and, for a constant profile, the order after the first second, as the tests measure it).
 
 usage: .venv/bin/python tools/locomotion/scenarios.py diagrams/trot.yaml [diagrams/walk_balanced.yaml ...]
+       [plant.stance_min_force_front=60 ...]   (overrides of the files' PlantConfig fields)
 """
 import sys
 
@@ -13,15 +15,23 @@ from drake_gait.scenario import load_scenario
 
 
 def main() -> None:
-    for path in sys.argv[1:]:
+    over = {a.split("=")[0][len("plant."):]: float(a.split("=")[1]) for a in sys.argv[1:] if a.startswith("plant.")}
+    for path in (a for a in sys.argv[1:] if not a.startswith("plant.")):
         loaded = load_scenario(path)
+        for k, v in over.items():
+            setattr(loaded.scenario.plant, k, v)
         r = simulate(loaded, record=False)
         x = r.trunk[:, 0]
         sel = r.t >= min(1.0, r.t[-1] / 2)
         agree = M.contact_agreement(r.contact[sel], r.stance[sel])
-        print(f"{loaded.name}: fall {r.fall.fallen} {r.fall.time:.3f} {r.fall.reason}; rtf {r.realtime_factor:.2f}; "
+        print(f"{loaded.name} {over}: fall {r.fall.fallen} {r.fall.time:.3f} {r.fall.reason}; rtf {r.realtime_factor:.2f}; "
               f"v {M.mean_speed(r.t[sel], x[sel]):.3f} (cmd {r.command[sel].mean():.2f}); agree {agree['overall']:.3f} "
               f"{np.round(list(agree['per_foot'].values()), 3)}")
+        if np.ptp(r.command) == 0.0:
+            window = (1.0, r.t[-1])
+            print(f"  after 1 s: order {M.footfall_order(r.contact, r.t, window)} phases "
+                  f"{np.round(M.footfall_phases(r.contact, r.t, window), 3)} touchdowns/s "
+                  f"{np.round([len(td[td >= 1.0]) / (r.t[-1] - 1.0) for td in M.touchdowns(r.contact, r.t, 0.03)], 2)}")
         for g, s in M.band_summary(r.t, r.command, x, r.contact, r.stance, loaded.gait_params).items():
             if s is None:
                 continue

@@ -1,0 +1,41 @@
+"""Short walk/trot windows with the stance layer for several PlantConfig overrides, two at a time.
+
+usage: .venv/bin/python tools/locomotion/sweep.py [DURATION] "kp=3000 kd=100 stance_k_eff=1.5e4" "kp=..." ...
+Each argument is one configuration (space-separated PlantConfig fields); prints walk (1.19 m/s) and
+trot (2.69 m/s) agreement overall and per foot (LF LH RF RH) over 1 s..DURATION, speed, peak pitch.
+"""
+import sys
+from multiprocessing import Pool
+
+import numpy as np
+
+from drake_gait import metrics as M
+from drake_gait.closed_loop import PlantConfig, simulate
+from drake_gait.core.params import GaitParams
+
+
+def one(job):
+    spec, speed, duration = job
+    kw = {k: float(v) for k, v in (a.split("=") for a in spec.split())}
+    run = simulate(speed, duration, PlantConfig(stance_layer=True, **kw), GaitParams())
+    sel = run.t >= 1.0
+    a = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
+    v = M.mean_speed(run.t[sel], run.column("x")[sel])
+    return (f"{spec or 'default':50s} v={speed}: fall {run.fall.fallen} {run.fall.time:.2f} "
+            f"agree {a['overall']:.3f} {np.round(list(a['per_foot'].values()), 3)} vx {v:.2f} "
+            f"pitch {np.degrees(np.abs(run.column('pitch')[sel]).max()):.1f}")
+
+
+def main() -> None:
+    args = sys.argv[1:]
+    duration = 2.5
+    if args and "=" not in args[0] and args[0] != "":
+        duration = float(args.pop(0))
+    jobs = [(spec, speed, duration) for spec in args for speed in (1.19, 2.69)]
+    with Pool(2) as pool:
+        for line in pool.imap(one, jobs):
+            print(line, flush=True)
+
+
+if __name__ == "__main__":
+    main()
