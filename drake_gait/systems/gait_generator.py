@@ -131,7 +131,7 @@ def GaitGenerator_(T):
         plant's state-dependent caches are then computed again in its step). ``update="discrete"`` takes
         the sample in a discrete update, computed from the same context as every other discrete update of
         t_k: systems updated at t_k then see sample k-1 (one sample of latency, as with any discrete
-        controller) and the closed loop runs markedly faster (benchmarks/bench_drake.py). With the
+        controller) and the closed loop runs somewhat faster (benchmarks/bench_drake.py). With the
         default, a discrete system that reads its input in its update at t_k uses sample k -- e.g.
         a MultibodyPlant with ``use_sampled_output_ports=False``, which then moves exactly as when fed by a
         TrajectorySource of the offline trajectory with knots at t_k. A MultibodyPlant with sampled output
