@@ -214,6 +214,25 @@ def _token() -> str:
     return "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
 
 
+def _common_elements(units: str, lines: list[str]) -> str:
+    """The modelDescription elements FMI 2 and FMI 3 write alike: units, log categories, the default
+    experiment (the paper ramp at the sample period) and the variables."""
+    nl = chr(10)
+    return f"""  <UnitDefinitions>
+{units}
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logEvents" description="debug messages"/>
+    <Category name="logStatusWarning" description="clamped speed commands"/>
+    <Category name="logStatusError" description="rejected calls"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
+  <ModelVariables>
+{nl.join(lines)}
+  </ModelVariables>
+"""
+
+
 def model_description_2(token: str) -> str:
     units = "\n".join(
         f'    <Unit name="{u}">\n      <BaseUnit {_UNITS[u][0]}/>\n'
@@ -253,19 +272,7 @@ def model_description_2(token: str) -> str:
 {sources}
     </SourceFiles>
   </CoSimulation>
-  <UnitDefinitions>
-{units}
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logEvents" description="debug messages"/>
-    <Category name="logStatusWarning" description="clamped speed commands"/>
-    <Category name="logStatusError" description="rejected calls"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
-  <ModelVariables>
-{chr(10).join(lines)}
-  </ModelVariables>
-  <ModelStructure>
+{_common_elements(units, lines)}  <ModelStructure>
     <Outputs>
 {unknowns}
     </Outputs>
@@ -320,19 +327,7 @@ def model_description_3(token: str) -> str:
     providesAdjointDerivatives="false" providesPerElementDependencies="false" hasEventMode="false"
     providesIntermediateUpdate="false" canReturnEarlyAfterIntermediateUpdate="false"
     providesEvaluateDiscreteStates="false"/>
-  <UnitDefinitions>
-{units}
-  </UnitDefinitions>
-  <LogCategories>
-    <Category name="logEvents" description="debug messages"/>
-    <Category name="logStatusWarning" description="clamped speed commands"/>
-    <Category name="logStatusError" description="rejected calls"/>
-  </LogCategories>
-  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
-  <ModelVariables>
-{chr(10).join(lines)}
-  </ModelVariables>
-  <ModelStructure>
+{_common_elements(units, lines)}  <ModelStructure>
 {outputs}
 {initial}
   </ModelStructure>
