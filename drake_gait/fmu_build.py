@@ -214,6 +214,14 @@ def _token() -> str:
     return "{" + str(uuid.UUID(bytes=h.digest()[:16])) + "}"
 
 
+def _unit_definitions(fmi3: bool) -> str:
+    """The <Unit> elements of the units the variables use, angles with deg display units."""
+    return "\n".join(
+        f'    <Unit name="{u}">\n      <BaseUnit {_UNITS[u][0]}/>\n'
+        + (f'      <DisplayUnit name="{_UNITS[u][1]}" factor="{DEG_PER_RAD}"/>\n' if _UNITS[u][1] else "")
+        + "    </Unit>" for u in _units_used(fmi3))
+
+
 def _common_elements(units: str, lines: list[str]) -> str:
     """The modelDescription elements FMI 2 and FMI 3 write alike: units, log categories, the default
     experiment (the paper ramp at the sample period) and the variables."""
@@ -234,10 +242,7 @@ def _common_elements(units: str, lines: list[str]) -> str:
 
 
 def model_description_2(token: str) -> str:
-    units = "\n".join(
-        f'    <Unit name="{u}">\n      <BaseUnit {_UNITS[u][0]}/>\n'
-        + (f'      <DisplayUnit name="{_UNITS[u][1]}" factor="{DEG_PER_RAD}"/>\n' if _UNITS[u][1] else "")
-        + "    </Unit>" for u in _units_used(False))
+    units = _unit_definitions(False)
     lines = []
     variables = _variables()
     for v in variables:
@@ -285,10 +290,7 @@ def model_description_2(token: str) -> str:
 
 
 def model_description_3(token: str) -> str:
-    units = "\n".join(
-        f'    <Unit name="{u}">\n      <BaseUnit {_UNITS[u][0]}/>\n'
-        + (f'      <DisplayUnit name="{_UNITS[u][1]}" factor="{DEG_PER_RAD}"/>\n' if _UNITS[u][1] else "")
-        + "    </Unit>" for u in _units_used(True))
+    units = _unit_definitions(True)
     tag = {"Real": "Float64", "Boolean": "Boolean"}
     lines = [f'    <Float64 name="time" valueReference="{VR_TIME}" causality="independent" variability="continuous" '
              'unit="s" description="simulation time"/>']

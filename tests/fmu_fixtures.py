@@ -18,7 +18,7 @@ from fmpy.fmi2 import (
 
 from drake_gait.core import GaitParams, TrajectoryGenerator
 from drake_gait.fmu_build import build_fmus
-from drake_gait.systems.fmu_generator import GaitFmu
+from drake_gait.systems.fmu_generator import GaitFmu, _calloc, _free
 
 TOL = 1e-9
 _BUILT: dict[str, tuple[Path, Path]] = {}
@@ -158,15 +158,3 @@ class RawFmu2:
             self.c = None
 
 
-_libc = ctypes.CDLL(None)
-_libc.calloc.restype = ctypes.c_void_p
-_libc.calloc.argtypes = [ctypes.c_size_t, ctypes.c_size_t]
-_libc.free.argtypes = [ctypes.c_void_p]
-
-
-def _calloc(n, size):
-    return _libc.calloc(n, size)
-
-
-def _free(ptr):
-    _libc.free(ptr)

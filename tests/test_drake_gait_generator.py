@@ -7,6 +7,7 @@ import re
 import numpy as np
 import pytest
 import yaml
+from drake_fixtures import logged_diagram
 from pydrake.autodiffutils import AutoDiffXd
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import PdControllerGains, RevoluteJoint, SpatialInertia, UnitInertia
@@ -27,21 +28,6 @@ SAMPLE_FIELDS = {"q_desired": "q", "qdot_desired": "qdot", "gait_likelihoods": "
 
 def _ramp_source(v0: float, v1: float, duration: float) -> TrajectorySource:
     return TrajectorySource(PiecewisePolynomial.FirstOrderHold([0.0, duration], np.array([[v0, v1]])))
-
-
-def _logged_diagram(gen, source):
-    """gen fed by source, every output and the speed logged at each sample time."""
-    builder = DiagramBuilder()
-    builder.AddSystem(gen)
-    builder.AddSystem(source)
-    builder.Connect(source.get_output_port(), gen.get_input_port())
-    logs = {}
-    for name, size in OUTPUT_PORTS:
-        logs[name] = builder.AddSystem(VectorLogSink(size, gen.gait_params.sample_period))
-        builder.Connect(gen.GetOutputPort(name), logs[name].get_input_port())
-    logs["speed"] = builder.AddSystem(VectorLogSink(1, gen.gait_params.sample_period))
-    builder.Connect(source.get_output_port(), logs["speed"].get_input_port())
-    return builder.Build(), logs
 
 
 def _expected(speeds, params, joint_map, state=None):
@@ -100,7 +86,7 @@ def test_one_update_per_sample_period_from_t0():
 def test_outputs_equal_the_core_sample_for_sample_over_a_ramp(update):
     gen = GaitGenerator(update=update)
     assert gen.update_kind == update
-    diagram, logs = _logged_diagram(gen, _ramp_source(0.0, 4.5, 1.5))  # walk to rotary gallop
+    diagram, logs = logged_diagram(gen, _ramp_source(0.0, 4.5, 1.5))  # walk to rotary gallop
     sim = Simulator(diagram)
     sim.AdvanceTo(1.5)
     expected = _assert_logs_match_core(diagram, sim.get_context(), logs, gen.gait_params, gen.joint_map)
@@ -123,7 +109,7 @@ def test_outputs_equal_the_core_with_smoother_and_joint_map():
     jmap = JointMap(sign=sign, offset=np.linspace(-0.3, 0.3, 12))
     gen = GaitGenerator(params, jmap)
     source = TrajectorySource(PiecewisePolynomial.ZeroOrderHold([0.0, 0.3, 1.0], np.array([[0.8, 3.0, 3.0]])))
-    diagram, logs = _logged_diagram(gen, source)
+    diagram, logs = logged_diagram(gen, source)
     sim = Simulator(diagram)
     sim.AdvanceTo(0.8)
     expected = _assert_logs_match_core(diagram, sim.get_context(), logs, params, jmap)
@@ -157,7 +143,7 @@ def test_initial_outputs_before_the_first_update():
 def test_initial_state_is_where_the_system_starts():
     start = GeneratorState(step=0, phase=0.4, last_speed=2.0)
     gen = GaitGenerator(initial_state=start)
-    diagram, logs = _logged_diagram(gen, _ramp_source(2.0, 3.0, 0.3))
+    diagram, logs = logged_diagram(gen, _ramp_source(2.0, 3.0, 0.3))
     sim = Simulator(diagram)
     sim.AdvanceTo(0.3)
     _assert_logs_match_core(diagram, sim.get_context(), logs, gen.gait_params, gen.joint_map, start)
@@ -268,7 +254,7 @@ def test_clone_and_diagram_clone(update):
         results.append(log.FindLog(sim.get_context()).data())
     np.testing.assert_array_equal(results[0], results[1])
     # a whole diagram holding a generator clones too, and its clone runs the same
-    diagram, logs = _logged_diagram(GaitGenerator(), _ramp_source(1.0, 2.5, 0.2))
+    diagram, logs = logged_diagram(GaitGenerator(), _ramp_source(1.0, 2.5, 0.2))
     twin = diagram.Clone()
     outs = []
     for d in (diagram, twin):
@@ -309,7 +295,7 @@ def test_two_instances_in_one_diagram_are_independent():
 
 def test_context_save_restore_and_reinitialisation():
     gen = GaitGenerator(GaitParams(speed_filter_time_constant=0.1))
-    diagram, logs = _logged_diagram(gen, _ramp_source(0.5, 3.0, 1.0))
+    diagram, logs = logged_diagram(gen, _ramp_source(0.5, 3.0, 1.0))
     sim = Simulator(diagram)
     ctx = sim.get_mutable_context()
     gctx = gen.GetMyContextFromRoot(ctx)

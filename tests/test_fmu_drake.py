@@ -7,6 +7,7 @@ import math
 import fmu_fixtures as fx
 import numpy as np
 import pytest
+from drake_fixtures import logged_diagram
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
@@ -21,20 +22,6 @@ fmus, fmu2 = fx.fmus, fx.fmu2  # session fixtures
 T = GaitParams().sample_period
 FIELDS = {"q_desired": "q", "qdot_desired": "qdot", "gait_likelihoods": "likelihoods", "footfall_offsets": "offsets",
           "leg_phases": "phases", "stance": "stance"}
-
-
-def _diagram(gen, source):
-    builder = DiagramBuilder()
-    builder.AddSystem(gen)
-    builder.AddSystem(source)
-    builder.Connect(source.get_output_port(), gen.get_input_port())
-    logs = {}
-    for name, size in OUTPUT_PORTS:
-        logs[name] = builder.AddSystem(VectorLogSink(size, gen.gait_params.sample_period))
-        builder.Connect(gen.GetOutputPort(name), logs[name].get_input_port())
-    logs["speed"] = builder.AddSystem(VectorLogSink(1, gen.gait_params.sample_period))
-    builder.Connect(source.get_output_port(), logs["speed"].get_input_port())
-    return builder.Build(), logs
 
 
 def _check_against_core(context, logs, params, jmap):
@@ -69,7 +56,7 @@ def test_ports_are_those_of_gait_generator(fmu2):
 def test_outputs_equal_the_core_over_a_speed_ramp(fmu2):
     gen = FmuGaitGenerator(fmu_path=fmu2)
     src = TrajectorySource(PiecewisePolynomial.FirstOrderHold([0.0, 1.5], np.array([[0.0, 4.5]])))
-    diagram, logs = _diagram(gen, src)
+    diagram, logs = logged_diagram(gen, src)
     sim = Simulator(diagram)
     sim.AdvanceTo(1.5)
     n, worst = _check_against_core(sim.get_context(), logs, gen.gait_params, gen.joint_map)
@@ -88,7 +75,7 @@ def test_outputs_with_smoother_variants_and_joint_map(fmu2):
     jmap = JointMap(sign=np.where(np.arange(12) % 2 == 0, 1.0, -1.0), offset=np.linspace(-0.3, 0.3, 12))
     gen = FmuGaitGenerator(params, jmap, fmu2)
     src = TrajectorySource(PiecewisePolynomial.ZeroOrderHold([0.0, 0.3, 1.0], np.array([[0.8, 3.0, 3.0]])))
-    diagram, logs = _diagram(gen, src)
+    diagram, logs = logged_diagram(gen, src)
     sim = Simulator(diagram)
     sim.AdvanceTo(0.8)
     _check_against_core(sim.get_context(), logs, params, jmap)
@@ -115,7 +102,7 @@ def test_same_outputs_as_the_python_generator_from_t0(fmu2):
 def test_bad_speed_raises(fmu2, bad):
     gen = FmuGaitGenerator(fmu_path=fmu2)
     src = TrajectorySource(PiecewisePolynomial.ZeroOrderHold([0.0, 0.05, 1.0], np.array([[1.0, bad, bad]])))
-    diagram, _ = _diagram(gen, src)
+    diagram, _ = logged_diagram(gen, src)
     sim = Simulator(diagram)
     with pytest.raises(GaitSpeedInputError, match=r"speed input = (nan|inf) m/s at t = 0\.05 s \(sample 50\)"):
         sim.AdvanceTo(0.1)
