@@ -35,6 +35,7 @@ port, so evaluating it runs no Python. Planar base only (the law reads the plana
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -118,6 +119,24 @@ class StanceGains:
     sweep_fast: float = 0.34
     sweep_fast_from: float = 2.8
     sweep_fast_to: float = 3.2
+    #: the swing path: "paper" (the paper's joint references, corrected to the planned touchdown
+    #: point) or "cycloid" (a ground-frame cycloid from lift-off to touchdown: the foot leaves and
+    #: meets the ground at rest; the paw keeps the paper's angle)
+    swing: str = "paper"
+    #: peak height of the cycloid swing above the straight line between its ends, m
+    swing_height: float = 0.06
+    #: paper swing: fraction of the swing over which it blends into a landing path that meets the
+    #: ground at rest in the world (0: none), the landing path's height at the blend's start above
+    #: the ground, m, and how far below the ground it ends, m
+    landing: float = 0.0
+    landing_height: float = 0.03
+    landing_depth: float = 0.0
+
+    def gallop_blend(self, v: float) -> float:
+        """0 below ``sweep_fast_from``, 1 above ``sweep_fast_to``, linear in the commanded speed between
+        (the schedule of the gallop sweep and of a layer's gallop gains)."""
+        span = max(self.sweep_fast_to - self.sweep_fast_from, 1e-9)
+        return min(max((v - self.sweep_fast_from) / span, 0.0), 1.0)
 
     def sweep_at(self, v: float) -> float:
         """The stance sweep (m) at commanded speed ``v`` (m/s)."""
@@ -125,6 +144,20 @@ class StanceGains:
             return self.sweep
         u = min(max((v - self.sweep_fast_from) / max(self.sweep_fast_to - self.sweep_fast_from, 1e-9), 0.0), 1.0)
         return self.sweep + u * (self.sweep_fast - self.sweep)
+
+
+def blend_gains(slow, fast, u: float):
+    """The dataclass ``slow`` with every float field moved a fraction ``u`` toward ``fast``'s."""
+    if fast is None or u <= 0.0:
+        return slow
+    if u >= 1.0:
+        return fast
+    out = {}
+    for f in dataclasses.fields(slow):
+        a, b = getattr(slow, f.name), getattr(fast, f.name)
+        # (equal values stay as they are: an infinite field, the torque mode's k_eff, must not become nan)
+        out[f.name] = a + u * (b - a) if isinstance(a, float) and isinstance(b, float) and a != b else a
+    return type(slow)(**out)
 
 
 def _fk(q1, q2, q3, lengths):
@@ -197,9 +230,12 @@ class StanceLayer(LeafSystem):
 
     def __init__(self, plant, model, gains: StanceGains | None = None, params: GaitParams | None = None,
                  joint_map: JointMap = QUADRUPED_JOINT_MAP, time_step: float = 0.001, mass: float | None = None,
-                 com_x: float = -0.08):
+                 com_x: float = -0.08, gallop_gains: StanceGains | None = None):
         super().__init__()
         self._g = gains or StanceGains()
+        # the gains at gallop speeds, reached on the sweep's schedule (StanceGains.gallop_blend); the
+        # sweep itself and the sweep centres stay ``gains``'
+        self._g_fast = gallop_gains
         self._params = params or GaitParams()
         self._c = CompiledParams.build(self._params)
         self._map = joint_map
@@ -275,15 +311,30 @@ class StanceLayer(LeafSystem):
                 break
         return f
 
-    def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem):
-        """One update: returns (desired_state (24), forces (4), new memory (16))."""
-        g = self._g
+    def _touchdown_depth(self, v: float) -> float:
+        """How far below the ground the swing's planned touchdown point lies at speed ``v``, m (the
+        torque mode's; 0 here)."""
+        return 0.0
+
+    def _load_split(self, x_feet, w, fz, my, f_min, v: float):
+        """The vertical load split of the stance feet at speed ``v`` (the torque mode has its own)."""
+        return self._split(x_feet, w, fz, my, f_min)
+
+    def gains_at(self, v: float) -> StanceGains:
+        """The gains in force at commanded speed ``v`` (m/s): ``gains``, moved toward the gallop gains
+        on the sweep's schedule."""
+        return blend_gains(self._g, self._g_fast, self._g.gallop_blend(v))
+
+    def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem, swing_moment: float = 0.0):
+        """One update: returns (desired_state (24), forces (4), new memory (21)). ``swing_moment``
+        (N m, nose up positive) is a moment on the trunk the stance feet are asked to cancel."""
+        g = self.gains_at(v)
         # (the sweep moves with the speed only on a ramp, at most ~0.02 m/s: its rate is left out)
-        sweep = g.sweep_at(v)
+        sweep = self._g.sweep_at(v)
         q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
         bq, bv = self._base_q, self._base_v
-        _, z, th = x_state[bq], x_state[bq + 1], x_state[bq + 2]
-        vz, thd = x_state[bv + 1], x_state[bv + 2]
+        xb, z, th = x_state[bq], x_state[bq + 1], x_state[bq + 2]
+        vxb, vz, thd = x_state[bv], x_state[bv + 1], x_state[bv + 2]
         c, s = math.cos(th), math.sin(th)
         q_meas = x_state[self._jq]
         mem = np.array(mem, dtype=float)
@@ -324,10 +375,10 @@ class StanceLayer(LeafSystem):
         if st.any():
             fz = self._mass * GRAVITY + g.kz * (g.height - z) - g.dz * vz
             # nose-up positive torque answers a nose-down error
-            my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20]
+            my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20] - swing_moment
             fz = max(fz, 0.0)
             floors = np.array([g.min_force_front if f else g.min_force for f in self._front])
-            forces[st] = self._split(x_lever[st], w[st], fz, my, floors[st])
+            forces[st] = self._load_split(x_lever[st], w[st], fz, my, floors[st], v)
             if g.landing_cap > 0.0:
                 # a foot that has just landed (or is about to lift) takes its load gradually
                 forces[st] = np.minimum(forces[st], g.min_force + w[st] * g.landing_cap * self._mass * GRAVITY)
@@ -354,6 +405,29 @@ class StanceLayer(LeafSystem):
                 zjd = zd_r + jx * math.cos(th_i) * thd_r
                 dz = FOOT_RADIUS - forces[i] / g.k_eff - zj
                 ddz = -zjd
+            elif g.swing == "cycloid":
+                u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)
+                jwx = xb + jx * c
+                jwvx = vxb - thd * jx * s
+                if prev[i] > 0.5 or math.isnan(prev[i]):  # lift-off: where the foot left the ground (world x, z)
+                    mx, mz = _fk(*q_meas[j], lengths)
+                    mem[8 + 2 * i], mem[9 + 2 * i] = jwx + c * mx - s * mz, jwz + s * mx + c * mz
+                # touchdown sweep/2 ahead of where the joint will be then (its speed held)
+                remaining = (1.0 - u) / max(rate[i], 1e-6)
+                x1 = jwx + jwvx * remaining + sweep / 2.0 + self._centre[i]
+                x0 = mem[8 + 2 * i]
+                # a cycloid in the ground frame: the foot leaves and meets the ground at rest
+                cy = u - math.sin(2.0 * math.pi * u) / (2.0 * math.pi)
+                cyd = 1.0 - math.cos(2.0 * math.pi * u)
+                dx = x0 + (x1 - x0) * cy - jwx
+                ddx = (x1 - x0) * cyd * rate[i] - jwvx
+                # height: from where it lifted off, up by swing_height and down to the ground
+                e, edot = _smoothstep(u)
+                z0 = mem[9 + 2 * i]
+                zf = z0 + (FOOT_RADIUS - self._touchdown_depth(v) - z0) * e + g.swing_height * math.sin(math.pi * u) ** 2
+                zfd = ((FOOT_RADIUS - self._touchdown_depth(v) - z0) * edot
+                       + g.swing_height * math.pi * math.sin(2.0 * math.pi * u)) * rate[i]
+                dz, ddz = zf - jwz, zfd - jwvz
             else:
                 u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)
                 rx, rz = _fk(*q_ref[j], lengths)
@@ -364,7 +438,8 @@ class StanceLayer(LeafSystem):
                     q_td = self._td_reference(v)
                 tx, tz = _fk(*q_td[j], lengths)
                 # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
-                gx, gz = sweep / 2.0 + self._centre[i], FOOT_RADIUS - jwz
+                depth = self._touchdown_depth(v)
+                gx, gz = sweep / 2.0 + self._centre[i], FOOT_RADIUS - depth - jwz
                 px, pz = c * gx + s * gz, -s * gx + c * gz
                 wgt, wdot = _smoothstep(u)
                 ex = (1.0 - wgt) * mem[8 + 2 * i] + wgt * (px - tx)
@@ -381,7 +456,27 @@ class StanceLayer(LeafSystem):
                 dx, dz = c * fx - s * fzz, s * fx + c * fzz
                 ddx = c * rdx - s * rdz - thd * (s * fx + c * fzz)
                 ddz = s * rdx + c * rdz + thd * (c * fx - s * fzz)
+                if g.landing > 0.0 and u > 1.0 - g.landing:
+                    # the paper's swing reaches its touchdown point moving forward fast (the kernel's
+                    # bend, eq 22): blend into a landing path that meets the ground at rest in the
+                    # world, landing_depth below it, so the foot lands when stance begins
+                    jwx_v = vxb - thd * jx * s
+                    remaining = (1.0 - u) / max(rate[i], 1e-6)
+                    lx = gx_w = sweep / 2.0 + self._centre[i] + jwx_v * remaining
+                    ldx = -jwx_v
+                    lz = FOOT_RADIUS - g.landing_depth - jwz + g.landing_height * ((1.0 - u) / g.landing) ** 2
+                    ldz = -jwvz - 2.0 * g.landing_height * (1.0 - u) / g.landing ** 2 * rate[i]
+                    b, bdot = _smoothstep((u - (1.0 - g.landing)) / g.landing)
+                    bdot *= rate[i] / g.landing
+                    ddx = (1.0 - b) * ddx + b * ldx + bdot * (lx - dx)
+                    ddz = (1.0 - b) * ddz + b * ldz + bdot * (lz - dz)
+                    dx = (1.0 - b) * dx + b * gx_w
+                    dz = (1.0 - b) * dz + b * lz
                 lift, lift_rate = _clearance(u, g.clearance)
+                if depth > 0.0 and u > 0.75:  # the floor dips with the touchdown point
+                    e, edot = _smoothstep((u - 0.75) / 0.25)
+                    lift -= depth * e
+                    lift_rate -= depth * edot / 0.25
                 if jwz + dz < FOOT_RADIUS + lift:
                     dz = FOOT_RADIUS + lift - jwz
                     ddz = lift_rate * rate[i] - jwvz

@@ -46,6 +46,10 @@ from .model import (
     set_leg_positions,
     standing_height,
 )
+from .whole_body import WholeBodyGains
+
+#: PlantConfig.controller's choices
+CONTROLLERS = ("plant_pd", "explicit_pd", "whole_body")
 
 
 @dataclass
@@ -62,7 +66,10 @@ class PlantConfig:
     #: closed_loop.simulate run one physics. True (Drake's default) delays the reference one sample,
     #: which alone moved the paper-faithful trot.yaml's pitch-over from none (8 s) to 2.1 s
     sampled_output_ports: bool = False
-    #: "plant_pd" (implicit PD inside SAP, the paper's gains) or "explicit_pd" (a PidController block)
+    #: "plant_pd" (implicit PD inside SAP, the paper's gains), "explicit_pd" (a PidController block)
+    #: or "whole_body" (the stance layer's torque mode, drake_gait.whole_body, beyond the paper: the
+    #: layer drives the actuation input with per-phase joint impedances and its foot forces as
+    #: torques; needs stance_layer; its joint gains in ``whole_body``)
     controller: str = "plant_pd"
     #: eq (27) gains of the plant PD, N m/rad and N m s/rad
     kp: float = 15000.0
@@ -130,16 +137,60 @@ class PlantConfig:
     stance_sweep_fast: float = 0.34
     stance_sweep_fast_from: float = 2.8
     stance_sweep_fast_to: float = 3.2
+    #: the swing path ("paper" or "cycloid") and the cycloid's height, m (drake_gait.balance.StanceGains)
+    stance_swing: str = "paper"
+    stance_swing_height: float = 0.06
+    #: the paper swing's landing blend: fraction of the swing, start height (m), end depth (m)
+    stance_landing: float = 0.0
+    stance_landing_height: float = 0.03
+    stance_landing_depth: float = 0.0
+    #: the torque mode's joint-level parameters (controller = "whole_body")
+    whole_body: WholeBodyGains = field(default_factory=WholeBodyGains)
+    #: the stance layer's (and torque mode's) values at gallop speeds, reached linearly in the
+    #: commanded speed on the gallop sweep's schedule (stance_sweep_fast_from -> _to): field names
+    #: (``stance_kz``) or ``whole_body.<field>`` (``whole_body.kp_swing``) mapped to values
+    gallop: dict[str, float] = field(default_factory=dict)
+
+    def gallop_config(self) -> "PlantConfig":
+        """This configuration with the ``gallop`` values in place."""
+        stance = {k: float(v) for k, v in self.gallop.items() if not k.startswith("whole_body.")}
+        wb = {k.split(".", 1)[1]: float(v) for k, v in self.gallop.items() if k.startswith("whole_body.")}
+        return dataclasses.replace(self, gallop={}, whole_body=dataclasses.replace(self.whole_body, **wb), **stance)
 
     def contact_params(self) -> ContactParams:
-        return ContactParams(friction=self.friction, stiffness=self.contact_stiffness,
-                             dissipation=self.contact_dissipation, relaxation_time=self.contact_relaxation_time)
+        # (float(): SceneGraph's proximity properties are typed; an int from Python code would be
+        # stored as an object and refused when the contact model reads it)
+        return ContactParams(friction=float(self.friction), stiffness=float(self.contact_stiffness),
+                             dissipation=float(self.contact_dissipation),
+                             relaxation_time=float(self.contact_relaxation_time))
 
     def validate(self) -> None:
         if self.base not in ("planar", "free"):
             raise ValueError(f"PlantConfig.base = {self.base!r} must be 'planar' or 'free'")
-        if self.controller not in ("plant_pd", "explicit_pd"):
-            raise ValueError(f"PlantConfig.controller = {self.controller!r} must be 'plant_pd' or 'explicit_pd'")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"PlantConfig.controller = {self.controller!r} must be one of {', '.join(CONTROLLERS)}")
+        if self.gallop:
+            wb_names = {f.name for f in dataclasses.fields(WholeBodyGains)}
+            fixed = ("stance_sweep", "stance_sweep_fast", "stance_sweep_fast_from", "stance_sweep_fast_to",
+                     "stance_shift", "stance_swing")
+            for key, value in self.gallop.items():
+                if key.startswith("whole_body."):
+                    ok = key.split(".", 1)[1] in wb_names
+                else:
+                    ok = key.startswith("stance_") and key in {f.name for f in dataclasses.fields(self)}
+                if not ok or key in fixed:
+                    raise ValueError(f"PlantConfig.gallop: key {key!r} is not a gallop-schedulable field (stance_* but "
+                                     f"not {', '.join(fixed)}; or whole_body.<field>)")
+                if not (isinstance(value, (int, float)) and math.isfinite(value)):
+                    raise ValueError(f"PlantConfig.gallop[{key!r}] = {value!r} must be a finite number")
+            if not self.stance_layer:
+                raise ValueError("PlantConfig.gallop needs stance_layer = true (it schedules the stance layer's gains)")
+            self.gallop_config().whole_body.validate()
+        if self.controller == "whole_body":
+            if not self.stance_layer:
+                raise ValueError("PlantConfig.controller = 'whole_body' needs stance_layer = true (it is the stance "
+                                 "layer's torque mode)")
+            self.whole_body.validate()
         if not self.time_step > 0.0:
             raise ValueError(f"PlantConfig.time_step = {self.time_step!r} must be > 0 s (SAP is discrete)")
         if self.stance_layer and self.base != "planar":
@@ -161,7 +212,9 @@ class PlantConfig:
                            landing_cap=self.stance_landing_cap, ramp_in=self.stance_ramp_in, ramp_out=self.stance_ramp_out,
                            shift=self.stance_shift,
                            sweep_fast=self.stance_sweep_fast, sweep_fast_from=self.stance_sweep_fast_from,
-                           sweep_fast_to=self.stance_sweep_fast_to)
+                           sweep_fast_to=self.stance_sweep_fast_to, swing=self.stance_swing,
+                           swing_height=self.stance_swing_height, landing=self.stance_landing,
+                           landing_height=self.stance_landing_height, landing_depth=self.stance_landing_depth)
 
 
 @dataclass
@@ -324,10 +377,11 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
 def _add_ground(plant: MultibodyPlant, config: PlantConfig) -> None:
     props = ProximityProperties()
     # the ground is much stiffer than a foot so that the foot's compliance is what SAP sees
-    props.AddProperty("material", "point_contact_stiffness", 100.0 * config.contact_stiffness)
-    props.AddProperty("material", "hunt_crossley_dissipation", config.contact_dissipation)
-    props.AddProperty("material", "relaxation_time", config.contact_relaxation_time)
-    props.AddProperty("material", "coulomb_friction", CoulombFriction(config.friction, config.friction))
+    c = config.contact_params()
+    props.AddProperty("material", "point_contact_stiffness", 100.0 * c.stiffness)
+    props.AddProperty("material", "hunt_crossley_dissipation", c.dissipation)
+    props.AddProperty("material", "relaxation_time", c.relaxation_time)
+    props.AddProperty("material", "coulomb_friction", CoulombFriction(c.friction, c.friction))
     plant.RegisterCollisionGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground", props)
     plant.RegisterVisualGeometry(plant.world_body(), RigidTransform(), HalfSpace(), "ground_visual",
                                  np.array([0.75, 0.8, 0.7, 1.0]))
@@ -368,6 +422,7 @@ def _add_stance_layer(builder: DiagramBuilder, plant: MultibodyPlant, model, con
                       params: GaitParams | None):
     from .balance import StanceLayer
     from .model import set_leg_positions as _set_legs
+    from .whole_body import WholeBodyController
 
     # whole-body centre of mass ahead of the trunk frame, legs hanging straight (the lever arms of
     # the load split are measured from it)
@@ -375,8 +430,16 @@ def _add_stance_layer(builder: DiagramBuilder, plant: MultibodyPlant, model, con
     _set_legs(plant, ctx, model, np.zeros(12))
     com_x = float(plant.CalcCenterOfMassPositionInWorld(ctx, [model])[0]
                   - plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("trunk", model)).translation()[0])
-    layer = builder.AddSystem(StanceLayer(plant, model, config.stance_gains(), params, time_step=config.time_step,
-                                          com_x=com_x))
+    fast = config.gallop_config() if config.gallop else None
+    if config.controller == "whole_body":
+        layer = builder.AddSystem(WholeBodyController(
+            plant, model, config.stance_gains(), config.whole_body,
+            gallop_gains=fast.stance_gains() if fast else None, gallop_whole_body=fast.whole_body if fast else None,
+            params=params, time_step=config.time_step, com_x=com_x))
+    else:
+        layer = builder.AddSystem(StanceLayer(plant, model, config.stance_gains(), params,
+                                              time_step=config.time_step, com_x=com_x,
+                                              gallop_gains=fast.stance_gains() if fast else None))
     layer.set_name("stance_layer")
     for name in ("q_desired", "qdot_desired", "stance", "leg_phases"):
         builder.Connect(generator.GetOutputPort(name), layer.GetInputPort(name))
@@ -438,6 +501,13 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     if config.controller == "plant_pd":
         if desired is not None:
             builder.Connect(desired, plant.get_desired_state_input_port(model))
+    elif config.controller == "whole_body":
+        if layer is not None:
+            limits = np.array([a.effort_limit() for a in actuators])
+            sat = builder.AddSystem(Saturation(-limits, limits))
+            sat.set_name("effort_limits")
+            builder.Connect(layer.GetOutputPort("actuation"), sat.get_input_port())
+            builder.Connect(sat.get_output_port(), plant.get_actuation_input_port(model))
     else:
         nq, nv = plant.num_positions(), plant.num_velocities()
         proj = np.zeros((24, nq + nv))

@@ -87,9 +87,11 @@ def test_load_split_meets_the_total_shifts_load_with_the_moment_and_keeps_every_
     assert f.min() >= 40.0 - 1e-9 and f.sum() == pytest.approx(206.0)
 
 
-def test_scenario_files_turn_the_layer_on_only_in_the_balanced_scenarios():
+def test_scenario_files_turn_the_layer_on_only_in_the_balanced_and_whole_body_scenarios():
     for path in DIAGRAMS.glob("*.yaml"):
-        assert load_scenario(path).scenario.plant.stance_layer == path.stem.endswith("_balanced"), path.name
+        plant = load_scenario(path).scenario.plant
+        assert plant.stance_layer == path.stem.endswith(("_balanced", "_whole_body")), path.name
+        assert (plant.controller == "whole_body") == path.stem.endswith("_whole_body"), path.name
 
 
 def test_stance_layer_refuses_the_free_base_and_the_pitch_balance_together():

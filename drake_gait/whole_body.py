@@ -1,0 +1,182 @@
+"""Whole-body torque mode of the stance layer (beyond the paper).
+
+The stance layer (:mod:`drake_gait.balance`) reshapes the paper's references so that the stance
+feet move on the ground, and asks the stance feet for vertical forces through commanded
+penetrations under eq 27's stiff PD. Stiff joints make the trunk ride rigidly on whichever feet the
+kinematics press down; the force a foot gets is whatever the geometry gives it (docs/locomotion.md,
+finding 17). In this mode the layer drives the actuation input instead of the plant's PD:
+
+* every joint gets a joint impedance around the layer's references, **stiff in swing** (so the
+  swing follows its path) and **soft in stance** (so a stance leg follows the trunk and the ground
+  instead of fixing the trunk to the ground);
+* each stance foot's vertical force from the layer's height/pitch load split becomes joint torques
+  ``tau = -J^T f`` (the ground pushes the foot with ``f``, the joints balance it), so the split is
+  a force actually applied, not a penetration hoped for; the layer's stance references then lie on
+  the ground (no commanded penetration);
+* the split gives the weight priority over the pitch moment (:func:`distribute`), and the swing
+  legs' shoulder/hip torques, which push the trunk the other way, are handed to the split as a
+  moment to cancel (``swing_moment_ff``);
+* the swing ends ``touchdown_depth`` below the ground, so a swing foot that lags its path still
+  lands when the generator says stance begins.
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads WholeBodyGains' field types.)
+
+Everything the paper prescribes about timing is kept: each leg's phase (eqs 22-25), hence its
+stance/swing flag, the footfall order of Table 2 and the duty factors of eqs 18-21.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .balance import StanceGains, StanceLayer, blend_gains
+
+
+@dataclass
+class WholeBodyGains:
+    """Joint-level parameters of the torque mode (``PlantConfig.whole_body``)."""
+
+    #: swing legs' joint PD, N m/rad and N m s/rad (explicit at the plant step: kd dt / I << 2)
+    kp_swing: float = 3000.0
+    kd_swing: float = 40.0
+    #: stance legs' joint PD, N m/rad and N m s/rad: hind legs, front legs
+    kp_stance: float = 1000.0
+    kd_stance: float = 30.0
+    kp_stance_front: float = 1000.0
+    kd_stance_front: float = 30.0
+    #: the swing's planned touchdown point lies this far below the ground, m
+    touchdown_depth: float = 0.0
+    #: fraction of the swing legs' reaction moment on the trunk the stance feet are asked to cancel
+    swing_moment_ff: float = 0.0
+    #: weight of the pitch moment against the even load share in :func:`distribute`, 1/m^2
+    moment_weight: float = 1.0e3
+
+    def validate(self) -> None:
+        for name in ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
+                     "touchdown_depth", "swing_moment_ff",
+                     "moment_weight"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"WholeBodyGains.{name} = {value!r} must be a finite number >= 0")
+
+
+def distribute(x_feet, w, fz, my, f_min, moment_weight: float = 1.0e3) -> np.ndarray:
+    """Vertical forces of the stance feet: ``sum F = fz`` exactly (the weight first), the moment
+    ``sum F x = my`` as closely as ``moment_weight`` asks, each ``F_i`` near its share
+    ``fz w_i / sum w`` in proportion to its weight ``w_i`` in (0, 1] (a foot that has just landed or
+    is about to lift takes little), and each ``F_i`` at least its floor ``f_min`` (scalar or per foot).
+
+    Minimises ``sum (F_i - share_i)^2 / w_i + moment_weight (sum x_i F_i - my)^2`` subject to the sum,
+    by active sets: the foot lowest below its floor is held there and the rest re-solved. If the
+    floors alone exceed ``fz``, ``fz`` is shared by weight.
+    """
+    x_feet = np.asarray(x_feet, dtype=float)
+    w = np.asarray(w, dtype=float)
+    n = len(w)
+    floor = np.broadcast_to(np.asarray(f_min, dtype=float), (n,)).copy()
+    share = fz * w / w.sum()
+    if floor.sum() >= fz:
+        return share
+    f = floor.copy()
+    free = np.ones(n, bool)
+    while free.any():
+        k = np.flatnonzero(free)
+        rest = fz - f[~free].sum()
+        m_rest = my - float(x_feet[~free] @ f[~free])
+        xs = x_feet[k]
+        # KKT of min sum (F - share)^2 / w + rho (x.F - m)^2  s.t.  sum F = rest
+        a = np.zeros((len(k) + 1, len(k) + 1))
+        a[:-1, :-1] = np.diag(1.0 / w[k]) + moment_weight * np.outer(xs, xs)
+        a[:-1, -1] = 1.0
+        a[-1, :-1] = 1.0
+        rhs = np.concatenate([share[k] / w[k] + moment_weight * m_rest * xs, [rest]])
+        sol = np.linalg.solve(a, rhs)[:-1]
+        gap = sol - floor[k]
+        if (gap >= 0.0).all():
+            f[k] = sol
+            break
+        free[k[np.argmin(gap)]] = False
+    return f
+
+
+class WholeBodyController(StanceLayer):
+    """The stance layer in torque mode (see the module docstring).
+
+    Ports: those of :class:`~drake_gait.balance.StanceLayer` plus the state output ``actuation``
+    (12, N m, JOINT_NAMES order), which drives the plant's actuation input (the plant then has no
+    PD of its own). ``desired_state`` stays the layer's references (the impedances' set points).
+    """
+
+    def __init__(self, plant, model, gains: StanceGains | None = None, whole_body: WholeBodyGains | None = None,
+                 gallop_gains: StanceGains | None = None, gallop_whole_body: WholeBodyGains | None = None, **kwargs):
+        # the force is applied as a torque: the stance references lie on the ground
+        gains = dataclasses.replace(gains or StanceGains(), k_eff=math.inf)
+        if gallop_gains is not None:
+            gallop_gains = dataclasses.replace(gallop_gains, k_eff=math.inf)
+        super().__init__(plant, model, gains, gallop_gains=gallop_gains, **kwargs)
+        self._wb = whole_body or WholeBodyGains()
+        self._wb.validate()
+        self._wb_fast = gallop_whole_body
+        if gallop_whole_body is not None:
+            gallop_whole_body.validate()
+        self._tau = self.DeclareDiscreteState(12)
+        self.DeclareStateOutputPort("actuation", self._tau)
+
+    @property
+    def whole_body(self) -> WholeBodyGains:
+        return self._wb
+
+    def whole_body_at(self, v: float) -> WholeBodyGains:
+        """The joint-level gains at commanded speed ``v`` (m/s), on the stance gains' gallop schedule."""
+        return blend_gains(self._wb, self._wb_fast, self._g.gallop_blend(v))
+
+    def _load_split(self, x_feet, w, fz, my, f_min, v):
+        return distribute(x_feet, w, fz, my, f_min, self.whole_body_at(v).moment_weight)
+
+    def _touchdown_depth(self, v):
+        return self.whole_body_at(v).touchdown_depth
+
+    def torques(self, desired_state, forces, stance, x_state, v: float = 0.0) -> np.ndarray:
+        """Joint torques (12): the per-phase joint impedance about ``desired_state`` plus, on each
+        stance leg, ``-J^T f`` for its foot's vertical force ``f`` (world); gains at speed ``v`` (m/s)."""
+        wb = self.whole_body_at(v)
+        q, qd = x_state[self._jq], x_state[self._jv]
+        th = x_state[self._base_q + 2]
+        c, s = math.cos(th), math.sin(th)
+        st = np.asarray(stance) > 0.5
+        front = np.array(self._front)
+        kp = np.repeat(np.where(st, np.where(front, wb.kp_stance_front, wb.kp_stance), wb.kp_swing), 3)
+        kd = np.repeat(np.where(st, np.where(front, wb.kd_stance_front, wb.kd_stance), wb.kd_swing), 3)
+        tau = kp * (desired_state[:12] - q) + kd * (desired_state[12:] - qd)
+        for i in np.flatnonzero(st):
+            l1, l2, l3 = self._lengths[i]
+            a = np.cumsum(q[3 * i:3 * i + 3])
+            cx = np.array([l1, l2, l3]) * np.cos(a)
+            sz = np.array([l1, l2, l3]) * np.sin(a)
+            # trunk-frame foot Jacobian of balance._fk: x = -sum l sin a, z = -sum l cos a
+            jx = -np.cumsum(cx[::-1])[::-1]
+            jz = np.cumsum(sz[::-1])[::-1]
+            # the world-vertical force in the trunk frame (world = R(theta) trunk)
+            tau[3 * i:3 * i + 3] -= jx * (s * forces[i]) + jz * (c * forces[i])
+        return tau
+
+    def _update(self, context, state):
+        ev = {k: p.Eval(context) for k, p in self._u.items()}
+        mem = context.get_discrete_state(self._mem).get_value()
+        # a joint torque tau on a leg (about the model's +y) is -tau on the trunk: +tau in the
+        # planar joint's pitch sense (nose up positive); the last step's torques stand in
+        tau_prev = context.get_discrete_state(self._tau).get_value()
+        swing_moment = float(sum(tau_prev[3 * i] for i in range(4) if ev["stance"][i] <= 0.5))
+        v = float(ev["speed"][0])
+        out, forces, mem = self.compute(ev["q_desired"], ev["qdot_desired"], ev["stance"], ev["leg_phases"], v,
+                                        ev["plant_state"], mem, self.whole_body_at(v).swing_moment_ff * swing_moment)
+        state.get_mutable_discrete_state(self._tau).set_value(self.torques(out, forces, ev["stance"],
+                                                                          ev["plant_state"], v))
+        state.get_mutable_discrete_state(self._out).set_value(out)
+        state.get_mutable_discrete_state(self._forces).set_value(forces)
+        state.get_mutable_discrete_state(self._mem).set_value(mem)
+
+
+__all__ = ["WholeBodyGains", "WholeBodyController", "distribute"]

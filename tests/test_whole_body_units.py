@@ -1,0 +1,109 @@
+"""The whole-body torque mode's pieces (drake_gait.whole_body), without running the closed loop."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_gait.balance import FOOT_RADIUS
+from drake_gait.closed_loop import PlantConfig, build_closed_loop
+from drake_gait.core.params import JOINT_NAMES, LEGS
+from drake_gait.model import foot_link_names, leg_lengths
+from drake_gait.whole_body import WholeBodyController, WholeBodyGains, distribute
+
+
+def test_distribute_meets_the_total_exactly_and_the_moment_as_far_as_the_floors_allow():
+    x = np.array([0.38, -0.18, 0.38])  # two front feet and a hind one, lever arms from the COM
+    w = np.ones(3)
+    level = distribute(x, w, 206.0, 0.0, 30.0)
+    assert level.sum() == pytest.approx(206.0)
+    assert float(level @ x) == pytest.approx(0.0, abs=0.5)
+    nose_up = distribute(x, w, 206.0, 20.0, 30.0)
+    assert nose_up.sum() == pytest.approx(206.0)
+    assert float(nose_up @ x) == pytest.approx(20.0, abs=0.5)
+    # a nose-down moment beyond what positive loads can make: the floors hold, the weight still comes first
+    f = distribute(x, w, 206.0, -300.0, 30.0)
+    assert f.min() >= 30.0 - 1e-9 and f.sum() == pytest.approx(206.0)
+    np.testing.assert_allclose(f[[0, 2]], [30.0, 30.0])
+
+
+def test_distribute_gives_a_foot_that_has_just_landed_little_of_the_load():
+    x = np.array([0.38, 0.38])
+    f = distribute(x, np.array([1.0, 0.05]), 200.0, 0.0, 10.0)
+    assert f.sum() == pytest.approx(200.0)
+    assert f[1] < 0.1 * f[0]
+    # floors that exceed the total: shared by weight, never more than asked
+    g = distribute(x, np.array([1.0, 1.0]), 50.0, 0.0, 40.0)
+    np.testing.assert_allclose(g, [25.0, 25.0])
+
+
+def test_whole_body_gains_reject_negative_or_non_finite_values():
+    with pytest.raises(ValueError, match=r"WholeBodyGains.kp_swing = -1"):
+        WholeBodyGains(kp_swing=-1.0).validate()
+    with pytest.raises(ValueError, match=r"WholeBodyGains.moment_weight = nan"):
+        WholeBodyGains(moment_weight=math.nan).validate()
+
+
+def test_whole_body_needs_the_stance_layer_and_a_known_controller_name():
+    with pytest.raises(ValueError, match="stance_layer"):
+        PlantConfig(controller="whole_body").validate()
+    with pytest.raises(ValueError, match="whole_body"):
+        PlantConfig(controller="torque").validate()
+    with pytest.raises(ValueError, match="WholeBodyGains.kd_stance"):
+        PlantConfig(stance_layer=True, controller="whole_body", whole_body=WholeBodyGains(kd_stance=-2.0)).validate()
+
+
+@pytest.fixture(scope="module")
+def loop():
+    builder = DiagramBuilder()
+    from drake_gait.closed_loop import trajectory_generator
+    from drake_gait.core.generator import generate
+
+    gen = trajectory_generator(generate(np.full(10, 1.19)))
+    lp = build_closed_loop(builder, PlantConfig(stance_layer=True, controller="whole_body"), gen)
+    return lp
+
+
+def test_the_loop_drives_the_actuation_input_and_leaves_the_plant_without_pd(loop):
+    assert isinstance(loop.stance_layer, WholeBodyController)
+    plant = loop.plant
+    for i in range(plant.num_actuators()):
+        from pydrake.multibody.tree import JointActuatorIndex
+
+        assert not plant.get_joint_actuator(JointActuatorIndex(i)).has_controller()
+    assert loop.stance_layer.HasOutputPort("actuation")
+
+
+def test_stance_torques_are_minus_j_transpose_f_with_the_plants_own_foot_jacobian(loop):
+    """tau = -J^T f: checked against MultibodyPlant's translational Jacobian of the foot's contact point."""
+    plant, layer = loop.plant, loop.stance_layer
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    base = plant.GetJointByName("planar_base", loop.model)
+    q = plant.GetPositions(ctx)
+    jq = [plant.GetJointByName(n, loop.model).position_start() for n in JOINT_NAMES]
+    q[jq] = rng.uniform(-0.4, 0.4, 12)
+    q[base.position_start() + 1] = 0.45
+    q[base.position_start() + 2] = 0.07
+    plant.SetPositions(ctx, q)
+    x = plant.GetPositionsAndVelocities(ctx)
+    forces = np.array([80.0, 120.0, 60.0, 0.0])
+    stance = np.array([1.0, 1.0, 1.0, 0.0])
+    desired = np.concatenate([x[jq], np.zeros(12)])  # no impedance error: only the force term remains
+    tau = layer.torques(desired, forces, stance, x)
+    nv = plant.num_velocities()
+    jv = [plant.GetJointByName(n, loop.model).velocity_start() for n in JOINT_NAMES]
+    for i, (leg, link) in enumerate(zip(LEGS, foot_link_names())):
+        body = plant.GetBodyByName(link, loop.model)
+        # the foot sphere's centre, l3 below the paw frame's origin (the contact point's lever is the same
+        # for a vertical force)
+        p = np.array([0.0, 0.0, -leg_lengths(leg)[2]])
+        J = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p,
+                                                    plant.world_frame(), plant.world_frame())
+        assert J.shape == (3, nv)
+        f_world = np.array([0.0, 0.0, forces[i]]) if stance[i] else np.zeros(3)
+        expected = -(J[:, jv[3 * i:3 * i + 3]].T @ f_world)
+        np.testing.assert_allclose(tau[3 * i:3 * i + 3], expected, atol=1e-9)
+    assert FOOT_RADIUS > 0.0

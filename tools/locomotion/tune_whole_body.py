@@ -1,0 +1,137 @@
+"""Random-search tuning of the whole-body torque mode (docs/locomotion.md, finding 18).
+
+A hill climber over the stance layer's ``stance_*`` fields and the torque mode's ``WholeBodyGains``:
+each generation mutates the best point so far (each parameter with probability 0.35, a normal step
+of 0.35 in log space or 15 % of its range, sometimes twice that) and scores two candidates in
+parallel. A candidate's score is the lowest per-foot contact agreement over the paper's ramp, a
+constant walk (1.19 m/s) and a constant trot (2.69 m/s), each measured from the plant's contact
+results (the constant runs after their first second); a fall scores ``0.5 * t_fall / duration``. Every candidate goes to
+a JSON-lines file, so a run can be stopped and resumed (``--start`` takes the best line's ``kw``).
+
+    python tools/locomotion/tune_whole_body.py out.jsonl --evaluations 200 --seed 2 [--start best.json]
+
+``diagrams/walk_whole_body.yaml`` and ``trot_whole_body.yaml`` hold the best point of a
+``--no-ramp`` search from the PlantConfig defaults (44 evaluations, 2 x 4 s runs each, agreement
+measured over 1-4 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import multiprocessing as mp
+from pathlib import Path
+
+import numpy as np
+
+#: name -> (low, high, log scale)
+SPACE = {
+    "kp_swing": (1000, 8000, True), "kd_swing": (10, 100, True),
+    "kp_stance": (200, 5000, True), "kd_stance": (5, 80, True),
+    "kp_stance_front": (100, 3000, True), "kd_stance_front": (3, 60, True),
+    "swing_moment_ff": (0, 1, False), "moment_weight": (1, 1e4, True),
+    "stance_hold_height": (0, 0.5, False), "stance_hold_pitch": (0, 0.8, False),
+    "stance_hold_pitch_front": (0, 0.8, False),
+    "stance_catch_up": (0, 40, False), "stance_catch_up_stance": (0, 20, False),
+    "stance_min_force": (10, 80, False), "stance_min_force_front": (10, 100, False),
+    "stance_ramp_in": (0.02, 0.15, False), "stance_ramp_out": (0.03, 0.2, False),
+    "stance_kz": (1000, 8000, True), "stance_dz": (100, 1200, True),
+    "stance_kpitch": (300, 5000, True), "stance_dpitch": (50, 600, True), "stance_ipitch": (0, 15000, False),
+    "stance_landing": (0, 0.4, False), "stance_landing_height": (0.01, 0.05, False),
+    "stance_clearance": (0.02, 0.06, False), "stance_height": (0.42, 0.46, False),
+    "stance_sweep": (0.30, 0.44, False), "stance_sweep_fast": (0.22, 0.42, False),
+    "stance_damp_height": (0.5, 1.0, False), "stance_damp_pitch": (0.5, 1.0, False),
+}
+SETTLE = 1.0
+
+
+def plant_config(kw: dict):
+    from drake_gait.closed_loop import PlantConfig
+    from drake_gait.whole_body import WholeBodyGains
+
+    wb = {k: float(v) for k, v in kw.items() if not k.startswith("stance_")}
+    st = {k: float(v) for k, v in kw.items() if k.startswith("stance_")}
+    return PlantConfig(stance_layer=True, controller="whole_body", whole_body=WholeBodyGains(**wb), **st)
+
+
+def defaults() -> dict:
+    from drake_gait.closed_loop import PlantConfig
+
+    cfg = PlantConfig()
+    wb = dataclasses.asdict(cfg.whole_body)
+    return {k: float(getattr(cfg, k) if k.startswith("stance_") else wb[k]) for k in SPACE}
+
+
+def measure(kw: dict, profile, duration: float) -> dict:
+    from drake_gait import metrics as M
+    from drake_gait.closed_loop import simulate
+    from drake_gait.core.params import GaitParams
+
+    run = simulate(profile, duration, plant_config(kw), GaitParams())
+    sel = run.t >= (0.0 if callable(profile) else SETTLE)
+    agree = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
+    return {"fall": run.fall.fallen, "t_fall": run.fall.time, "per_foot": agree["per_foot"],
+            "overall": agree["overall"], "max_pitch": float(np.abs(run.column("pitch")).max())}
+
+
+def evaluate(kw: dict, with_ramp: bool = True) -> dict:
+    from drake_gait.core.profiles import paper_ramp
+
+    out = {"kw": kw, "runs": {}}
+    score = 1.0
+    runs = (("ramp", paper_ramp(), 20.0),) if with_ramp else ()
+    for name, profile, duration in runs + (("walk", 1.19, 4.0), ("trot", 2.69, 4.0)):
+        try:
+            r = measure(kw, profile, duration)
+        except Exception as exc:  # a parameter set the layer refuses: score it out, keep searching
+            return {**out, "score": -1.0, "error": str(exc)}
+        out["runs"][name] = r
+        score = min(score, 0.5 * r["t_fall"] / duration if r["fall"] else min(r["per_foot"].values()))
+        if r["fall"]:
+            break
+    return {**out, "score": score}
+
+
+def mutate(rng, base: dict, scale: float) -> dict:
+    out = {}
+    for k, (lo, hi, log) in SPACE.items():
+        v = base.get(k)
+        if v is None or rng.random() < 0.35:
+            if v is None:
+                v = float(np.exp(rng.uniform(np.log(lo), np.log(hi)))) if log else float(rng.uniform(lo, hi))
+            elif log:
+                v = float(np.exp(np.log(max(v, 1e-9)) + rng.normal(0.0, 0.35 * scale)))
+            else:
+                v = float(v + rng.normal(0.0, 0.15 * scale) * (hi - lo))
+        out[k] = float(min(max(v, lo), hi))
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out", type=Path)
+    ap.add_argument("--evaluations", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--start", type=Path, help="JSON file of a starting point (default: PlantConfig defaults)")
+    ap.add_argument("--no-ramp", action="store_true", help="score the constant walk and trot only")
+    args = ap.parse_args()
+    rng = np.random.default_rng(args.seed)
+    best = {"kw": json.loads(args.start.read_text()) if args.start else defaults(), "score": -np.inf}
+    with mp.Pool(2) as pool, args.out.open("a") as f:
+        done = 0
+        first = [best["kw"], mutate(rng, best["kw"], 1.0)]
+        while done < args.evaluations:
+            cands = first if done == 0 else [mutate(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0)
+                                             for _ in range(2)]
+            for r in pool.starmap(evaluate, [(c, not args.no_ramp) for c in cands]):
+                f.write(json.dumps(r) + "\n")
+                f.flush()
+                if r["score"] > best["score"]:
+                    best = r
+                    print(f"{done:4d} best {r['score']:.3f}", flush=True)
+            done += len(cands)
+
+
+if __name__ == "__main__":
+    main()
