@@ -115,6 +115,14 @@ def _check_value(key: str, value: Any, tp) -> None:
     if dataclasses.is_dataclass(tp):
         _check_mapping(key, value, tp)
         return
+    if origin is dict:
+        key_type, value_type = typing.get_args(tp)
+        if not isinstance(value, Mapping):
+            raise ScenarioError(f"key '{key}' must be a mapping, not {value!r}")
+        for k, v in value.items():
+            _check_value(f"{key}.{k}", k, key_type)
+            _check_value(f"{key}.{k}", v, value_type)
+        return
     if tp is bool:
         ok = isinstance(value, bool)
     elif tp is float:

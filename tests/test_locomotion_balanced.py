@@ -121,7 +121,8 @@ def test_balanced_walk_and_trot_move_forward_upright_in_table2_order(gait, reque
 
 
 @pytest.mark.xfail(strict=True, reason="front feet agree only ~0.75-0.81 (walk LF 0.747 RF 0.774, trot LF 0.809 RF 0.791): "
-                                       "they leave the ground late in stance (docs/locomotion.md)")
+                                       "they leave the ground late in stance (docs/locomotion.md; the whole-body torque mode reaches it, "
+                                       "tests/test_locomotion_whole_body.py)")
 @pytest.mark.parametrize("gait", ["walk", "trot"])
 def test_balanced_walk_and_trot_reach_ninety_percent_per_foot(gait, request):
     run = request.getfixturevalue(f"{gait}_b")

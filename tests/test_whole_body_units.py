@@ -107,3 +107,33 @@ def test_stance_torques_are_minus_j_transpose_f_with_the_plants_own_foot_jacobia
         expected = -(J[:, jv[3 * i:3 * i + 3]].T @ f_world)
         np.testing.assert_allclose(tau[3 * i:3 * i + 3], expected, atol=1e-9)
     assert FOOT_RADIUS > 0.0
+
+
+def test_gallop_schedule_blends_every_float_linearly_in_the_commanded_speed_and_keeps_infinities():
+    from drake_gait.balance import StanceGains, blend_gains
+
+    slow, fast = StanceGains(kz=1000.0, k_eff=math.inf), StanceGains(kz=3000.0, k_eff=math.inf, swing="cycloid")
+    assert slow.gallop_blend(2.0) == 0.0 and slow.gallop_blend(3.0) == pytest.approx(0.5)
+    assert slow.gallop_blend(5.0) == 1.0
+    mid = blend_gains(slow, fast, slow.gallop_blend(3.0))
+    assert mid.kz == pytest.approx(2000.0)
+    assert mid.k_eff == math.inf  # inf + 0.5 (inf - inf) would be nan
+    assert mid.swing == "paper"  # non-float fields stay the slow set's
+    assert blend_gains(slow, fast, 0.0) is slow and blend_gains(slow, fast, 1.0) is fast
+    assert blend_gains(slow, None, 0.7) is slow
+
+
+def test_plant_config_gallop_values_name_schedulable_fields_only():
+    cfg = PlantConfig(stance_layer=True, controller="whole_body",
+                      gallop={"stance_kz": 5000.0, "whole_body.kp_swing": 2000.0})
+    cfg.validate()
+    fast = cfg.gallop_config()
+    assert (fast.stance_kz, fast.whole_body.kp_swing, fast.gallop) == (5000.0, 2000.0, {})
+    assert (cfg.stance_kz, cfg.whole_body.kp_swing) == (4000.0, 3000.0)  # the slow set is untouched
+    for bad in ({"stance_sweep": 0.3}, {"whole_body.kp_swingx": 1.0}, {"kp": 10.0}):
+        with pytest.raises(ValueError, match="not a gallop-schedulable field"):
+            PlantConfig(stance_layer=True, gallop=bad).validate()
+    with pytest.raises(ValueError, match="must be a finite number"):
+        PlantConfig(stance_layer=True, gallop={"stance_kz": math.inf}).validate()
+    with pytest.raises(ValueError, match="needs stance_layer"):
+        PlantConfig(gallop={"stance_kz": 1.0}).validate()
