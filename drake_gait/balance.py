@@ -29,6 +29,12 @@ the stance references by foot positions that are consistent with flat ground:
 
 docs/locomotion.md (finding 15) gives each choice with the numbers before and after.
 
+Options beyond those (findings 17-18; off by default): a landing blend at the end of the paper's
+swing (``landing``: the swing meets the ground at rest in the world), a ground-frame cycloid swing
+(``swing = "cycloid"``), and gallop-speed gains (``gallop_gains``, blended in on the gallop sweep's
+schedule, :func:`blend_gains`). :class:`drake_gait.whole_body.WholeBodyController` is this layer in
+torque mode; it overrides the load split (``_load_split``) and the touchdown depth.
+
 One Python callback per plant step (a periodic unrestricted update); the output is a state output
 port, so evaluating it runs no Python. Planar base only (the law reads the planar joint).
 """

@@ -12,7 +12,9 @@ a JSON-lines file, so a run can be stopped and resumed (``--start`` takes the be
 
 ``diagrams/walk_whole_body.yaml`` and ``trot_whole_body.yaml`` hold the best point of a
 ``--no-ramp`` search from the PlantConfig defaults (44 evaluations, 2 x 4 s runs each, agreement
-measured over 1-4 s).
+measured over 1-4 s). ``--gallop SLOW_JSON`` searches the ``PlantConfig.gallop`` values over a
+fixed slow set instead (score: the ramp above 2.8 m/s); ``paper_ramp_whole_body.yaml``'s gallop
+values are the best of ~100 such evaluations.
 """
 
 from __future__ import annotations
@@ -46,13 +48,24 @@ SPACE = {
 SETTLE = 1.0
 
 
-def plant_config(kw: dict):
+#: gallop mode: values that stay the slow set's (the sweep's schedule is not gallop-schedulable)
+NOT_SCHEDULED = ("stance_sweep", "stance_sweep_fast")
+
+
+def plant_config(kw: dict, gallop: dict | None = None):
+    """The torque-mode PlantConfig of a point ``kw``; with ``gallop``, those values (same keys) are
+    its PlantConfig.gallop schedule and its gallop sweep."""
     from drake_gait.closed_loop import PlantConfig
     from drake_gait.whole_body import WholeBodyGains
 
     wb = {k: float(v) for k, v in kw.items() if not k.startswith("stance_")}
     st = {k: float(v) for k, v in kw.items() if k.startswith("stance_")}
-    return PlantConfig(stance_layer=True, controller="whole_body", whole_body=WholeBodyGains(**wb), **st)
+    sched = {}
+    if gallop:
+        st["stance_sweep_fast"] = float(gallop["stance_sweep_fast"])
+        sched = {(k if k.startswith("stance_") else f"whole_body.{k}"): float(v) for k, v in gallop.items()
+                 if k not in NOT_SCHEDULED}
+    return PlantConfig(stance_layer=True, controller="whole_body", whole_body=WholeBodyGains(**wb), gallop=sched, **st)
 
 
 def defaults() -> dict:
@@ -63,21 +76,38 @@ def defaults() -> dict:
     return {k: float(getattr(cfg, k) if k.startswith("stance_") else wb[k]) for k in SPACE}
 
 
-def measure(kw: dict, profile, duration: float) -> dict:
+def measure(kw: dict, profile, duration: float, gallop: dict | None = None, min_speed: float = 0.0) -> dict:
     from drake_gait import metrics as M
     from drake_gait.closed_loop import simulate
     from drake_gait.core.params import GaitParams
 
-    run = simulate(profile, duration, plant_config(kw), GaitParams())
-    sel = run.t >= (0.0 if callable(profile) else SETTLE)
+    run = simulate(profile, duration, plant_config(kw, gallop), GaitParams())
+    sel = (run.t >= (0.0 if callable(profile) else SETTLE)) & (run.speed_command >= min_speed)
     agree = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
     return {"fall": run.fall.fallen, "t_fall": run.fall.time, "per_foot": agree["per_foot"],
             "overall": agree["overall"], "max_pitch": float(np.abs(run.column("pitch")).max())}
 
 
-def evaluate(kw: dict, with_ramp: bool = True) -> dict:
+def evaluate_gallop(kw: dict, slow: dict) -> dict:
+    """Gallop mode: ``kw`` are the gallop values over the fixed slow set ``slow``; score = the lowest
+    per-foot agreement of the ramp above the gallop schedule's start, 0.5 t_fall / 20 for a fall."""
+    from drake_gait.closed_loop import PlantConfig
     from drake_gait.core.profiles import paper_ramp
 
+    start = PlantConfig().stance_sweep_fast_from
+    try:
+        r = measure(slow, paper_ramp(), 20.0, gallop=kw, min_speed=start)
+    except Exception as exc:
+        return {"kw": kw, "score": -1.0, "error": str(exc)}
+    score = 0.5 * r["t_fall"] / 20.0 if r["fall"] else min(r["per_foot"].values())
+    return {"kw": kw, "runs": {"ramp": r}, "score": score}
+
+
+def evaluate(kw: dict, with_ramp: bool = True, slow: dict | None = None) -> dict:
+    from drake_gait.core.profiles import paper_ramp
+
+    if slow is not None:
+        return evaluate_gallop(kw, slow)
     out = {"kw": kw, "runs": {}}
     score = 1.0
     runs = (("ramp", paper_ramp(), 20.0),) if with_ramp else ()
@@ -115,7 +145,10 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--start", type=Path, help="JSON file of a starting point (default: PlantConfig defaults)")
     ap.add_argument("--no-ramp", action="store_true", help="score the constant walk and trot only")
+    ap.add_argument("--gallop", type=Path, metavar="SLOW_JSON",
+                    help="search gallop values (PlantConfig.gallop) over this fixed slow set, on the ramp")
     args = ap.parse_args()
+    slow = json.loads(args.gallop.read_text()) if args.gallop else None
     rng = np.random.default_rng(args.seed)
     best = {"kw": json.loads(args.start.read_text()) if args.start else defaults(), "score": -np.inf}
     with mp.Pool(2) as pool, args.out.open("a") as f:
@@ -124,7 +157,7 @@ def main() -> None:
         while done < args.evaluations:
             cands = first if done == 0 else [mutate(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0)
                                              for _ in range(2)]
-            for r in pool.starmap(evaluate, [(c, not args.no_ramp) for c in cands]):
+            for r in pool.starmap(evaluate, [(c, not args.no_ramp, slow) for c in cands]):
                 f.write(json.dumps(r) + "\n")
                 f.flush()
                 if r["score"] > best["score"]:
