@@ -71,5 +71,6 @@ plant:
     stance_height: 0.4578
     stance_damp_height: 1
     stance_damp_pitch: 0.91
+    stance_shift: 0.12
 meshcat:
   record: true

@@ -337,6 +337,8 @@ class StanceLayer(LeafSystem):
         g = self.gains_at(v)
         # (the sweep moves with the speed only on a ramp, at most ~0.02 m/s: its rate is left out)
         sweep = self._g.sweep_at(v)
+        # each sweep's centre relative to its joint (the gallop gains may move it toward the COM)
+        centre = self._centre if g is self._g else [-g.shift if f else g.shift for f in self._front]
         q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
         bq, bv = self._base_q, self._base_v
         xb, z, th = x_state[bq], x_state[bq + 1], x_state[bq + 2]
@@ -375,7 +377,7 @@ class StanceLayer(LeafSystem):
         sigma = np.clip(ph / math.pi, 0.0, 1.0)
         w = np.where(st, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 0.0, 1.0), 0.0)
         w = np.where(st, np.maximum(w, 1e-3), 0.0)
-        x_lever = np.array([self._joint_x[i] * c + (sweep / 2.0 + self._centre[i] - sweep * sigma[i]) - self._com_x * c
+        x_lever = np.array([self._joint_x[i] * c + (sweep / 2.0 + centre[i] - sweep * sigma[i]) - self._com_x * c
                             for i in range(4)])
         forces = np.zeros(4)
         if st.any():
@@ -401,9 +403,9 @@ class StanceLayer(LeafSystem):
             if st[i]:
                 if not prev[i] > 0.5 and not math.isnan(prev[i]):  # touchdown: record the x error
                     fx, fzz = _fk(*q_meas[j], lengths)
-                    mem[4 + i] = c * fx - s * fzz - (sweep / 2.0 + self._centre[i])
+                    mem[4 + i] = c * fx - s * fzz - (sweep / 2.0 + centre[i])
                 blend = max(0.0, 1.0 - sigma[i] / TOUCHDOWN_BLEND)
-                dx = sweep / 2.0 + self._centre[i] - sweep * sigma[i] + mem[4 + i] * blend
+                dx = sweep / 2.0 + centre[i] - sweep * sigma[i] + mem[4 + i] * blend
                 ddx = -sweep * rate[i] - (mem[4 + i] / TOUCHDOWN_BLEND * rate[i] if blend > 0.0 else 0.0)
                 # the joint height the leg is sized for: the target (hold) or the measured one (follow)
                 th_i = th_r_front if self._front[i] else th_r
@@ -420,7 +422,7 @@ class StanceLayer(LeafSystem):
                     mem[8 + 2 * i], mem[9 + 2 * i] = jwx + c * mx - s * mz, jwz + s * mx + c * mz
                 # touchdown sweep/2 ahead of where the joint will be then (its speed held)
                 remaining = (1.0 - u) / max(rate[i], 1e-6)
-                x1 = jwx + jwvx * remaining + sweep / 2.0 + self._centre[i]
+                x1 = jwx + jwvx * remaining + sweep / 2.0 + centre[i]
                 x0 = mem[8 + 2 * i]
                 # a cycloid in the ground frame: the foot leaves and meets the ground at rest
                 cy = u - math.sin(2.0 * math.pi * u) / (2.0 * math.pi)
@@ -445,7 +447,7 @@ class StanceLayer(LeafSystem):
                 tx, tz = _fk(*q_td[j], lengths)
                 # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
                 depth = self._touchdown_depth(v)
-                gx, gz = sweep / 2.0 + self._centre[i], FOOT_RADIUS - depth - jwz
+                gx, gz = sweep / 2.0 + centre[i], FOOT_RADIUS - depth - jwz
                 px, pz = c * gx + s * gz, -s * gx + c * gz
                 wgt, wdot = _smoothstep(u)
                 ex = (1.0 - wgt) * mem[8 + 2 * i] + wgt * (px - tx)
@@ -468,7 +470,7 @@ class StanceLayer(LeafSystem):
                     # world, landing_depth below it, so the foot lands when stance begins
                     jwx_v = vxb - thd * jx * s
                     remaining = (1.0 - u) / max(rate[i], 1e-6)
-                    lx = gx_w = sweep / 2.0 + self._centre[i] + jwx_v * remaining
+                    lx = gx_w = sweep / 2.0 + centre[i] + jwx_v * remaining
                     ldx = -jwx_v
                     lz = FOOT_RADIUS - g.landing_depth - jwz + g.landing_height * ((1.0 - u) / g.landing) ** 2
                     ldz = -jwvz - 2.0 * g.landing_height * (1.0 - u) / g.landing ** 2 * rate[i]

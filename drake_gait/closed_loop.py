@@ -172,7 +172,7 @@ class PlantConfig:
         if self.gallop:
             wb_names = {f.name for f in dataclasses.fields(WholeBodyGains)}
             fixed = ("stance_sweep", "stance_sweep_fast", "stance_sweep_fast_from", "stance_sweep_fast_to",
-                     "stance_shift", "stance_swing")
+                     "stance_swing")
             for key, value in self.gallop.items():
                 if key.startswith("whole_body."):
                     ok = key.split(".", 1)[1] in wb_names

@@ -44,6 +44,7 @@ SPACE = {
     "stance_clearance": (0.02, 0.06, False), "stance_height": (0.42, 0.46, False),
     "stance_sweep": (0.30, 0.44, False), "stance_sweep_fast": (0.22, 0.42, False),
     "stance_damp_height": (0.5, 1.0, False), "stance_damp_pitch": (0.5, 1.0, False),
+    "stance_shift": (0.0, 0.2, False),
 }
 SETTLE = 1.0
 
