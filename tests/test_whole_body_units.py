@@ -137,3 +137,31 @@ def test_plant_config_gallop_values_name_schedulable_fields_only():
         PlantConfig(stance_layer=True, gallop={"stance_kz": math.inf}).validate()
     with pytest.raises(ValueError, match="needs stance_layer"):
         PlantConfig(gallop={"stance_kz": 1.0}).validate()
+
+
+def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_speeds():
+    from drake_gait.balance import _fk
+    from drake_gait.closed_loop import trajectory_generator
+    from drake_gait.core.generator import generate
+
+    layers = []
+    for gallop in ({}, {"stance_shift": 0.1}):
+        builder = DiagramBuilder()
+        gen = trajectory_generator(generate(np.full(10, 4.0)))
+        cfg = PlantConfig(stance_layer=True, controller="whole_body", gallop=gallop)
+        layers.append(build_closed_loop(builder, cfg, gen))
+    plant = layers[0].plant
+    x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+    base = plant.GetJointByName("planar_base", layers[0].model)
+    x[base.position_start() + 1] = 0.44
+    q_paper, qd_paper = np.zeros(12), np.zeros(12)
+    stance, phases = np.ones(4), np.full(4, 0.5 * math.pi)  # every foot mid-stance
+    mem = np.concatenate([np.ones(4), np.zeros(12), phases, [0.0]])
+    feet = {}
+    for v in (1.0, 4.0):
+        for k, lp in enumerate(layers):
+            out, _, _ = lp.stance_layer.compute(q_paper, qd_paper, stance, phases, v, x, mem)
+            feet[v, k] = np.array([_fk(*out[3 * i:3 * i + 3], leg_lengths(leg))[0] for i, leg in enumerate(LEGS)])
+    np.testing.assert_allclose(feet[1.0, 1], feet[1.0, 0], atol=1e-12)  # below the gallop: unchanged
+    # at gallop speed: front feet (LF, RF) 0.1 m back, hind feet (LH, RH) 0.1 m forward, relative to their joints
+    np.testing.assert_allclose(feet[4.0, 1] - feet[4.0, 0], [-0.1, 0.1, -0.1, 0.1], atol=2e-3)
