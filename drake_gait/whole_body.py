@@ -16,8 +16,9 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
 * the split gives the weight priority over the pitch moment (:func:`distribute`), and the swing
   legs' shoulder/hip torques, which push the trunk the other way, are handed to the split as a
   moment to cancel (``swing_moment_ff``);
-* the swing ends ``touchdown_depth`` below the ground, so a swing foot that lags its path still
-  lands when the generator says stance begins.
+* the swing may end ``touchdown_depth`` below the ground (default 0: measured harmful with the stiff
+  swing PD, docs/locomotion.md finding 18);
+* every value may follow a gallop-speed schedule (``gallop_gains``, ``gallop_whole_body``).
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads WholeBodyGains' field types.)
 
@@ -104,9 +105,29 @@ def distribute(x_feet, w, fz, my, f_min, moment_weight: float = 1.0e3) -> np.nda
 class WholeBodyController(StanceLayer):
     """The stance layer in torque mode (see the module docstring).
 
+    .. pydrake_system::
+
+        name: WholeBodyController
+        input_ports:
+        - q_desired
+        - qdot_desired
+        - stance
+        - leg_phases
+        - speed
+        - plant_state
+        output_ports:
+        - desired_state
+        - forces
+        - actuation
+
     Ports: those of :class:`~drake_gait.balance.StanceLayer` plus the state output ``actuation``
     (12, N m, JOINT_NAMES order), which drives the plant's actuation input (the plant then has no
-    PD of its own). ``desired_state`` stays the layer's references (the impedances' set points).
+    PD of its own; ``build_closed_loop`` puts a Saturation at the effort limits in between).
+    ``desired_state`` stays the layer's references (the impedances' set points), ``forces`` the
+    vertical force asked of each foot (N). One periodic unrestricted update per plant step computes
+    all three from the plant state at that step, so the plant's step at ``t_k`` uses torques of
+    ``t_k``. ``gallop_gains`` / ``gallop_whole_body`` are the values at gallop speeds
+    (``PlantConfig.gallop``), blended in on the gallop sweep's schedule.
     """
 
     def __init__(self, plant, model, gains: StanceGains | None = None, whole_body: WholeBodyGains | None = None,
