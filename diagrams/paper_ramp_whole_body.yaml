@@ -2,7 +2,8 @@
 # paper). Below the gallop (commanded speed < stance_sweep_fast_from) the values are those of
 # walk_whole_body.yaml / trot_whole_body.yaml; between stance_sweep_fast_from and _to (2.8 -> 3.2 m/s)
 # every float moves linearly to its `gallop` value (PlantConfig.gallop), found by a random search on
-# this ramp with the slow values fixed (docs/locomotion.md, finding 18).
+# this ramp with the slow values fixed, scored through both closed_loop.simulate and the report
+# pipeline (docs/locomotion.md, finding 18).
 description: "paper ramp 0 -> 7.5 body lengths/s, planar base, whole-body torque mode (beyond the paper)"
 profile: paper-ramp
 duration: null
@@ -32,7 +33,7 @@ plant:
   stance_sweep: 0.356
   stance_damp_height: 1
   stance_damp_pitch: 0.9868
-  stance_sweep_fast: 0.3051
+  stance_sweep_fast: 0.22
   whole_body:
     kp_swing: 3197
     kd_swing: 12.39
@@ -43,34 +44,34 @@ plant:
     swing_moment_ff: 0
     moment_weight: 1384
   gallop:
-    whole_body.kp_swing: 3284
-    whole_body.kd_swing: 23.26
+    whole_body.kp_swing: 1378
+    whole_body.kd_swing: 32.54
     whole_body.kp_stance: 200
-    whole_body.kd_stance: 14.11
-    whole_body.kp_stance_front: 515.6
-    whole_body.kd_stance_front: 13
+    whole_body.kd_stance: 24.41
+    whole_body.kp_stance_front: 755.4
+    whole_body.kd_stance_front: 44.04
     whole_body.swing_moment_ff: 0.4202
-    whole_body.moment_weight: 3139
-    stance_hold_height: 0.1599
-    stance_hold_pitch: 0
-    stance_hold_pitch_front: 0
-    stance_catch_up: 37.82
+    whole_body.moment_weight: 4305
+    stance_hold_height: 0.2266
+    stance_hold_pitch: 0.01985
+    stance_hold_pitch_front: 0.1664
+    stance_catch_up: 19.96
     stance_catch_up_stance: 7.119
-    stance_min_force: 40.07
-    stance_min_force_front: 34.13
-    stance_ramp_in: 0.04051
+    stance_min_force: 62.72
+    stance_min_force_front: 27.89
+    stance_ramp_in: 0.08451
     stance_ramp_out: 0.06372
     stance_kz: 8000
-    stance_dz: 951.2
-    stance_kpitch: 442.2
-    stance_dpitch: 284.2
-    stance_ipitch: 4804
-    stance_landing: 0.1415
-    stance_landing_height: 0.02361
-    stance_clearance: 0.04815
-    stance_height: 0.4578
-    stance_damp_height: 1
-    stance_damp_pitch: 0.91
-    stance_shift: 0.12
+    stance_dz: 1169
+    stance_kpitch: 1436
+    stance_dpitch: 187.4
+    stance_ipitch: 1.114e+04
+    stance_landing: 0.02248
+    stance_landing_height: 0.02718
+    stance_clearance: 0.04615
+    stance_height: 0.46
+    stance_damp_height: 0.8857
+    stance_damp_pitch: 0.9602
+    stance_shift: 0.1175
 meshcat:
   record: true

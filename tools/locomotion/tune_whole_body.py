@@ -14,7 +14,8 @@ a JSON-lines file, so a run can be stopped and resumed (``--start`` takes the be
 ``--no-ramp`` search from the PlantConfig defaults (44 evaluations, 2 x 4 s runs each, agreement
 measured over 1-4 s). ``--gallop SLOW_JSON`` searches the ``PlantConfig.gallop`` values over a
 fixed slow set instead (score: the ramp above 2.8 m/s); ``paper_ramp_whole_body.yaml``'s gallop
-values are the best of ~100 such evaluations.
+values came from ~130 such evaluations, the last 30 scored also through the report pipeline
+(``drake_gait.run.simulate``, the lower of the two scores) and with the sweep shift in the space.
 """
 
 from __future__ import annotations
