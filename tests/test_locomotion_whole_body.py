@@ -143,3 +143,16 @@ _ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's ban
 def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
     _, bands = ramp_wb
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
+
+
+@pytest.mark.xfail(strict=True, reason="a sensitive point, not a margin: with friction 0.8 (1.0 in the file) the ramp "
+                                       "pitches over at 16.86 s; a 0.24 m gallop sweep (0.22) at 16.69 s; the file's "
+                                       "values through closed_loop.simulate at 16.8 s (docs/locomotion.md finding 18)")
+def test_whole_body_ramp_no_fall_survives_a_lower_friction():
+    import dataclasses
+
+    loaded = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml")
+    plant = dataclasses.replace(loaded.scenario.plant, friction=0.8)
+    run = run_scenario(dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant)),
+                       record=False)
+    assert not run.fall.fallen, run.fall.reason
