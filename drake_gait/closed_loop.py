@@ -169,6 +169,25 @@ class PlantConfig:
             raise ValueError(f"PlantConfig.base = {self.base!r} must be 'planar' or 'free'")
         if self.controller not in CONTROLLERS:
             raise ValueError(f"PlantConfig.controller = {self.controller!r} must be one of {', '.join(CONTROLLERS)}")
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if not f.name.startswith("stance_") or not isinstance(value, (int, float)) or isinstance(value, bool):
+                continue
+            # every stance parameter is a finite number; all but the sweep-centre shift are >= 0
+            if not math.isfinite(value) or (value < 0.0 and f.name != "stance_shift"):
+                raise ValueError(f"PlantConfig.{f.name} = {value!r} must be a finite number"
+                                 + ("" if f.name == "stance_shift" else " >= 0"))
+        for name in ("stance_height", "stance_sweep"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"PlantConfig.{name} = {getattr(self, name)!r} must be > 0 m")
+        if self.stance_swing not in ("paper", "cycloid"):
+            raise ValueError(f"PlantConfig.stance_swing = {self.stance_swing!r} must be 'paper' or 'cycloid'")
+        if not 0.0 <= self.stance_landing < 1.0:
+            raise ValueError(f"PlantConfig.stance_landing = {self.stance_landing!r} must be in [0, 1) (a fraction of "
+                             "the swing)")
+        if not self.stance_sweep_fast_to > self.stance_sweep_fast_from:
+            raise ValueError(f"PlantConfig.stance_sweep_fast_to = {self.stance_sweep_fast_to!r} must be > "
+                             f"stance_sweep_fast_from = {self.stance_sweep_fast_from!r} (the gallop schedule's band, m/s)")
         if self.gallop:
             wb_names = {f.name for f in dataclasses.fields(WholeBodyGains)}
             fixed = ("stance_sweep", "stance_sweep_fast", "stance_sweep_fast_from", "stance_sweep_fast_to",

@@ -165,3 +165,18 @@ def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_spee
     np.testing.assert_allclose(feet[1.0, 1], feet[1.0, 0], atol=1e-12)  # below the gallop: unchanged
     # at gallop speed: front feet (LF, RF) 0.1 m back, hind feet (LH, RH) 0.1 m forward, relative to their joints
     np.testing.assert_allclose(feet[4.0, 1] - feet[4.0, 0], [-0.1, 0.1, -0.1, 0.1], atol=2e-3)
+
+
+def test_stance_options_name_their_limits():
+    with pytest.raises(ValueError, match=r"stance_swing = 'spline' must be 'paper' or 'cycloid'"):
+        PlantConfig(stance_layer=True, stance_swing="spline").validate()
+    with pytest.raises(ValueError, match=r"stance_landing = 1.2 must be in \[0, 1\)"):
+        PlantConfig(stance_layer=True, stance_landing=1.2).validate()
+    with pytest.raises(ValueError, match=r"stance_sweep_fast_to = 2.0 must be > stance_sweep_fast_from = 2.8"):
+        PlantConfig(stance_layer=True, stance_sweep_fast_to=2.0).validate()
+    with pytest.raises(ValueError, match=r"stance_kz = -1.0 must be a finite number >= 0"):
+        PlantConfig(stance_layer=True, stance_kz=-1.0).validate()
+    with pytest.raises(ValueError, match=r"stance_shift = nan must be a finite number"):
+        PlantConfig(stance_layer=True, stance_shift=math.nan).validate()
+    with pytest.raises(ValueError, match=r"stance_height = 0.0 must be > 0 m"):
+        PlantConfig(stance_layer=True, stance_height=0.0).validate()
