@@ -132,11 +132,10 @@ class StanceGains:
     #: peak height of the cycloid swing above the straight line between its ends, m
     swing_height: float = 0.06
     #: paper swing: fraction of the swing over which it blends into a landing path that meets the
-    #: ground at rest in the world (0: none), the landing path's height at the blend's start above
-    #: the ground, m, and how far below the ground it ends, m
+    #: ground at rest in the world (0: none), and the landing path's height above the ground at the
+    #: blend's start, m
     landing: float = 0.0
     landing_height: float = 0.03
-    landing_depth: float = 0.0
 
     def gallop_blend(self, v: float) -> float:
         """0 below ``sweep_fast_from``, 1 above ``sweep_fast_to``, linear in the commanded speed between
@@ -240,7 +239,7 @@ class StanceLayer(LeafSystem):
         super().__init__()
         self._g = gains or StanceGains()
         # the gains at gallop speeds, reached on the sweep's schedule (StanceGains.gallop_blend); the
-        # sweep itself and the sweep centres stay ``gains``'
+        # sweep itself stays ``gains``' (its own schedule), the sweep centres follow the blended shift
         self._g_fast = gallop_gains
         self._params = params or GaitParams()
         self._c = CompiledParams.build(self._params)
@@ -467,12 +466,12 @@ class StanceLayer(LeafSystem):
                 if g.landing > 0.0 and u > 1.0 - g.landing:
                     # the paper's swing reaches its touchdown point moving forward fast (the kernel's
                     # bend, eq 22): blend into a landing path that meets the ground at rest in the
-                    # world, landing_depth below it, so the foot lands when stance begins
+                    # world, so the foot lands when stance begins
                     jwx_v = vxb - thd * jx * s
                     remaining = (1.0 - u) / max(rate[i], 1e-6)
                     lx = gx_w = sweep / 2.0 + centre[i] + jwx_v * remaining
                     ldx = -jwx_v
-                    lz = FOOT_RADIUS - g.landing_depth - jwz + g.landing_height * ((1.0 - u) / g.landing) ** 2
+                    lz = FOOT_RADIUS - jwz + g.landing_height * ((1.0 - u) / g.landing) ** 2
                     ldz = -jwvz - 2.0 * g.landing_height * (1.0 - u) / g.landing ** 2 * rate[i]
                     b, bdot = _smoothstep((u - (1.0 - g.landing)) / g.landing)
                     bdot *= rate[i] / g.landing

@@ -140,10 +140,9 @@ class PlantConfig:
     #: the swing path ("paper" or "cycloid") and the cycloid's height, m (drake_gait.balance.StanceGains)
     stance_swing: str = "paper"
     stance_swing_height: float = 0.06
-    #: the paper swing's landing blend: fraction of the swing, start height (m), end depth (m)
+    #: the paper swing's landing blend: fraction of the swing, and its start height above the ground (m)
     stance_landing: float = 0.0
     stance_landing_height: float = 0.03
-    stance_landing_depth: float = 0.0
     #: the torque mode's joint-level parameters (controller = "whole_body")
     whole_body: WholeBodyGains = field(default_factory=WholeBodyGains)
     #: the stance layer's (and torque mode's) values at gallop speeds, reached linearly in the
@@ -233,7 +232,7 @@ class PlantConfig:
                            sweep_fast=self.stance_sweep_fast, sweep_fast_from=self.stance_sweep_fast_from,
                            sweep_fast_to=self.stance_sweep_fast_to, swing=self.stance_swing,
                            swing_height=self.stance_swing_height, landing=self.stance_landing,
-                           landing_height=self.stance_landing_height, landing_depth=self.stance_landing_depth)
+                           landing_height=self.stance_landing_height)
 
 
 @dataclass
