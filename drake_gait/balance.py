@@ -30,10 +30,10 @@ the stance references by foot positions that are consistent with flat ground:
 docs/locomotion.md (finding 15) gives each choice with the numbers before and after.
 
 Options beyond those (findings 17-18; off by default): a landing blend at the end of the paper's
-swing (``landing``: the swing meets the ground at rest in the world), a ground-frame cycloid swing
-(``swing = "cycloid"``), and gallop-speed gains (``gallop_gains``, blended in on the gallop sweep's
-schedule, :func:`blend_gains`). :class:`drake_gait.whole_body.WholeBodyController` is this layer in
-torque mode; it overrides the load split (``_load_split``) and the touchdown depth.
+swing (``landing``: the swing meets the ground at rest in the world) and gallop-speed gains
+(``gallop_gains``, blended in on the gallop sweep's schedule, :func:`blend_gains`).
+:class:`drake_gait.whole_body.WholeBodyController` is this layer in torque mode; it overrides the
+load split (``_load_split``) and the touchdown depth.
 
 One Python callback per plant step (a periodic unrestricted update); the output is a state output
 port, so evaluating it runs no Python. Planar base only (the law reads the planar joint).
@@ -125,13 +125,7 @@ class StanceGains:
     sweep_fast: float = 0.34
     sweep_fast_from: float = 2.8
     sweep_fast_to: float = 3.2
-    #: the swing path: "paper" (the paper's joint references, corrected to the planned touchdown
-    #: point) or "cycloid" (a ground-frame cycloid from lift-off to touchdown: the foot leaves and
-    #: meets the ground at rest; the paw keeps the paper's angle)
-    swing: str = "paper"
-    #: peak height of the cycloid swing above the straight line between its ends, m
-    swing_height: float = 0.06
-    #: paper swing: fraction of the swing over which it blends into a landing path that meets the
+    #: the swing: fraction of it over which it blends into a landing path that meets the
     #: ground at rest in the world (0: none), and the landing path's height above the ground at the
     #: blend's start, m
     landing: float = 0.0
@@ -340,7 +334,7 @@ class StanceLayer(LeafSystem):
         centre = self._centre if g is self._g else [-g.shift if f else g.shift for f in self._front]
         q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
         bq, bv = self._base_q, self._base_v
-        xb, z, th = x_state[bq], x_state[bq + 1], x_state[bq + 2]
+        z, th = x_state[bq + 1], x_state[bq + 2]
         vxb, vz, thd = x_state[bv], x_state[bv + 1], x_state[bv + 2]
         c, s = math.cos(th), math.sin(th)
         q_meas = x_state[self._jq]
@@ -412,29 +406,6 @@ class StanceLayer(LeafSystem):
                 zjd = zd_r + jx * math.cos(th_i) * thd_r
                 dz = FOOT_RADIUS - forces[i] / g.k_eff - zj
                 ddz = -zjd
-            elif g.swing == "cycloid":
-                u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)
-                jwx = xb + jx * c
-                jwvx = vxb - thd * jx * s
-                if prev[i] > 0.5 or math.isnan(prev[i]):  # lift-off: where the foot left the ground (world x, z)
-                    mx, mz = _fk(*q_meas[j], lengths)
-                    mem[8 + 2 * i], mem[9 + 2 * i] = jwx + c * mx - s * mz, jwz + s * mx + c * mz
-                # touchdown sweep/2 ahead of where the joint will be then (its speed held)
-                remaining = (1.0 - u) / max(rate[i], 1e-6)
-                x1 = jwx + jwvx * remaining + sweep / 2.0 + centre[i]
-                x0 = mem[8 + 2 * i]
-                # a cycloid in the ground frame: the foot leaves and meets the ground at rest
-                cy = u - math.sin(2.0 * math.pi * u) / (2.0 * math.pi)
-                cyd = 1.0 - math.cos(2.0 * math.pi * u)
-                dx = x0 + (x1 - x0) * cy - jwx
-                ddx = (x1 - x0) * cyd * rate[i] - jwvx
-                # height: from where it lifted off, up by swing_height and down to the ground
-                e, edot = _smoothstep(u)
-                z0 = mem[9 + 2 * i]
-                zf = z0 + (FOOT_RADIUS - self._touchdown_depth(v) - z0) * e + g.swing_height * math.sin(math.pi * u) ** 2
-                zfd = ((FOOT_RADIUS - self._touchdown_depth(v) - z0) * edot
-                       + g.swing_height * math.pi * math.sin(2.0 * math.pi * u)) * rate[i]
-                dz, ddz = zf - jwz, zfd - jwvz
             else:
                 u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)
                 rx, rz = _fk(*q_ref[j], lengths)

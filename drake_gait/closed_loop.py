@@ -137,9 +137,6 @@ class PlantConfig:
     stance_sweep_fast: float = 0.34
     stance_sweep_fast_from: float = 2.8
     stance_sweep_fast_to: float = 3.2
-    #: the swing path ("paper" or "cycloid") and the cycloid's height, m (drake_gait.balance.StanceGains)
-    stance_swing: str = "paper"
-    stance_swing_height: float = 0.06
     #: the paper swing's landing blend: fraction of the swing, and its start height above the ground (m)
     stance_landing: float = 0.0
     stance_landing_height: float = 0.03
@@ -179,8 +176,6 @@ class PlantConfig:
         for name in ("stance_height", "stance_sweep"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"PlantConfig.{name} = {getattr(self, name)!r} must be > 0 m")
-        if self.stance_swing not in ("paper", "cycloid"):
-            raise ValueError(f"PlantConfig.stance_swing = {self.stance_swing!r} must be 'paper' or 'cycloid'")
         if not 0.0 <= self.stance_landing < 1.0:
             raise ValueError(f"PlantConfig.stance_landing = {self.stance_landing!r} must be in [0, 1) (a fraction of "
                              "the swing)")
@@ -189,8 +184,7 @@ class PlantConfig:
                              f"stance_sweep_fast_from = {self.stance_sweep_fast_from!r} (the gallop schedule's band, m/s)")
         if self.gallop:
             wb_names = {f.name for f in dataclasses.fields(WholeBodyGains)}
-            fixed = ("stance_sweep", "stance_sweep_fast", "stance_sweep_fast_from", "stance_sweep_fast_to",
-                     "stance_swing")
+            fixed = ("stance_sweep", "stance_sweep_fast", "stance_sweep_fast_from", "stance_sweep_fast_to")
             for key, value in self.gallop.items():
                 if key.startswith("whole_body."):
                     ok = key.split(".", 1)[1] in wb_names
@@ -230,8 +224,7 @@ class PlantConfig:
                            landing_cap=self.stance_landing_cap, ramp_in=self.stance_ramp_in, ramp_out=self.stance_ramp_out,
                            shift=self.stance_shift,
                            sweep_fast=self.stance_sweep_fast, sweep_fast_from=self.stance_sweep_fast_from,
-                           sweep_fast_to=self.stance_sweep_fast_to, swing=self.stance_swing,
-                           swing_height=self.stance_swing_height, landing=self.stance_landing,
+                           sweep_fast_to=self.stance_sweep_fast_to, landing=self.stance_landing,
                            landing_height=self.stance_landing_height)
 
 

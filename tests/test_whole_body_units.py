@@ -1,5 +1,6 @@
 """The whole-body torque mode's pieces (drake_gait.whole_body), without running the closed loop."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -112,13 +113,19 @@ def test_stance_torques_are_minus_j_transpose_f_with_the_plants_own_foot_jacobia
 def test_gallop_schedule_blends_every_float_linearly_in_the_commanded_speed_and_keeps_infinities():
     from drake_gait.balance import StanceGains, blend_gains
 
-    slow, fast = StanceGains(kz=1000.0, k_eff=math.inf), StanceGains(kz=3000.0, k_eff=math.inf, swing="cycloid")
+    slow, fast = StanceGains(kz=1000.0, k_eff=math.inf), StanceGains(kz=3000.0, k_eff=math.inf)
     assert slow.gallop_blend(2.0) == 0.0 and slow.gallop_blend(3.0) == pytest.approx(0.5)
     assert slow.gallop_blend(5.0) == 1.0
     mid = blend_gains(slow, fast, slow.gallop_blend(3.0))
     assert mid.kz == pytest.approx(2000.0)
     assert mid.k_eff == math.inf  # inf + 0.5 (inf - inf) would be nan
-    assert mid.swing == "paper"  # non-float fields stay the slow set's
+
+    @dataclasses.dataclass
+    class Mixed:
+        gain: float = 1.0
+        kind: str = "slow"
+
+    assert blend_gains(Mixed(), Mixed(3.0, "fast"), 0.5) == Mixed(2.0, "slow")  # non-floats stay the slow set's
     assert blend_gains(slow, fast, 0.0) is slow and blend_gains(slow, fast, 1.0) is fast
     assert blend_gains(slow, None, 0.7) is slow
 
@@ -168,8 +175,6 @@ def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_spee
 
 
 def test_stance_options_name_their_limits():
-    with pytest.raises(ValueError, match=r"stance_swing = 'spline' must be 'paper' or 'cycloid'"):
-        PlantConfig(stance_layer=True, stance_swing="spline").validate()
     with pytest.raises(ValueError, match=r"stance_landing = 1.2 must be in \[0, 1\)"):
         PlantConfig(stance_layer=True, stance_landing=1.2).validate()
     with pytest.raises(ValueError, match=r"stance_sweep_fast_to = 2.0 must be > stance_sweep_fast_from = 2.8"):
@@ -180,3 +185,40 @@ def test_stance_options_name_their_limits():
         PlantConfig(stance_layer=True, stance_shift=math.nan).validate()
     with pytest.raises(ValueError, match=r"stance_height = 0.0 must be > 0 m"):
         PlantConfig(stance_layer=True, stance_height=0.0).validate()
+
+
+def test_landing_blend_brings_the_swing_foot_to_the_ground_at_rest_in_the_world():
+    """At the end of the swing the paper's path still moves the foot over the ground; the landing
+    blend (stance_landing) meets the ground at the planned touchdown point with zero world velocity."""
+    from drake_gait.balance import _fk
+    from drake_gait.closed_loop import trajectory_generator
+    from drake_gait.core.generator import generate
+
+    v = 1.19
+    traj = generate(np.full(2000, v))
+    k = int(np.flatnonzero(traj.phases[:, 0] > 1.995 * math.pi)[0])  # LF at the very end of its swing
+    results = {}
+    for landing in (0.0, 0.1):
+        builder = DiagramBuilder()
+        # (no catch-up: the rate references are then the path's own, not a pull toward the measured joints)
+        cfg = PlantConfig(stance_layer=True, controller="whole_body", stance_landing=landing, stance_catch_up=0.0)
+        lp = build_closed_loop(builder, cfg, trajectory_generator(traj))
+        plant, layer = lp.plant, lp.stance_layer
+        x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+        base = plant.GetJointByName("planar_base", lp.model)
+        nq = plant.num_positions()
+        x[base.position_start() + 1] = 0.44
+        vx = 0.7
+        x[nq + base.velocity_start()] = vx
+        stance = traj.stance[k].astype(float)
+        mem = np.concatenate([stance, np.zeros(12), traj.phases[k - 1], [0.0]])
+        out, _, _ = layer.compute(traj.q[k], traj.qdot[k], stance, traj.phases[k], v, x, mem)
+        q, qd = out[:3], out[12:15]
+        fx, fz = _fk(*q, leg_lengths("lf"))
+        eps = 1e-7  # the foot's trunk-frame velocity from the joint rates (finite-difference Jacobian of _fk)
+        vfoot = (np.array(_fk(*(q + eps * qd), leg_lengths("lf"))) - np.array(_fk(*q, leg_lengths("lf")))) / eps
+        results[landing] = (0.44 + fz, vx + vfoot[0])  # foot height and world forward speed (trunk level)
+    height, speed = results[0.1]  # measured 0.0212 m, -0.007 m/s (without the blend: -0.34 m/s)
+    assert height == pytest.approx(FOOT_RADIUS, abs=0.003)  # (the clearance floor is 1.3 mm here)
+    assert abs(speed) < 0.2, results
+    assert abs(results[0.0][1]) > 0.3, results  # without it the foot still moves over the ground
