@@ -2,8 +2,9 @@
 # paper). Below the gallop (commanded speed < stance_sweep_fast_from) the values are those of
 # walk_whole_body.yaml / trot_whole_body.yaml; between stance_sweep_fast_from and _to (2.8 -> 3.2 m/s)
 # every float moves linearly to its `gallop` value (PlantConfig.gallop), found by a random search on
-# this ramp with the slow values fixed, scored through both closed_loop.simulate and the report
-# pipeline (docs/locomotion.md, finding 18).
+# this ramp with the slow values fixed, each point scored through closed_loop.simulate, the report
+# pipeline and the report pipeline at friction 0.8, as written here (4 significant digits);
+# docs/locomotion.md, finding 18.
 description: "paper ramp 0 -> 7.5 body lengths/s, planar base, whole-body torque mode (beyond the paper)"
 profile: paper-ramp
 duration: null
@@ -44,34 +45,34 @@ plant:
     swing_moment_ff: 0
     moment_weight: 1384
   gallop:
-    whole_body.kp_swing: 1378
-    whole_body.kd_swing: 32.54
-    whole_body.kp_stance: 200
-    whole_body.kd_stance: 24.41
-    whole_body.kp_stance_front: 755.4
-    whole_body.kd_stance_front: 44.04
-    whole_body.swing_moment_ff: 0.4202
+    whole_body.kp_swing: 2050
+    whole_body.kd_swing: 33.54
+    whole_body.kp_stance: 375.4
+    whole_body.kd_stance: 27.33
+    whole_body.kp_stance_front: 1837
+    whole_body.kd_stance_front: 50.16
+    whole_body.swing_moment_ff: 0.4171
     whole_body.moment_weight: 4305
-    stance_hold_height: 0.2266
-    stance_hold_pitch: 0.01985
-    stance_hold_pitch_front: 0.1664
+    stance_hold_height: 0.1466
+    stance_hold_pitch: 0.05062
+    stance_hold_pitch_front: 0.1306
     stance_catch_up: 19.96
-    stance_catch_up_stance: 7.119
-    stance_min_force: 62.72
-    stance_min_force_front: 27.89
-    stance_ramp_in: 0.08451
-    stance_ramp_out: 0.06372
+    stance_catch_up_stance: 6.478
+    stance_min_force: 69.96
+    stance_min_force_front: 35.51
+    stance_ramp_in: 0.1042
+    stance_ramp_out: 0.05766
     stance_kz: 8000
-    stance_dz: 1169
-    stance_kpitch: 1436
-    stance_dpitch: 187.4
+    stance_dz: 1200
+    stance_kpitch: 1771
+    stance_dpitch: 201.6
     stance_ipitch: 1.114e+04
-    stance_landing: 0.02248
+    stance_landing: 0.0214
     stance_landing_height: 0.02718
-    stance_clearance: 0.04615
-    stance_height: 0.46
-    stance_damp_height: 0.8857
+    stance_clearance: 0.04417
+    stance_height: 0.4544
+    stance_damp_height: 0.888
     stance_damp_pitch: 0.9602
-    stance_shift: 0.1175
+    stance_shift: 0.1107
 meshcat:
   record: true

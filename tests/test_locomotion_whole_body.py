@@ -84,10 +84,9 @@ def ramp_wb():
 
 
 def test_whole_body_ramp_never_falls(ramp_wb):
-    # measured: the whole 20 s, 18.8 m; a sensitive point (gallop sweep 0.24 m or friction 0.8: falls at
-    # 16.7 s, 16.9 s; docs/locomotion.md finding 18). Fall criterion: closed_loop.FallCriterion (|pitch| > 0.7 rad,
-    # trunk below 0.22 m, or trunk/head/elbow/knee on the ground). Without the gallop values the
-    # torque mode pitched over at 13.7 s, with them but without the sweep-centre shift at 16.08 s
+    # measured: the whole 20 s, 20.8 m, peak pitch 18.6 deg. Fall criterion: closed_loop.FallCriterion
+    # (|pitch| > 0.7 rad, trunk below 0.22 m, or trunk/head/elbow/knee on the ground). Without the gallop
+    # values the torque mode pitched over at 13.7 s, with them but without the sweep-centre shift at 16.08 s
     run, _ = ramp_wb
     assert not run.fall.fallen, run.fall.reason
     assert run.t[-1] >= 20.0 - 1e-6
@@ -102,16 +101,16 @@ def test_whole_body_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp
     assert b is not None, gait
     ratio = b["mean_speed"] / b["mean_command"]
     geometry = plant.stance_gains().sweep_at(b["mean_command"]) / PARAMS.stance_stride
-    # measured 0.60, 0.61, 0.44, 0.38, 0.27 of the command; geometry 0.54, 0.54 and, with the gallop sweep of
+    # measured 0.60, 0.61, 0.43, 0.38, 0.38 of the command; geometry 0.54, 0.54 and, with the gallop sweep of
     # 0.22 m, 0.33 (the canter band starts right after the sweep has shrunk: the trunk still carries the
     # trot's speed)
     assert ratio > 0.2 and abs(ratio - geometry) < 0.12, (gait, ratio, geometry)
 
 
-@pytest.mark.parametrize("gait, bound", [("walk", 0.87), ("trot", 0.91), ("canter", 0.84), ("transverse_gallop", 0.80),
-                                         ("rotary_gallop", 0.78)])
+@pytest.mark.parametrize("gait, bound", [("walk", 0.87), ("trot", 0.91), ("canter", 0.86), ("transverse_gallop", 0.83),
+                                         ("rotary_gallop", 0.86)])
 def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
-    # measured overall 0.889, 0.928, 0.859, 0.822, 0.795 (position-mode layer: 0.879, 0.829, 0.867, 0.765, 0.799)
+    # measured overall 0.889, 0.928, 0.875, 0.851, 0.876 (position-mode layer: 0.879, 0.829, 0.867, 0.765, 0.799)
     _, bands = ramp_wb
     assert bands[gait]["contact_agreement"]["overall"] >= bound
 
@@ -119,13 +118,13 @@ def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
 def test_whole_body_ramp_agrees_better_than_the_position_mode_layer(ramp_wb):
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
-    # measured 0.863 overall (LF 0.828 LH 0.887 RF 0.837 RH 0.900); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
-    assert agree["overall"] >= 0.85
-    assert min(agree["per_foot"].values()) >= 0.81
+    # measured 0.880 overall (LF 0.874 LH 0.883 RF 0.864 RH 0.898); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
+    assert agree["overall"] >= 0.87
+    assert min(agree["per_foot"].values()) >= 0.85
 
 
-@pytest.mark.xfail(strict=True, reason="per foot over the ramp LF 0.828 LH 0.887 RF 0.837 RH 0.900; lowest per band: "
-                                       "walk RF 0.847, trot LF 0.863, canter LF 0.617, transverse LF 0.766, rotary LF 0.731")
+@pytest.mark.xfail(strict=True, reason="per foot over the ramp LF 0.874 LH 0.883 RF 0.864 RH 0.898; lowest per band: "
+                                       "walk RF 0.847, trot LF 0.863, canter LF 0.642, transverse RF 0.766, rotary LH 0.768")
 def test_whole_body_ramp_reaches_ninety_percent_per_foot(ramp_wb):
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
@@ -133,9 +132,9 @@ def test_whole_body_ramp_reaches_ninety_percent_per_foot(ramp_wb):
 
 
 _ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's bands: walk LF, RF+RH, LH; trot LF, RH, "
-                                                     "LH+RF; canter none (fewer than two clean LF touchdowns); transverse "
-                                                     "LF+RH, RF, LH; rotary LF+RF, LH+RH. Constant walk and trot match "
-                                                     "(test above)")
+                                                     "LH+RF; canter LF, RH (RF and LH without two clean touchdowns); "
+                                                     "transverse LF+RF+RH, LH; rotary LF, RF, LH+RH. Constant walk and "
+                                                     "trot match (test above)")
 
 
 @pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
@@ -145,14 +144,24 @@ def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
 
 
-@pytest.mark.xfail(strict=True, reason="a sensitive point, not a margin: with friction 0.8 (1.0 in the file) the ramp "
-                                       "pitches over at 16.86 s; a 0.24 m gallop sweep (0.22) at 16.69 s; the file's "
-                                       "values through closed_loop.simulate at 16.8 s (docs/locomotion.md finding 18)")
-def test_whole_body_ramp_no_fall_survives_a_lower_friction():
+@pytest.mark.parametrize("change", [{"friction": 0.6}, {"friction": 0.8}, {"stance_sweep_fast": 0.24}])
+def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
+    # the gallop values were searched for this (friction 0.8 in the score); measured: no fall with friction
+    # 0.6 (overall 0.860), 0.8, or a 0.24 m gallop sweep (0.855)
     import dataclasses
 
     loaded = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml")
-    plant = dataclasses.replace(loaded.scenario.plant, friction=0.8)
+    plant = dataclasses.replace(loaded.scenario.plant, **change)
     run = run_scenario(dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant)),
                        record=False)
-    assert not run.fall.fallen, run.fall.reason
+    assert not run.fall.fallen, (change, run.fall.time, run.fall.reason)
+    assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.83
+
+
+def test_whole_body_ramp_runs_through_the_offline_stand_in_too():
+    """closed_loop.simulate (the offline reference through the C++ stand-in) on the same file."""
+    cfg = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml").scenario.plant
+    from drake_gait.core.profiles import paper_ramp
+
+    run = simulate(paper_ramp(), 20.0, cfg, PARAMS)
+    assert not run.fall.fallen, (run.fall.time, run.fall.reason)
