@@ -13,9 +13,10 @@ a JSON-lines file, so a run can be stopped and resumed (``--start`` takes the be
 ``diagrams/walk_whole_body.yaml`` and ``trot_whole_body.yaml`` hold the best point of a
 ``--no-ramp`` search from the PlantConfig defaults (44 evaluations, 2 x 4 s runs each, agreement
 measured over 1-4 s). ``--gallop SLOW_JSON`` searches the ``PlantConfig.gallop`` values over a
-fixed slow set instead (score: the ramp above 2.8 m/s); ``paper_ramp_whole_body.yaml``'s gallop
-values came from ~130 such evaluations, the last 30 scored also through the report pipeline
-(``drake_gait.run.simulate``, the lower of the two scores) and with the sweep shift in the space.
+fixed slow set instead (score: the ramp above 2.8 m/s); ``--robust`` scores each point as a file
+holds it (4 digits) through the report pipeline, ``closed_loop.simulate`` and the report pipeline at
+friction 0.8 (the lowest). ``paper_ramp_whole_body.yaml``'s gallop values came from ~130 plain and
+~60 two-pipeline evaluations, and a final 32 ``--robust`` ones.
 """
 
 from __future__ import annotations
@@ -90,26 +91,55 @@ def measure(kw: dict, profile, duration: float, gallop: dict | None = None, min_
             "overall": agree["overall"], "max_pitch": float(np.abs(run.column("pitch")).max())}
 
 
-def evaluate_gallop(kw: dict, slow: dict) -> dict:
+def _digits4(kw: dict) -> dict:
+    """The values as a scenario file holds them (4 significant digits): the ramp's gallop is chaotic
+    enough that the fourth digit can decide a fall."""
+    return {k: float(f"{v:.4g}") for k, v in kw.items()}
+
+
+def measure_report(kw: dict, gallop: dict, min_speed: float, **plant_changes) -> dict:
+    """The paper ramp through the report pipeline (drake_gait.run.simulate), as ``drake-gait run`` runs it."""
+    from drake_gait import metrics as M
+    from drake_gait.run import simulate as run_scenario
+    from drake_gait.scenario import load_scenario
+
+    repo = Path(__file__).resolve().parents[2]
+    loaded = load_scenario(repo / "diagrams" / "paper_ramp.yaml")
+    plant = dataclasses.replace(plant_config(kw, gallop), **plant_changes)
+    run = run_scenario(dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant)),
+                       record=False)
+    agree = M.contact_agreement(run.contact, run.stance, run.command >= min_speed)
+    return {"fall": run.fall.fallen, "t_fall": run.fall.time, "per_foot": agree["per_foot"], "overall": agree["overall"]}
+
+
+def evaluate_gallop(kw: dict, slow: dict, robust: bool = False) -> dict:
     """Gallop mode: ``kw`` are the gallop values over the fixed slow set ``slow``; score = the lowest
-    per-foot agreement of the ramp above the gallop schedule's start, 0.5 t_fall / 20 for a fall."""
+    per-foot agreement of the ramp above the gallop schedule's start, 0.5 t_fall / 20 for a fall.
+    ``robust``: the values rounded as a file holds them, and the lowest score of three runs (report
+    pipeline, closed_loop.simulate, report pipeline at friction 0.8)."""
     from drake_gait.closed_loop import PlantConfig
     from drake_gait.core.profiles import paper_ramp
 
     start = PlantConfig().stance_sweep_fast_from
+    if robust:
+        kw, slow = _digits4(kw), _digits4(slow)
+    runs = {}
     try:
-        r = measure(slow, paper_ramp(), 20.0, gallop=kw, min_speed=start)
+        runs["simulate"] = measure(slow, paper_ramp(), 20.0, gallop=kw, min_speed=start)
+        if robust:
+            runs["report"] = measure_report(slow, kw, start)
+            runs["report_friction_0.8"] = measure_report(slow, kw, start, friction=0.8)
     except Exception as exc:
         return {"kw": kw, "score": -1.0, "error": str(exc)}
-    score = 0.5 * r["t_fall"] / 20.0 if r["fall"] else min(r["per_foot"].values())
-    return {"kw": kw, "runs": {"ramp": r}, "score": score}
+    score = min(0.5 * r["t_fall"] / 20.0 if r["fall"] else min(r["per_foot"].values()) for r in runs.values())
+    return {"kw": kw, "runs": runs, "score": score}
 
 
-def evaluate(kw: dict, with_ramp: bool = True, slow: dict | None = None) -> dict:
+def evaluate(kw: dict, with_ramp: bool = True, slow: dict | None = None, robust: bool = False) -> dict:
     from drake_gait.core.profiles import paper_ramp
 
     if slow is not None:
-        return evaluate_gallop(kw, slow)
+        return evaluate_gallop(kw, slow, robust)
     out = {"kw": kw, "runs": {}}
     score = 1.0
     runs = (("ramp", paper_ramp(), 20.0),) if with_ramp else ()
@@ -149,6 +179,8 @@ def main() -> None:
     ap.add_argument("--no-ramp", action="store_true", help="score the constant walk and trot only")
     ap.add_argument("--gallop", type=Path, metavar="SLOW_JSON",
                     help="search gallop values (PlantConfig.gallop) over this fixed slow set, on the ramp")
+    ap.add_argument("--robust", action="store_true",
+                    help="with --gallop: score the values as a file holds them, through three runs (see evaluate_gallop)")
     args = ap.parse_args()
     slow = json.loads(args.gallop.read_text()) if args.gallop else None
     rng = np.random.default_rng(args.seed)
@@ -159,7 +191,7 @@ def main() -> None:
         while done < args.evaluations:
             cands = first if done == 0 else [mutate(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0)
                                              for _ in range(2)]
-            for r in pool.starmap(evaluate, [(c, not args.no_ramp, slow) for c in cands]):
+            for r in pool.starmap(evaluate, [(c, not args.no_ramp, slow, args.robust) for c in cands]):
                 f.write(json.dumps(r) + "\n")
                 f.flush()
                 if r["score"] > best["score"]:
