@@ -141,8 +141,7 @@ class StanceGains:
         """The stance sweep (m) at commanded speed ``v`` (m/s)."""
         if self.sweep_fast <= 0.0:
             return self.sweep
-        u = min(max((v - self.sweep_fast_from) / max(self.sweep_fast_to - self.sweep_fast_from, 1e-9), 0.0), 1.0)
-        return self.sweep + u * (self.sweep_fast - self.sweep)
+        return self.sweep + self.gallop_blend(v) * (self.sweep_fast - self.sweep)
 
 
 def blend_gains(slow, fast, u: float):
@@ -154,7 +153,7 @@ def blend_gains(slow, fast, u: float):
     out = {}
     for f in dataclasses.fields(slow):
         a, b = getattr(slow, f.name), getattr(fast, f.name)
-        # (equal values stay as they are: an infinite field, the torque mode's k_eff, must not become nan)
+        # (equal values stay exactly as they are, infinities included: inf + u (inf - inf) would be nan)
         out[f.name] = a + u * (b - a) if isinstance(a, float) and isinstance(b, float) and a != b else a
     return type(slow)(**out)
 
@@ -315,6 +314,12 @@ class StanceLayer(LeafSystem):
         torque mode's; 0 here)."""
         return 0.0
 
+    def _penetration(self, force: float, g: StanceGains) -> float:
+        """How far below the ground a stance foot is commanded for a vertical ``force`` (N), m: with
+        stiff joints a commanded penetration is a commanded force (the torque mode applies the force
+        as a torque instead and commands none)."""
+        return force / g.k_eff
+
     def _load_split(self, x_feet, w, fz, my, f_min, v: float):
         """The vertical load split of the stance feet at speed ``v`` (the torque mode has its own)."""
         return self._split(x_feet, w, fz, my, f_min)
@@ -404,7 +409,7 @@ class StanceLayer(LeafSystem):
                 th_i = th_r_front if self._front[i] else th_r
                 zj = z_r + jx * math.sin(th_i)
                 zjd = zd_r + jx * math.cos(th_i) * thd_r
-                dz = FOOT_RADIUS - forces[i] / g.k_eff - zj
+                dz = FOOT_RADIUS - self._penetration(forces[i], g) - zj
                 ddz = -zjd
             else:
                 u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)

@@ -26,7 +26,6 @@ Everything the paper prescribes about timing is kept: each leg's phase (eqs 22-2
 stance/swing flag, the footfall order of Table 2 and the duty factors of eqs 18-21.
 """
 
-import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -132,11 +131,7 @@ class WholeBodyController(StanceLayer):
 
     def __init__(self, plant, model, gains: StanceGains | None = None, whole_body: WholeBodyGains | None = None,
                  gallop_gains: StanceGains | None = None, gallop_whole_body: WholeBodyGains | None = None, **kwargs):
-        # the force is applied as a torque: the stance references lie on the ground
-        gains = dataclasses.replace(gains or StanceGains(), k_eff=math.inf)
-        if gallop_gains is not None:
-            gallop_gains = dataclasses.replace(gallop_gains, k_eff=math.inf)
-        super().__init__(plant, model, gains, gallop_gains=gallop_gains, **kwargs)
+        super().__init__(plant, model, gains or StanceGains(), gallop_gains=gallop_gains, **kwargs)
         self._wb = whole_body or WholeBodyGains()
         self._wb.validate()
         self._wb_fast = gallop_whole_body
@@ -152,6 +147,9 @@ class WholeBodyController(StanceLayer):
     def whole_body_at(self, v: float) -> WholeBodyGains:
         """The joint-level gains at commanded speed ``v`` (m/s), on the stance gains' gallop schedule."""
         return blend_gains(self._wb, self._wb_fast, self._g.gallop_blend(v))
+
+    def _penetration(self, force, g):
+        return 0.0  # the force is applied as a torque: the stance references lie on the ground
 
     def _load_split(self, x_feet, w, fz, my, f_min, v):
         return distribute(x_feet, w, fz, my, f_min, self.whole_body_at(v).moment_weight)
