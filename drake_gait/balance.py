@@ -158,6 +158,21 @@ def blend_gains(slow, fast, u: float):
     return type(slow)(**out)
 
 
+class GainSchedule:
+    """``slow`` below the gallop, ``fast`` above, blended between (``blend(v)`` in [0, 1]). The blend
+    of the last fraction asked for is kept: the layer asks several times per plant step."""
+
+    def __init__(self, slow, fast, blend):
+        self.slow, self.fast, self._blend = slow, fast, blend
+        self._last = (0.0, slow)
+
+    def at(self, v: float):
+        u = self._blend(v) if self.fast is not None else 0.0
+        if u != self._last[0]:
+            self._last = (u, blend_gains(self.slow, self.fast, u))
+        return self._last[1]
+
+
 def _fk(q1, q2, q3, lengths):
     """Foot (x, z) relative to its joint in the trunk frame, from model angles."""
     l1, l2, l3 = lengths
@@ -233,7 +248,7 @@ class StanceLayer(LeafSystem):
         self._g = gains or StanceGains()
         # the gains at gallop speeds, reached on the sweep's schedule (StanceGains.gallop_blend); the
         # sweep itself stays ``gains``' (its own schedule), the sweep centres follow the blended shift
-        self._g_fast = gallop_gains
+        self._schedule = GainSchedule(self._g, gallop_gains, self._g.gallop_blend)
         self._params = params or GaitParams()
         self._c = CompiledParams.build(self._params)
         self._map = joint_map
@@ -327,7 +342,7 @@ class StanceLayer(LeafSystem):
     def gains_at(self, v: float) -> StanceGains:
         """The gains in force at commanded speed ``v`` (m/s): ``gains``, moved toward the gallop gains
         on the sweep's schedule."""
-        return blend_gains(self._g, self._g_fast, self._g.gallop_blend(v))
+        return self._schedule.at(v)
 
     def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem, swing_moment: float = 0.0):
         """One update: returns (desired_state (24), forces (4), new memory (21)). ``swing_moment``

@@ -460,6 +460,15 @@ def _add_stance_layer(builder: DiagramBuilder, plant: MultibodyPlant, model, con
     return layer
 
 
+def _connect_through_effort_limits(builder: DiagramBuilder, plant: MultibodyPlant, model, actuators, torque_port):
+    """``torque_port`` (12, N m) -> a Saturation at the actuators' effort limits -> the plant's actuation input."""
+    limits = np.array([a.effort_limit() for a in actuators])
+    sat = builder.AddSystem(Saturation(-limits, limits))
+    sat.set_name("effort_limits")
+    builder.Connect(torque_port, sat.get_input_port())
+    builder.Connect(sat.get_output_port(), plant.get_actuation_input_port(model))
+
+
 def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
                       params: GaitParams | None = None) -> ClosedLoop:
     """Add plant + scene graph + ground + quadruped + control into ``builder`` and connect
@@ -514,11 +523,7 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
             builder.Connect(desired, plant.get_desired_state_input_port(model))
     elif config.controller == "whole_body":
         if layer is not None:
-            limits = np.array([a.effort_limit() for a in actuators])
-            sat = builder.AddSystem(Saturation(-limits, limits))
-            sat.set_name("effort_limits")
-            builder.Connect(layer.GetOutputPort("actuation"), sat.get_input_port())
-            builder.Connect(sat.get_output_port(), plant.get_actuation_input_port(model))
+            _connect_through_effort_limits(builder, plant, model, actuators, layer.GetOutputPort("actuation"))
     else:
         nq, nv = plant.num_positions(), plant.num_velocities()
         proj = np.zeros((24, nq + nv))
@@ -529,14 +534,10 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
         controller = builder.AddSystem(PidController(proj, config.explicit_kp * gains, 0.0 * gains,
                                                      config.explicit_kd * gains))
         controller.set_name("explicit_pd")
-        limits = np.array([a.effort_limit() for a in actuators])
-        sat = builder.AddSystem(Saturation(-limits, limits))
-        sat.set_name("effort_limits")
         builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
         if desired is not None:
             builder.Connect(desired, controller.get_input_port_desired_state())
-        builder.Connect(controller.get_output_port_control(), sat.get_input_port())
-        builder.Connect(sat.get_output_port(), plant.get_actuation_input_port(model))
+        _connect_through_effort_limits(builder, plant, model, actuators, controller.get_output_port_control())
 
     return ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=controller,
                       foot_contact=feet, trunk_state=trunk, generator=generator, config=config, balance=balance,

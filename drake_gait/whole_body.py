@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .balance import StanceGains, StanceLayer, blend_gains
+from .balance import GainSchedule, StanceGains, StanceLayer
 
 
 @dataclass
@@ -134,9 +134,9 @@ class WholeBodyController(StanceLayer):
         super().__init__(plant, model, gains or StanceGains(), gallop_gains=gallop_gains, **kwargs)
         self._wb = whole_body or WholeBodyGains()
         self._wb.validate()
-        self._wb_fast = gallop_whole_body
         if gallop_whole_body is not None:
             gallop_whole_body.validate()
+        self._wb_schedule = GainSchedule(self._wb, gallop_whole_body, self._g.gallop_blend)
         self._tau = self.DeclareDiscreteState(12)
         self.DeclareStateOutputPort("actuation", self._tau)
 
@@ -146,7 +146,7 @@ class WholeBodyController(StanceLayer):
 
     def whole_body_at(self, v: float) -> WholeBodyGains:
         """The joint-level gains at commanded speed ``v`` (m/s), on the stance gains' gallop schedule."""
-        return blend_gains(self._wb, self._wb_fast, self._g.gallop_blend(v))
+        return self._wb_schedule.at(v)
 
     def _penetration(self, force, g):
         return 0.0  # the force is applied as a torque: the stance references lie on the ground
