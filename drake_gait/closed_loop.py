@@ -38,10 +38,12 @@ from .core.params import JOINT_NAMES, LEGS, GaitParams
 from .joint_map import JointMap
 from .model import (
     EFFORT_LIMITS,
+    FOOT_RADIUS,
     QUADRUPED_JOINT_MAP,
     ContactParams,
     add_quadruped,
     foot_link_names,
+    leg_lengths,
     set_base_pose,
     set_leg_positions,
     standing_height,
@@ -237,6 +239,7 @@ class ClosedLoop:
     model: object  # ModelInstanceIndex
     controller: object  # PidController (explicit_pd) or None (plant_pd)
     foot_contact: "FootContactSensor"
+    foot_height: "FootHeightSensor"
     trunk_state: "TrunkStateSensor"
     generator: object
     config: PlantConfig
@@ -290,6 +293,27 @@ class FootContactSensor(LeafSystem):
         hit = any(body in self._robot and body not in self._feet and fn > self._threshold
                   for body, fn in self._pairs(context))
         output.SetFromVector([1.0 if hit else 0.0])
+
+
+class FootHeightSensor(LeafSystem):
+    """Measured foot height from the plant's body poses.
+
+    Input ``body_poses``. Output ``foot_height`` (4, m, LEGS order): the lowest point of each foot
+    sphere above the ground plane z = 0 (negative while the compliant contact is pressed in). The
+    footfall metrics use it to tell a step (the foot lifted) from a contact lost in place
+    (:func:`drake_gait.metrics.touchdowns`).
+    """
+
+    def __init__(self, plant: MultibodyPlant, model):
+        super().__init__()
+        self._feet = [int(plant.GetBodyByName(n, model).index()) for n in foot_link_names()]
+        self._offset = [np.array([0.0, 0.0, -leg_lengths(leg)[2]]) for leg in LEGS]
+        self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
+        self.DeclareVectorOutputPort("foot_height", 4, self._calc)
+
+    def _calc(self, context, output: BasicVector) -> None:
+        poses = self.get_input_port(0).Eval(context)
+        output.SetFromVector([poses[b].multiply(p)[2] - FOOT_RADIUS for b, p in zip(self._feet, self._offset)])
 
 
 #: layout of TrunkStateSensor's output
@@ -503,6 +527,9 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold))
     feet.set_name("foot_contact_sensor")
     builder.Connect(plant.get_contact_results_output_port(), feet.get_input_port(0))
+    heights = builder.AddSystem(FootHeightSensor(plant, model))
+    heights.set_name("foot_height_sensor")
+    builder.Connect(plant.get_body_poses_output_port(), heights.get_input_port(0))
     trunk = builder.AddSystem(TrunkStateSensor(plant, model))
     trunk.set_name("trunk_state_sensor")
     builder.Connect(plant.get_body_poses_output_port(), trunk.get_input_port(0))
@@ -540,8 +567,8 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
         _connect_through_effort_limits(builder, plant, model, actuators, controller.get_output_port_control())
 
     return ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=controller,
-                      foot_contact=feet, trunk_state=trunk, generator=generator, config=config, balance=balance,
-                      stance_layer=layer)
+                      foot_contact=feet, foot_height=heights, trunk_state=trunk, generator=generator, config=config,
+                      balance=balance, stance_layer=layer)
 
 
 def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float | None = None,
@@ -678,6 +705,7 @@ class Run:
     sim_time: float
     config: PlantConfig
     params: GaitParams
+    foot_height: np.ndarray | None = None  # (n, 4) measured, m (FootHeightSensor)
 
     @property
     def realtime_factor(self) -> float:
@@ -715,6 +743,7 @@ def simulate(speeds, duration: float, config: PlantConfig | None = None, params:
     loop = build_closed_loop(builder, config, generator, params)
     logs = {}
     for name, port in (("contact", loop.foot_contact.GetOutputPort("foot_contact")),
+                       ("foot_height", loop.foot_height.get_output_port()),
                        ("stance", generator.GetOutputPort("stance")),
                        ("speed", generator.GetOutputPort("speed")),
                        ("trunk", loop.trunk_state.get_output_port())):
@@ -736,11 +765,11 @@ def simulate(speeds, duration: float, config: PlantConfig | None = None, params:
     return Run(t=data["contact"].sample_times(), contact=data["contact"].data().T,
                desired_stance=data["stance"].data().T, speed_command=data["speed"].data()[0],
                trunk=data["trunk"].data().T, fall=mon, wall_time=wall, sim_time=ctx.get_time(),
-               config=dataclasses.replace(config), params=params)
+               config=dataclasses.replace(config), params=params, foot_height=data["foot_height"].data().T)
 
 
 __all__ = [
-    "PlantConfig", "ClosedLoop", "FootContactSensor", "TrunkStateSensor", "TRUNK_STATE_NAMES",
+    "PlantConfig", "ClosedLoop", "FootContactSensor", "FootHeightSensor", "TrunkStateSensor", "TRUNK_STATE_NAMES",
     "trajectory_generator", "build_closed_loop", "initialize", "FallCriterion", "FallMonitor",
     "add_fall_monitor", "Run", "simulate", "LEGS",
 ]

@@ -32,11 +32,24 @@ def contact_agreement(measured, desired, mask=None) -> dict:
             "overall": float(eq.mean()) if n else float("nan"), "samples": n}
 
 
-def touchdowns(contact, t, min_off: float = 0.03) -> list[np.ndarray]:
+#: a footfall needs the foot to have risen this far above the ground since it lost contact, m
+MIN_LIFT = 0.005
+
+
+def touchdowns(contact, t, min_off: float = 0.03, height=None, min_lift: float = MIN_LIFT) -> list[np.ndarray]:
     """Touchdown times per leg: rising edges of contact that follow at least ``min_off`` s of
-    no contact (so a foot chattering on landing counts once)."""
+    no contact (so a foot chattering on landing counts once).
+
+    With the measured foot ``height`` (n, 4; m above the ground), a gap counts only if the foot rose
+    at least ``min_lift`` in it: a foot that loses contact in place (hovering a millimetre above the
+    ground inside its stance, its load lost) has not stepped, so its return is no footfall. (That
+    lost contact still counts against :func:`contact_agreement`.)
+    """
     c = np.asarray(contact) > 0.5
     t = np.asarray(t, dtype=float)
+    h = None if height is None else np.asarray(height, dtype=float)
+    if h is not None and h.shape != c.shape:
+        raise ValueError(f"height {h.shape} must have the shape of contact {c.shape}")
     out = []
     for i in range(c.shape[1]):
         on = np.flatnonzero(c[1:, i] & ~c[:-1, i]) + 1
@@ -44,23 +57,27 @@ def touchdowns(contact, t, min_off: float = 0.03) -> list[np.ndarray]:
         times = []
         for k in on:
             gaps = off_end[off_end < k]
-            start = t[gaps[-1]] if gaps.size else t[0]
-            if t[k] - start >= min_off or not gaps.size:
+            if not gaps.size:
+                times.append(t[k])
+                continue
+            stepped = h is None or h[gaps[-1]:k, i].max() >= min_lift
+            if t[k] - t[gaps[-1]] >= min_off and stepped:
                 times.append(t[k])
         out.append(np.array(times))
     return out
 
 
-def footfall_phases(contact, t, window=None, min_off: float = 0.03) -> np.ndarray:
+def footfall_phases(contact, t, window=None, min_off: float = 0.03, height=None) -> np.ndarray:
     """Mean touchdown phase of each leg after LF's, as a fraction of LF's stride, (4,) in [0, 1).
 
     For every stride of LF (one touchdown to the next) inside ``window = (t0, t1)``, each leg's
     first touchdown in that stride gives ``(t_leg - t_LF) / T_stride``; the phases are averaged on
     the circle. NaN for a leg with no touchdown (or when LF makes fewer than two touchdowns).
+    ``height``: the measured foot heights, see :func:`touchdowns`.
     """
     t = np.asarray(t, dtype=float)
     t0, t1 = (t[0], t[-1]) if window is None else window
-    td = [x[(x >= t0) & (x <= t1)] for x in touchdowns(contact, t, min_off)]
+    td = [x[(x >= t0) & (x <= t1)] for x in touchdowns(contact, t, min_off, height)]
     lf = td[0]
     out = np.full(4, np.nan)
     if len(lf) < 2:
@@ -102,9 +119,9 @@ def order_groups(phases, tie: float = 0.08) -> list[list[str]]:
     return [sorted(g, key=LEGS.index) for g in groups]
 
 
-def footfall_order(contact, t, window=None, tie: float = 0.08, min_off: float = 0.03) -> list[list[str]]:
+def footfall_order(contact, t, window=None, tie: float = 0.08, min_off: float = 0.03, height=None) -> list[list[str]]:
     """Measured footfall order in ``window``: ``order_groups(footfall_phases(...))``."""
-    return order_groups(footfall_phases(contact, t, window, min_off), tie)
+    return order_groups(footfall_phases(contact, t, window, min_off, height), tie)
 
 
 def expected_order(gait: str, params: GaitParams | None = None, tie: float = 0.08) -> list[list[str]]:
@@ -172,16 +189,18 @@ def mean_speed(t, x, mask=None) -> float:
     return float((x[sel][-1] - x[sel][0]) / (w[1] - w[0]))
 
 
-def band_summary(t, speed, x, measured, desired, params: GaitParams | None = None, tie: float = 0.08) -> dict:
+def band_summary(t, speed, x, measured, desired, params: GaitParams | None = None, tie: float = 0.08,
+                 height=None) -> dict:
     """Per gait band: window, mean speed, contact agreement, measured and expected footfall order
-    and per-leg phase errors (everything the report puts in metrics.json)."""
+    and per-leg phase errors (everything the report puts in metrics.json); ``height``: the measured
+    foot heights that tell a footfall from a contact lost in place (:func:`touchdowns`)."""
     out = {}
     for g, m in band_mask(speed, params).items():
         w = mask_window(t, m)
         if w is None:
             out[g] = None
             continue
-        ph = footfall_phases(measured, t, w)
+        ph = footfall_phases(measured, t, w, height=height)
         out[g] = {
             "window": w,
             "mean_speed": mean_speed(t, x, m),

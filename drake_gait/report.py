@@ -67,6 +67,9 @@ def compute_metrics(run: RunResult) -> dict:
     * ``joint_rms_error_rad``: RMS of measured minus desired joint angle, per joint and over all 12.
     * ``contact_agreement``: fraction of logged samples whose measured contact equals the desired
       stance, per foot and over all feet; also per band.
+    * ``footfalls``: per band, the measured footfall order and phases against Table 2's. A footfall is
+      a contact onset after at least 30 ms off the ground in which the foot rose at least
+      ``metrics.MIN_LIFT`` (a foot that loses its load in place has not stepped); ``footfall_criterion``.
     * ``peak_torque_nm``: max |net actuation|, per joint and overall.
     * ``realtime_factor``: simulated seconds per wall-clock second spent in ``AdvanceTo``.
     """
@@ -75,7 +78,7 @@ def compute_metrics(run: RunResult) -> dict:
     t, x, cmd = run.t, _col(run, "x"), run.command
     overall_cmd = float(np.mean(cmd)) if len(cmd) else math.nan
     overall_ach = metrics.mean_speed(t, x)
-    bands = metrics.band_summary(t, cmd, x, run.contact, run.stance, params)
+    bands = metrics.band_summary(t, cmd, x, run.contact, run.stance, params, height=run.foot_height)
     speed_bands: dict = {}
     agreement_bands: dict = {}
     footfalls: dict = {}
@@ -117,6 +120,8 @@ def compute_metrics(run: RunResult) -> dict:
         "contact_agreement": {"overall": agreement["overall"], "per_foot": agreement["per_foot"],
                               "per_band": agreement_bands},
         "footfalls": footfalls,
+        "footfall_criterion": (f"contact onset after >= 0.03 s without contact in which the foot sphere rose >= "
+                               f"{metrics.MIN_LIFT * 1000:g} mm above the ground (FootHeightSensor)"),
         "peak_torque_nm": {"overall": float(peak.max()), "per_joint": dict(zip(JOINT_NAMES, map(float, peak),
                                                                                strict=True))},
         "realtime_factor": run.realtime_factor,
@@ -217,12 +222,18 @@ def _zoom_windows(run: RunResult, n_max: int = 5) -> list[tuple[float, float, st
 
 def _footfall_rows(ax, run: RunResult, sel: slice | np.ndarray) -> None:
     t = run.t[sel]
+    # the footfalls metrics.json orders (metrics.touchdowns on the measured contact and foot heights)
+    falls = metrics.touchdowns(run.contact, run.t, height=run.foot_height)
     for i in range(len(LEGS)):
         y0 = (len(LEGS) - 1 - i) * 1.5
         ax.fill_between(t, y0, y0 + run.stance[sel, i], step="post", color="0.75", lw=0,
                         label="desired stance" if i == 0 else None)
         ax.step(t, y0 + 0.15 + 0.7 * run.contact[sel, i], where="post", color=f"C{i}", lw=1.0,
                 label="measured contact" if i == 0 else None)
+        if len(t):
+            td = falls[i][(falls[i] >= t[0]) & (falls[i] <= t[-1])]
+            ax.plot(td, np.full(len(td), y0 + 0.95), "v", color=f"C{i}", ms=4,
+                    label="measured footfall" if i == 0 else None)
     ax.set_yticks([(len(LEGS) - 1 - i) * 1.5 + 0.5 for i in range(len(LEGS))], [leg.upper() for leg in LEGS])
     ax.set_ylim(-0.2, 1.5 * len(LEGS) - 0.3)
 
@@ -274,10 +285,11 @@ def write_diagram(run: RunResult, out_dir: Path) -> list[Path]:
 
 
 def write_logs(run: RunResult, path: Path) -> Path:
+    extra = {} if run.foot_height is None else {"foot_height": run.foot_height}
     np.savez_compressed(path, t=run.t, command=run.command, q_desired=run.q_desired, q_measured=run.q_measured,
                         desired_state=run.desired_state, likelihoods=run.likelihoods, stance=run.stance,
                         contact=run.contact, torque=run.torque, trunk=run.trunk,
-                        trunk_columns=np.array(TRUNK_STATE_NAMES), joint_names=np.array(JOINT_NAMES))
+                        trunk_columns=np.array(TRUNK_STATE_NAMES), joint_names=np.array(JOINT_NAMES), **extra)
     return path
 
 

@@ -84,6 +84,7 @@ class RunResult:
     diagram: Diagram
     meshcat_html: str | None = None
     extras: dict = field(default_factory=dict)
+    foot_height: np.ndarray | None = None  # (n, 4) measured, m (closed_loop.FootHeightSensor)
 
     @property
     def realtime_factor(self) -> float:
@@ -136,6 +137,7 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
         "stance": generator.GetOutputPort("stance"),
         "state": plant.get_state_output_port(),
         "contact": loop.foot_contact.GetOutputPort("foot_contact"),
+        "foot_height": loop.foot_height.get_output_port(),
         "torque": plant.get_net_actuation_output_port(loop.model),
         "trunk": loop.trunk_state.get_output_port(),
     }
@@ -241,7 +243,7 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         q_desired=data["q_desired"], q_measured=built.joint_map.to_paper(data["state"][:, qcol]),
         desired_state=ds, likelihoods=data["likelihoods"], stance=data["stance"], contact=data["contact"],
         torque=data["torque"], trunk=data["trunk"], fall=monitor, sim_time=ctx.get_time(), wall_time=wall,
-        diagram=built.diagram, meshcat_html=html,
+        diagram=built.diagram, meshcat_html=html, foot_height=data["foot_height"],
         extras={"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
             built.loop.plant.GetMyContextFromRoot(ctx),
             built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])},

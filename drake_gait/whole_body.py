@@ -33,6 +33,9 @@ import numpy as np
 
 from .balance import GainSchedule, StanceGains, StanceLayer
 
+#: damping (m^2) of the task-wrench inverse behind ``WholeBodyGains.vertical_impedance``
+VERTICAL_DAMPING = 1.0e-4
+
 
 @dataclass
 class WholeBodyGains:
@@ -52,14 +55,21 @@ class WholeBodyGains:
     swing_moment_ff: float = 0.0
     #: weight of the pitch moment against the even load share in :func:`distribute`, 1/m^2
     moment_weight: float = 1.0e3
+    #: fraction of a stance leg's joint impedance that acts along the world vertical at its foot (1:
+    #: all of it; 0: the foot's vertical force is the load split's alone, the impedance then acting
+    #: only fore-aft and on the paw angle)
+    vertical_impedance: float = 1.0
 
     def validate(self) -> None:
         for name in ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
                      "touchdown_depth", "swing_moment_ff",
-                     "moment_weight"):
+                     "moment_weight", "vertical_impedance"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"WholeBodyGains.{name} = {value!r} must be a finite number >= 0")
+        if self.vertical_impedance > 1.0:
+            raise ValueError(f"WholeBodyGains.vertical_impedance = {self.vertical_impedance!r} must be in [0, 1] (a fraction "
+                             "of the stance impedance's vertical force)")
 
 
 def distribute(x_feet, w, fz, my, f_min, moment_weight: float = 1.0e3) -> np.ndarray:
@@ -171,12 +181,19 @@ class WholeBodyController(StanceLayer):
         tau = kp * (desired_state[:12] - q) + kd * (desired_state[12:] - qd)
         for i in np.flatnonzero(st):
             l1, l2, l3 = self._lengths[i]
-            a = np.cumsum(q[3 * i:3 * i + 3])
+            j = slice(3 * i, 3 * i + 3)
+            a = np.cumsum(q[j])
             cx = np.array([l1, l2, l3]) * np.cos(a)
             sz = np.array([l1, l2, l3]) * np.sin(a)
             # trunk-frame foot Jacobian of balance._fk: x = -sum l sin a, z = -sum l cos a
             jx = -np.cumsum(cx[::-1])[::-1]
             jz = np.cumsum(sz[::-1])[::-1]
+            if wb.vertical_impedance < 1.0:
+                # the impedance's torques as a task wrench (world x force, world z force, paw moment);
+                # the damping keeps it bounded at a straight leg, where the vertical is stiff anyway
+                jt = np.vstack([c * jx - s * jz, s * jx + c * jz, np.ones(3)])
+                wrench = np.linalg.solve(jt @ jt.T + VERTICAL_DAMPING * np.eye(3), jt @ tau[j])
+                tau[j] -= (1.0 - wb.vertical_impedance) * wrench[1] * jt[1]
             # the world-vertical force in the trunk frame (world = R(theta) trunk)
             tau[3 * i:3 * i + 3] -= jx * (s * forces[i]) + jz * (c * forces[i])
         return tau

@@ -45,7 +45,8 @@ def trot_b():
 @pytest.fixture(scope="module")
 def ramp_b():
     run = _run("paper_ramp_balanced")
-    bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, PARAMS)
+    bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, PARAMS,
+                           height=run.foot_height)
     return run, bands
 
 
@@ -116,7 +117,7 @@ def test_balanced_walk_and_trot_move_forward_upright_in_table2_order(gait, reque
     agree = M.contact_agreement(run.contact[sel], run.stance[sel])
     assert agree["overall"] >= 0.84  # measured 0.869 walk, 0.857 trot (paper: 0.58, 0.59)
     assert min(agree["per_foot"].values()) >= 0.72  # measured LF 0.747 walk, RF 0.791 trot
-    order = M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]))
+    order = M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]), height=run.foot_height)
     assert order == M.expected_order(gait)
 
 
@@ -179,11 +180,17 @@ def test_balanced_ramp_contact_agreement_per_band(ramp_b, gait, bound):
     assert bands[gait]["contact_agreement"]["overall"] >= bound
 
 
-@pytest.mark.xfail(strict=True, reason="measured in the ramp's bands: walk LF+RF, RH, LH; trot LF, RH, LH+RF; "
-                                       "canter none (fewer than two clean LF touchdowns); transverse and rotary "
-                                       "gallop LF+RF, RH, LH. Constant walk and trot do match (test above)")
-@pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
+_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's bands: walk LF, RF+RH, LH; canter none "
+                                                     "(fewer than two LF footfalls); transverse and rotary gallop LF+RF, "
+                                                     "RH, LH. Constant walk and trot do match (test above)")
+
+
+@pytest.mark.parametrize("gait", [pytest.param("walk", marks=_ORDER_XFAIL), "trot",
+                                  pytest.param("canter", marks=_ORDER_XFAIL),
+                                  pytest.param("transverse_gallop", marks=_ORDER_XFAIL),
+                                  pytest.param("rotary_gallop", marks=_ORDER_XFAIL)])
 def test_balanced_ramp_footfall_order_is_table2_in_every_band(ramp_b, gait):
+    # (the trot band: LF, RH, LH+RF from contact alone; a front foot losing its load in place is no footfall)
     _, bands = ramp_b
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
 

@@ -80,7 +80,8 @@ def test_walk_and_trot_reach_ninety_percent_contact_agreement(walk, trot):
 
 
 def test_ramp_survives_walk_and_trot_bands_moving_forward(ramp):
-    bands = M.band_summary(ramp.t, ramp.speed_command, ramp.column("x"), ramp.contact, ramp.desired_stance, PARAMS)
+    bands = M.band_summary(ramp.t, ramp.speed_command, ramp.column("x"), ramp.contact, ramp.desired_stance, PARAMS,
+                           height=ramp.foot_height)
     trot_end = bands["trot"]["window"][1]
     assert not ramp.fall.fallen or ramp.fall.time > trot_end, ramp.fall.reason
     assert bands["walk"]["mean_speed"] > 0.1  # measured 0.23 m/s (mean command 0.55)
@@ -93,13 +94,14 @@ def test_ramp_survives_walk_and_trot_bands_moving_forward(ramp):
 @pytest.mark.parametrize("gait_run", ["walk", "trot"])
 def test_constant_speed_footfall_order_is_table2(gait_run, request):
     run = request.getfixturevalue(gait_run)
-    order = M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]))
+    order = M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]), height=run.foot_height)
     assert order == M.expected_order(gait_run)
 
 
 @pytest.mark.xfail(strict=True, reason="measured footfall order does not follow Table 2 in every band")
 def test_ramp_footfall_order_is_table2_in_every_band(ramp):
-    bands = M.band_summary(ramp.t, ramp.speed_command, ramp.column("x"), ramp.contact, ramp.desired_stance, PARAMS)
+    bands = M.band_summary(ramp.t, ramp.speed_command, ramp.column("x"), ramp.contact, ramp.desired_stance, PARAMS,
+                           height=ramp.foot_height)
     for gait, summary in bands.items():
         assert summary is not None, f"{gait} band not reached"
         assert summary["footfall_order"] == summary["expected_order"], gait

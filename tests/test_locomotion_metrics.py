@@ -38,6 +38,23 @@ def test_touchdowns_ignore_chatter_shorter_than_min_off():
     assert td[1].size == 0
 
 
+def test_a_contact_lost_in_place_is_no_footfall_when_foot_heights_are_given():
+    t = np.arange(0.0, 2.0, 0.001)
+    c = np.zeros((len(t), 4))
+    h = np.full((len(t), 4), 0.05)
+    c[100:900, 0] = 1.0
+    h[100:900, 0] = -0.001
+    h[500:560, 0] = 0.0012  # 60 ms without load, hovering 1.2 mm above the ground: no step
+    c[500:560, 0] = 0.0
+    c[1200:1800, 0] = 1.0  # after a real swing (0.05 m up)
+    h[1200:1800, 0] = -0.001
+    np.testing.assert_allclose(M.touchdowns(c, t)[0], [0.1, 0.56, 1.2])  # contact alone: three
+    np.testing.assert_allclose(M.touchdowns(c, t, height=h)[0], [0.1, 1.2])
+    np.testing.assert_allclose(M.touchdowns(c, t, height=h, min_lift=0.001)[0], [0.1, 0.56, 1.2])
+    with pytest.raises(ValueError, match=r"height \(2000, 3\) must have the shape of contact \(2000, 4\)"):
+        M.touchdowns(c, t, height=h[:, :3])
+
+
 @pytest.mark.parametrize("gait", GAITS)
 def test_footfall_order_recovers_table2(gait):
     offsets = GaitParams().footfall_offsets[gait]

@@ -46,7 +46,7 @@ def test_whole_body_walk_and_trot_agree_ninety_percent_per_foot_in_table2_order(
     # measured walk 0.943 0.955 0.954 0.956, trot 0.940 0.984 0.943 0.985 (LF LH RF RH)
     assert min(agree["per_foot"].values()) >= 0.92, agree
     assert agree["overall"] >= 0.94
-    assert M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1])) == M.expected_order(gait)
+    assert M.footfall_order(run.contact, run.t, (SETTLE, run.t[-1]), height=run.foot_height) == M.expected_order(gait)
     assert np.abs(run.trunk[sel, 4]).max() < math.radians(6.0)  # measured 1.7 deg walk, 3.6 deg trot
 
 
@@ -79,7 +79,7 @@ def test_whole_body_beats_the_position_mode_layer_on_the_front_feet():
 @pytest.fixture(scope="module")
 def ramp_wb():
     run = _run("paper_ramp_whole_body")
-    bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, PARAMS)
+    bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, PARAMS, height=run.foot_height)
     return run, bands
 
 
@@ -131,17 +131,34 @@ def test_whole_body_ramp_reaches_ninety_percent_per_foot(ramp_wb):
     assert not run.fall.fallen and min(agree["per_foot"].values()) >= 0.9
 
 
-_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's bands: walk LF, RF+RH, LH; trot LF, RH, "
-                                                     "LH+RF; canter LF, RH (RF and LH without two clean touchdowns); "
-                                                     "transverse LF+RF+RH, LH; rotary LF, RF, LH+RH. Constant walk and "
-                                                     "trot match (test above)")
+_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's gallop bands: canter LF, RH (RF and LH "
+                                                     "without a footfall in LF's one clean stride); transverse LF+RF+RH, "
+                                                     "LH; rotary LF, RF, LH+RH")
 
 
-@pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
-@_ORDER_XFAIL
+@pytest.mark.parametrize("gait", ["walk", "trot", pytest.param("canter", marks=_ORDER_XFAIL),
+                                  pytest.param("transverse_gallop", marks=_ORDER_XFAIL),
+                                  pytest.param("rotary_gallop", marks=_ORDER_XFAIL)])
 def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
     _, bands = ramp_wb
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
+
+
+def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb):
+    """The walk band starts near 0 m/s, where a stance lasts seconds: the front feet lose their load in
+    place there (the feet stay within a few mm of the ground), which contact alone counts as footfalls."""
+    run, bands = ramp_wb
+    window = bands["walk"]["window"]
+    assert M.footfall_order(run.contact, run.t, window) != M.expected_order("walk")
+    loose = M.touchdowns(run.contact, run.t)
+    stepped = M.touchdowns(run.contact, run.t, height=run.foot_height)
+    lf_loose = set(np.round(loose[0][loose[0] < window[1]], 4)) - set(np.round(stepped[0], 4))
+    assert len(lf_loose) >= 5  # measured 9 in the walk band, 4 of them in LF's first stance (0-4.4 s)
+    for t_on in lf_loose:
+        k = int(np.searchsorted(run.t, t_on))
+        last_on = int(np.flatnonzero(run.contact[:k, 0] > 0.5)[-1])
+        assert run.foot_height[last_on + 1:k, 0].max() < M.MIN_LIFT, t_on
+    assert bands["walk"]["footfall_order"] == M.expected_order("walk")
 
 
 @pytest.mark.parametrize("change", [{"friction": 0.6}, {"friction": 0.8}, {"stance_sweep_fast": 0.24}])

@@ -222,3 +222,84 @@ def test_landing_blend_brings_the_swing_foot_to_the_ground_at_rest_in_the_world(
     assert height == pytest.approx(FOOT_RADIUS, abs=0.003)  # (the clearance floor is 1.3 mm here)
     assert abs(speed) < 0.2, results
     assert abs(results[0.0][1]) > 0.3, results  # without it the foot still moves over the ground
+
+
+def test_vertical_impedance_scales_only_the_vertical_force_the_stance_impedance_makes(loop):
+    """With ``vertical_impedance`` = v the stance legs' torques are the impedance's fore-aft force and paw
+    moment as they are, its world-vertical force times v, and -J^T f: checked in the task wrench of
+    MultibodyPlant's own foot Jacobian (translational x, z and the paw's angular rate)."""
+    from drake_gait.core.generator import generate
+
+    plant, layer = loop.plant, loop.stance_layer
+    ctx = plant.CreateDefaultContext()
+    rng = np.random.default_rng(5)
+    base = plant.GetJointByName("planar_base", loop.model)
+    q = plant.GetPositions(ctx)
+    jq = [plant.GetJointByName(n, loop.model).position_start() for n in JOINT_NAMES]
+    # the legs where the layer puts stance feet (front and back of the sweep, mid-stance)
+    ref = generate(np.full(2, 1.19))
+    pose, height = layer.initial_pose(ref.q[0], ref.qdot[0], np.ones(4), np.array([0.1, 0.5, 0.9, 0.3]) * math.pi, 1.19)
+    q[jq] = pose
+    q[base.position_start() + 1] = height
+    q[base.position_start() + 2] = -0.05
+    plant.SetPositions(ctx, q)
+    x = plant.GetPositionsAndVelocities(ctx)
+    forces = np.array([70.0, 0.0, 90.0, 40.0])
+    stance = np.array([1.0, 0.0, 1.0, 1.0])
+    desired = np.concatenate([x[jq] + rng.normal(0.0, 0.05, 12), rng.normal(0.0, 0.5, 12)])
+    jv = [plant.GetJointByName(n, loop.model).velocity_start() for n in JOINT_NAMES]
+
+    def wrenches(tau):
+        out = []
+        for i, link in enumerate(foot_link_names()):
+            body = plant.GetBodyByName(link, loop.model)
+            p = np.array([0.0, 0.0, -leg_lengths(LEGS[i])[2]])
+            jt = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p,
+                                                         plant.world_frame(), plant.world_frame())
+            jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), plant.world_frame(),
+                                                   plant.world_frame())
+            cols = jv[3 * i:3 * i + 3]
+            task = np.vstack([jt[0, cols], jt[2, cols], jw[1, cols]])  # world x, world z, pitch of the paw
+            out.append(np.linalg.solve(task.T, tau[3 * i:3 * i + 3]))
+        return out
+
+    full = wrenches(layer.torques(desired, forces, stance, x))
+    impedance = wrenches(layer.torques(desired, np.zeros(4), stance, x))
+    for v in (0.0, 0.4):
+        layer._wb = dataclasses.replace(layer.whole_body, vertical_impedance=v)
+        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+        try:
+            got = wrenches(layer.torques(desired, forces, stance, x))
+        finally:
+            layer._wb = WholeBodyGains()
+            layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+        for i in range(4):
+            if not stance[i]:
+                np.testing.assert_allclose(got[i], full[i], atol=1e-9)  # a swing leg keeps its whole impedance
+                continue
+            # (the inverse's damping of 1e-4 m^2 leaves a few per cent of the impedance's vertical force)
+            removed = abs((1.0 - v) * impedance[i][1])
+            np.testing.assert_allclose(got[i][[0, 2]], impedance[i][[0, 2]], rtol=0.01, atol=0.05)
+            assert abs(got[i][1] - (v * impedance[i][1] - forces[i])) <= 0.05 * removed + 0.1
+    with pytest.raises(ValueError, match=r"WholeBodyGains.vertical_impedance = 1.5 must be in \[0, 1\]"):
+        WholeBodyGains(vertical_impedance=1.5).validate()
+
+
+def test_foot_height_sensor_reads_the_foot_spheres_lowest_points(loop):
+    """FootHeightSensor against the model's own foot-sphere centres (drake_gait.model.foot_positions)."""
+    from drake_gait.model import foot_positions
+
+    plant = loop.plant
+    sensor = loop.foot_height
+    diagram_ctx = plant.CreateDefaultContext()
+    q = plant.GetPositions(diagram_ctx)
+    base = plant.GetJointByName("planar_base", loop.model)
+    q[base.position_start() + 1] = 0.47
+    q[base.position_start() + 2] = 0.1
+    plant.SetPositions(diagram_ctx, q)
+    poses = plant.get_body_poses_output_port().Eval(diagram_ctx)
+    ctx = sensor.CreateDefaultContext()
+    sensor.get_input_port(0).FixValue(ctx, poses)
+    got = sensor.get_output_port().Eval(ctx)
+    np.testing.assert_allclose(got, foot_positions(plant, diagram_ctx, loop.model)[:, 2] - FOOT_RADIUS, atol=1e-12)
+    assert got[0] > got[1]  # nose up: the front feet higher

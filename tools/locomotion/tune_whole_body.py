@@ -47,8 +47,12 @@ SPACE = {
     "stance_sweep": (0.30, 0.44, False), "stance_sweep_fast": (0.22, 0.42, False),
     "stance_damp_height": (0.5, 1.0, False), "stance_damp_pitch": (0.5, 1.0, False),
     "stance_shift": (0.0, 0.2, False),
+    "vertical_impedance": (0.0, 1.0, False),
 }
 SETTLE = 1.0
+#: the SPACE names that are WholeBodyGains fields (the others are PlantConfig's stance_* fields)
+WB_FIELDS = ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
+             "swing_moment_ff", "moment_weight", "vertical_impedance")
 
 
 #: gallop mode: values that stay the slow set's (the sweep's schedule is not gallop-schedulable)
@@ -61,12 +65,12 @@ def plant_config(kw: dict, gallop: dict | None = None):
     from drake_gait.closed_loop import PlantConfig
     from drake_gait.whole_body import WholeBodyGains
 
-    wb = {k: float(v) for k, v in kw.items() if not k.startswith("stance_")}
-    st = {k: float(v) for k, v in kw.items() if k.startswith("stance_")}
+    wb = {k: float(v) for k, v in kw.items() if k in WB_FIELDS}
+    st = {k: float(v) for k, v in kw.items() if k not in WB_FIELDS}
     sched = {}
     if gallop:
         st["stance_sweep_fast"] = float(gallop["stance_sweep_fast"])
-        sched = {(k if k.startswith("stance_") else f"whole_body.{k}"): float(v) for k, v in gallop.items()
+        sched = {(f"whole_body.{k}" if k in WB_FIELDS else k): float(v) for k, v in gallop.items()
                  if k not in NOT_SCHEDULED}
     return PlantConfig(stance_layer=True, controller="whole_body", whole_body=WholeBodyGains(**wb), gallop=sched, **st)
 
@@ -76,7 +80,7 @@ def defaults() -> dict:
 
     cfg = PlantConfig()
     wb = dataclasses.asdict(cfg.whole_body)
-    return {k: float(getattr(cfg, k) if k.startswith("stance_") else wb[k]) for k in SPACE}
+    return {k: float(wb[k] if k in WB_FIELDS else getattr(cfg, k)) for k in SPACE}
 
 
 def measure(kw: dict, profile, duration: float, gallop: dict | None = None, min_speed: float = 0.0) -> dict:
@@ -155,6 +159,94 @@ def evaluate(kw: dict, with_ramp: bool = True, slow: dict | None = None, robust:
     return {**out, "score": score}
 
 
+def file_point(path: Path) -> dict:
+    """A ramp scenario file's values as a point of the ``--ramp`` mode: ``name`` (slow) and
+    ``gallop.name`` (its gallop value; the slow one where the file schedules none) for every SPACE name."""
+    from drake_gait.scenario import load_scenario
+
+    plant = load_scenario(path).scenario.plant
+    fast = plant.gallop_config()
+    out = {}
+    for k in SPACE:
+        out[k] = float(getattr(plant.whole_body, k) if k in WB_FIELDS else getattr(plant, k))
+        if k not in NOT_SCHEDULED:
+            out[f"gallop.{k}"] = float(getattr(fast.whole_body, k) if k in WB_FIELDS else getattr(fast, k))
+    return out
+
+
+def point_config(path: Path, kw: dict):
+    """``path``'s scenario with the plant values of the ``--ramp`` point ``kw`` (4 significant digits, as a file holds them)."""
+    from drake_gait.scenario import load_scenario
+
+    kw = _digits4(kw)
+    loaded = load_scenario(path)
+    plant = loaded.scenario.plant
+    slow = {k: v for k, v in kw.items() if not k.startswith("gallop.")}
+    sched = {}
+    for k, v in kw.items():
+        if k.startswith("gallop."):
+            name = k.split(".", 1)[1]
+            sched[f"whole_body.{name}" if name in WB_FIELDS else name] = v
+    plant = dataclasses.replace(plant, whole_body=dataclasses.replace(plant.whole_body, **{k: v for k, v in slow.items()
+                                                                                          if k in WB_FIELDS}),
+                                gallop=sched, **{k: v for k, v in slow.items() if k not in WB_FIELDS})
+    return dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant))
+
+
+def ramp_score(loaded, **plant_changes) -> dict:
+    """The ramp through the report pipeline: the lowest per-foot agreement (0.5 t_fall / 20 for a
+    fall) and the number of gait bands whose measured footfall order is Table 2's."""
+    from drake_gait import metrics as M
+    from drake_gait.run import simulate as run_scenario
+
+    if plant_changes:
+        plant = dataclasses.replace(loaded.scenario.plant, **plant_changes)
+        loaded = dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant))
+    run = run_scenario(loaded, record=False)
+    agree = M.contact_agreement(run.contact, run.stance)
+    bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, height=run.foot_height)
+    orders = sum(1 for b in bands.values() if b is not None and b["footfall_order"] == b["expected_order"])
+    worst = 0.5 * run.fall.time / loaded.duration if run.fall.fallen else min(agree["per_foot"].values())
+    return {"fall": run.fall.fallen, "t_fall": run.fall.time, "per_foot": agree["per_foot"], "overall": agree["overall"],
+            "orders": orders, "worst": worst}
+
+
+def evaluate_file(kw: dict, path: Path, best: float) -> dict:
+    """``--ramp`` mode: score = the lowest per-foot agreement over the ramp + 0.01 per band in Table 2's
+    order, through the report pipeline; a point that beats ``best`` there is scored again through
+    ``closed_loop.simulate``'s physics twin (the report pipeline at friction 0.8) and keeps the lower
+    per-foot value, so a kept point does not fall at the friction the tests try."""
+    try:
+        loaded = point_config(path, kw)
+        loaded.scenario.plant.validate()
+        runs = {"report": ramp_score(loaded)}
+        score = runs["report"]["worst"] + 0.01 * runs["report"]["orders"]
+        if score > best:
+            runs["report_friction_0.8"] = ramp_score(loaded, friction=0.8)
+            score = min(r["worst"] for r in runs.values()) + 0.01 * runs["report"]["orders"]
+    except Exception as exc:
+        return {"kw": kw, "score": -1.0, "error": str(exc)}
+    return {"kw": kw, "runs": runs, "score": score}
+
+
+def mutate_file(rng, base: dict, scale: float) -> dict:
+    """Mutate either the slow values or the gallop values of a ``--ramp`` point, each with probability 0.2."""
+    group = "gallop." if rng.random() < 0.5 else ""
+    out = dict(base)
+    while out == base:
+        for k, (lo, hi, log) in SPACE.items():
+            name = group + k
+            if name not in base or rng.random() >= 0.2:
+                continue
+            v = base[name]
+            if log:
+                v = float(np.exp(np.log(max(v, 1e-9)) + rng.normal(0.0, 0.35 * scale)))
+            else:
+                v = float(v + rng.normal(0.0, 0.15 * scale) * (hi - lo))
+            out[name] = float(min(max(v, lo), hi))
+    return out
+
+
 def mutate(rng, base: dict, scale: float) -> dict:
     out = {}
     for k, (lo, hi, log) in SPACE.items():
@@ -181,9 +273,15 @@ def main() -> None:
                     help="search gallop values (PlantConfig.gallop) over this fixed slow set, on the ramp")
     ap.add_argument("--robust", action="store_true",
                     help="with --gallop: score the values as a file holds them, through three runs (see evaluate_gallop)")
+    ap.add_argument("--ramp", type=Path, metavar="SCENARIO",
+                    help="search every value of this ramp scenario file (slow and gallop) from the file's point, "
+                         "scored through the report pipeline (see evaluate_file)")
     args = ap.parse_args()
-    slow = json.loads(args.gallop.read_text()) if args.gallop else None
     rng = np.random.default_rng(args.seed)
+    if args.ramp:
+        search_file(args, rng)
+        return
+    slow = json.loads(args.gallop.read_text()) if args.gallop else None
     best = {"kw": json.loads(args.start.read_text()) if args.start else defaults(), "score": -np.inf}
     with mp.Pool(2) as pool, args.out.open("a") as f:
         done = 0
@@ -197,6 +295,24 @@ def main() -> None:
                 if r["score"] > best["score"]:
                     best = r
                     print(f"{done:4d} best {r['score']:.3f}", flush=True)
+            done += len(cands)
+
+
+def search_file(args, rng) -> None:
+    best = {"kw": json.loads(args.start.read_text()) if args.start else file_point(args.ramp), "score": -np.inf}
+    with mp.Pool(2) as pool, args.out.open("a") as f:
+        done = 0
+        while done < args.evaluations:
+            if done == 0:
+                cands = [best["kw"], mutate_file(rng, best["kw"], 1.0)]
+            else:
+                cands = [mutate_file(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0) for _ in range(2)]
+            for r in pool.starmap(evaluate_file, [(c, args.ramp, best["score"]) for c in cands]):
+                f.write(json.dumps(r) + "\n")
+                f.flush()
+                if r["score"] > best["score"]:
+                    best = r
+                    print(f"{done:4d} best {r['score']:.3f} {r['runs']['report']['per_foot']}", flush=True)
             done += len(cands)
 
 
