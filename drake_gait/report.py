@@ -69,7 +69,8 @@ def compute_metrics(run: RunResult) -> dict:
       stance, per foot and over all feet; also per band.
     * ``footfalls``: per band, the measured footfall order and phases against Table 2's. A footfall is
       a contact onset after at least 30 ms off the ground in which the foot rose at least
-      ``metrics.MIN_LIFT`` (a foot that loses its load in place has not stepped); ``footfall_criterion``.
+      ``metrics.MIN_LIFT`` (a foot that loses its load in place has not stepped); ``footfall_criterion``;
+      ``contact_onset_order``: the order of every contact onset after 30 ms off, lifted or not.
     * ``peak_torque_nm``: max |net actuation|, per joint and overall.
     * ``realtime_factor``: simulated seconds per wall-clock second spent in ``AdvanceTo``.
     """
@@ -92,7 +93,9 @@ def compute_metrics(run: RunResult) -> dict:
                              "window_s": list(b["window"])}
         agreement_bands[gait] = b["contact_agreement"]
         footfalls[gait] = {"measured_order": b["footfall_order"], "expected_order": b["expected_order"],
-                           "measured_phases": b["footfall_phases"], "phase_errors": b["phase_errors"]}
+                           "measured_phases": b["footfall_phases"], "phase_errors": b["phase_errors"],
+                           # every contact onset after 30 ms off, lifted or not (a contact lost in place too)
+                           "contact_onset_order": metrics.footfall_order(run.contact, t, b["window"])}
     err = run.q_measured - run.q_desired
     rms = np.sqrt(np.mean(err * err, axis=0))
     peak = np.abs(run.torque).max(axis=0)

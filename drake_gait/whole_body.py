@@ -16,6 +16,9 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
 * the split gives the weight priority over the pitch moment (:func:`distribute`), and the swing
   legs' shoulder/hip torques, which push the trunk the other way, are handed to the split as a
   moment to cancel (``swing_moment_ff``);
+* ``vertical_impedance`` < 1 takes that fraction of the stance impedance's world-vertical force at
+  the foot away (its fore-aft force and paw moment stay), so the split's force alone presses the foot
+  down (default 1: measured in docs/locomotion.md finding 19, not used by the scenarios);
 * the swing may end ``touchdown_depth`` below the ground (default 0: measured harmful with the stiff
   swing PD, docs/locomotion.md finding 18);
 * every value may follow a gallop-speed schedule (``gallop_gains``, ``gallop_whole_body``).
@@ -195,7 +198,7 @@ class WholeBodyController(StanceLayer):
                 wrench = np.linalg.solve(jt @ jt.T + VERTICAL_DAMPING * np.eye(3), jt @ tau[j])
                 tau[j] -= (1.0 - wb.vertical_impedance) * wrench[1] * jt[1]
             # the world-vertical force in the trunk frame (world = R(theta) trunk)
-            tau[3 * i:3 * i + 3] -= jx * (s * forces[i]) + jz * (c * forces[i])
+            tau[j] -= jx * (s * forces[i]) + jz * (c * forces[i])
         return tau
 
     def _update(self, context, state):

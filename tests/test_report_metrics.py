@@ -70,6 +70,29 @@ def test_metrics_of_a_synthetic_walk_with_known_answers():
     json.dumps(m, allow_nan=False)  # valid JSON: no NaN or infinity anywhere
 
 
+def test_metrics_footfalls_count_steps_not_contact_lost_in_place():
+    t = np.arange(2001) * DT
+    n = len(t)
+    phase = np.mod(t / 0.8, 1.0)
+    stance = np.stack([(np.mod(phase - o, 1.0) < 0.6).astype(float) for o in (0.0, 0.75, 0.5, 0.25)], axis=1)
+    contact = stance.copy()
+    height = np.where(contact > 0.5, -0.001, 0.04)
+    # LF loses its load for 50 ms in the middle of each stance, hovering 1 mm above the ground
+    lost = (phase > 0.3) & (phase < 0.3625)
+    contact[lost, 0] = 0.0
+    height[lost, 0] = 0.001
+    zeros = np.zeros((n, 12))
+    run = _synthetic(t, np.full(n, 1.19), 0.5 * t, stance, contact, zeros, zeros, zeros)
+    run.foot_height = height
+    m = compute_metrics(run)
+    walk = m["footfalls"]["walk"]
+    assert walk["measured_order"] == walk["expected_order"] == [["lf"], ["rh"], ["rf"], ["lh"]]
+    assert walk["contact_onset_order"] != walk["expected_order"]  # LF's returns counted as footfalls
+    assert "5 mm" in m["footfall_criterion"]
+    assert m["contact_agreement"]["per_foot"]["lf"] < 1.0  # the lost contact still counts as a miss
+    json.dumps(m, allow_nan=False)
+
+
 def test_band_speeds_of_a_synthetic_ramp():
     # command ramps 0 -> 4.5 m/s; the trunk covers 80 % of the commanded distance, so every band's
     # achieved / commanded is 0.8

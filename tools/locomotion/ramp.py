@@ -24,7 +24,7 @@ print(f"base {base} balance {cfg.balance}: fallen {run.fall.fallen} at {run.fall
       f"realtime factor {run.realtime_factor:.2f}; distance {M.distance(run.column('x')):.2f} m")
 print("overall", M.contact_agreement(run.contact, run.desired_stance))
 for g, s in M.band_summary(run.t, run.speed_command, run.column("x"), run.contact, run.desired_stance,
-                           params).items():
+                           params, height=run.foot_height).items():
     if s is None:
         print(g, "not reached")
         continue

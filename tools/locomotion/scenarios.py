@@ -29,10 +29,11 @@ def main() -> None:
               f"{np.round(list(agree['per_foot'].values()), 3)}")
         if np.ptp(r.command) == 0.0:
             window = (1.0, r.t[-1])
-            print(f"  after 1 s: order {M.footfall_order(r.contact, r.t, window)} phases "
-                  f"{np.round(M.footfall_phases(r.contact, r.t, window), 3)} touchdowns/s "
-                  f"{np.round([len(td[td >= 1.0]) / (r.t[-1] - 1.0) for td in M.touchdowns(r.contact, r.t, 0.03)], 2)}")
-        for g, s in M.band_summary(r.t, r.command, x, r.contact, r.stance, loaded.gait_params).items():
+            print(f"  after 1 s: order {M.footfall_order(r.contact, r.t, window, height=r.foot_height)} phases "
+                  f"{np.round(M.footfall_phases(r.contact, r.t, window, height=r.foot_height), 3)} touchdowns/s "
+                  f"{np.round([len(td[td >= 1.0]) / (r.t[-1] - 1.0) for td in M.touchdowns(r.contact, r.t, 0.03, r.foot_height)], 2)}")
+        for g, s in M.band_summary(r.t, r.command, x, r.contact, r.stance, loaded.gait_params,
+                                         height=r.foot_height).items():
             if s is None:
                 continue
             ca = s["contact_agreement"]

@@ -33,14 +33,14 @@ def main() -> None:
           f"z {run.column('z')[sel].min():.3f}-{run.column('z')[sel].max():.3f}")
     if prof is None:
         gait = {1.19: "walk", 2.69: "trot"}.get(float(speed))
-        order = M.footfall_order(run.contact, run.t, (t0, run.t[-1]))
+        order = M.footfall_order(run.contact, run.t, (t0, run.t[-1]), height=run.foot_height)
         print("order", order, "expected", M.expected_order(gait) if gait else "-",
-              "phases", np.round(M.footfall_phases(run.contact, run.t, (t0, run.t[-1])), 3))
+              "phases", np.round(M.footfall_phases(run.contact, run.t, (t0, run.t[-1]), height=run.foot_height), 3))
         m, d = run.contact[sel] > 0.5, run.desired_stance[sel] > 0.5
         print("air during stance", np.round((~m & d).mean(0), 3), "contact during swing", np.round((m & ~d).mean(0), 3))
     else:
         for g, s in M.band_summary(run.t, run.speed_command, run.column("x"), run.contact, run.desired_stance,
-                                   params).items():
+                                   params, height=run.foot_height).items():
             if s is None:
                 print(g, "not reached")
                 continue

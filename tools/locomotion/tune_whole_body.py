@@ -213,9 +213,9 @@ def ramp_score(loaded, **plant_changes) -> dict:
 
 def evaluate_file(kw: dict, path: Path, best: float) -> dict:
     """``--ramp`` mode: score = the lowest per-foot agreement over the ramp + 0.01 per band in Table 2's
-    order, through the report pipeline; a point that beats ``best`` there is scored again through
-    ``closed_loop.simulate``'s physics twin (the report pipeline at friction 0.8) and keeps the lower
-    per-foot value, so a kept point does not fall at the friction the tests try."""
+    order, through the report pipeline; a point that beats ``best`` there is run again at friction 0.8
+    and, if it falls there, scored by that fall (0.5 t_fall / 20), so a kept point does not fall at the
+    friction the tests try."""
     try:
         loaded = point_config(path, kw)
         loaded.scenario.plant.validate()
@@ -223,7 +223,8 @@ def evaluate_file(kw: dict, path: Path, best: float) -> dict:
         score = runs["report"]["worst"] + 0.01 * runs["report"]["orders"]
         if score > best:
             runs["report_friction_0.8"] = ramp_score(loaded, friction=0.8)
-            score = min(r["worst"] for r in runs.values()) + 0.01 * runs["report"]["orders"]
+            if runs["report_friction_0.8"]["fall"]:
+                score = runs["report_friction_0.8"]["worst"]
     except Exception as exc:
         return {"kw": kw, "score": -1.0, "error": str(exc)}
     return {"kw": kw, "runs": runs, "score": score}
