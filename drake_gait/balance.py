@@ -339,14 +339,23 @@ class StanceLayer(LeafSystem):
         """The vertical load split of the stance feet at speed ``v`` (the torque mode has its own)."""
         return self._split(x_feet, w, fz, my, f_min)
 
+    def _fore_aft(self, x_feet, w, f_vertical, my, height: float, v: float) -> np.ndarray:
+        """Fore-aft forces (world x, N) of the stance feet at speed ``v`` for the pitch moment ``my``
+        the vertical forces ``f_vertical`` leave unmade, the COM ``height`` (m) above the ground
+        (the torque mode's; none here)."""
+        return np.zeros(len(w))
+
     def gains_at(self, v: float) -> StanceGains:
         """The gains in force at commanded speed ``v`` (m/s): ``gains``, moved toward the gallop gains
         on the sweep's schedule."""
         return self._schedule.at(v)
 
-    def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem, swing_moment: float = 0.0):
+    def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem, swing_moment: float = 0.0,
+                traction: np.ndarray | None = None):
         """One update: returns (desired_state (24), forces (4), new memory (21)). ``swing_moment``
-        (N m, nose up positive) is a moment on the trunk the stance feet are asked to cancel."""
+        (N m, nose up positive) is a moment on the trunk the stance feet are asked to cancel. If
+        ``traction`` (4) is given it receives each stance foot's fore-aft force (world x, N) from
+        :meth:`_fore_aft` (zero here: only the torque mode applies one)."""
         g = self.gains_at(v)
         # (the sweep moves with the speed only on a ramp, at most ~0.02 m/s: its rate is left out)
         sweep = self._g.sweep_at(v)
@@ -403,6 +412,11 @@ class StanceLayer(LeafSystem):
             if g.landing_cap > 0.0:
                 # a foot that has just landed (or is about to lift) takes its load gradually
                 forces[st] = np.minimum(forces[st], g.min_force + w[st] * g.landing_cap * self._mass * GRAVITY)
+            if traction is not None:
+                traction[:] = 0.0
+                traction[st] = self._fore_aft(x_lever[st], w[st], forces[st], my, z + self._com_x * s, v)
+        elif traction is not None:
+            traction[:] = 0.0
 
         for i in range(4):
             lengths = self._lengths[i]

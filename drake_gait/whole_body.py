@@ -62,17 +62,27 @@ class WholeBodyGains:
     #: all of it; 0: the foot's vertical force is the load split's alone, the impedance then acting
     #: only fore-aft and on the paw angle)
     vertical_impedance: float = 1.0
+    #: fraction of the pitch moment the vertical load split leaves unmade (one foot down, or a
+    #: front or hind pair) that the stance feet make with fore-aft forces below the COM: braking
+    #: raises no nose, pushing does (0: none)
+    traction_moment: float = 0.0
+    #: each stance foot's fore-aft force at most this fraction of its vertical force (keep it under
+    #: the foot friction coefficient)
+    traction_limit: float = 0.4
 
     def validate(self) -> None:
         for name in ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
                      "touchdown_depth", "swing_moment_ff",
-                     "moment_weight", "vertical_impedance"):
+                     "moment_weight", "vertical_impedance", "traction_moment", "traction_limit"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"WholeBodyGains.{name} = {value!r} must be a finite number >= 0")
         if self.vertical_impedance > 1.0:
             raise ValueError(f"WholeBodyGains.vertical_impedance = {self.vertical_impedance!r} must be in [0, 1] (a fraction "
                              "of the stance impedance's vertical force)")
+        if self.traction_moment > 1.0:
+            raise ValueError(f"WholeBodyGains.traction_moment = {self.traction_moment!r} must be in [0, 1] (a fraction "
+                             "of the pitch moment the vertical split leaves unmade)")
 
 
 def distribute(x_feet, w, fz, my, f_min, moment_weight: float = 1.0e3) -> np.ndarray:
@@ -167,12 +177,25 @@ class WholeBodyController(StanceLayer):
     def _load_split(self, x_feet, w, fz, my, f_min, v):
         return distribute(x_feet, w, fz, my, f_min, self.whole_body_at(v).moment_weight)
 
+    def _fore_aft(self, x_feet, w, f_vertical, my, height, v):
+        wb = self.whole_body_at(v)
+        if wb.traction_moment <= 0.0 or height <= 0.0:
+            return np.zeros(len(w))
+        # a fore-aft force F_x at a foot on the ground makes height * F_x (nose up positive) about
+        # the COM; the least-squares share in proportion to the feet's weights, each within its
+        # friction budget (the force ratio left to the ground, not to the stance impedance)
+        residual = wb.traction_moment * (my - float(np.dot(x_feet, f_vertical)))
+        fx = residual * w / (height * w.sum())
+        cap = wb.traction_limit * np.maximum(f_vertical, 0.0)
+        return np.clip(fx, -cap, cap)
+
     def _touchdown_depth(self, v):
         return self.whole_body_at(v).touchdown_depth
 
-    def torques(self, desired_state, forces, stance, x_state, v: float = 0.0) -> np.ndarray:
+    def torques(self, desired_state, forces, stance, x_state, v: float = 0.0, traction=None) -> np.ndarray:
         """Joint torques (12): the per-phase joint impedance about ``desired_state`` plus, on each
-        stance leg, ``-J^T f`` for its foot's vertical force ``f`` (world); gains at speed ``v`` (m/s)."""
+        stance leg, ``-J^T f`` for its foot's vertical force ``f`` (world) and fore-aft force
+        ``traction`` (world x, default none); gains at speed ``v`` (m/s)."""
         wb = self.whole_body_at(v)
         q, qd = x_state[self._jq], x_state[self._jv]
         th = x_state[self._base_q + 2]
@@ -199,6 +222,8 @@ class WholeBodyController(StanceLayer):
                 tau[j] -= (1.0 - wb.vertical_impedance) * wrench[1] * jt[1]
             # the world-vertical force in the trunk frame (world = R(theta) trunk)
             tau[j] -= jx * (s * forces[i]) + jz * (c * forces[i])
+            if traction is not None and traction[i] != 0.0:
+                tau[j] -= (c * jx - s * jz) * traction[i]
         return tau
 
     def _update(self, context, state):
@@ -209,10 +234,12 @@ class WholeBodyController(StanceLayer):
         tau_prev = context.get_discrete_state(self._tau).get_value()
         swing_moment = float(sum(tau_prev[3 * i] for i in range(4) if ev["stance"][i] <= 0.5))
         v = float(ev["speed"][0])
+        traction = np.zeros(4)
         out, forces, mem = self.compute(ev["q_desired"], ev["qdot_desired"], ev["stance"], ev["leg_phases"], v,
-                                        ev["plant_state"], mem, self.whole_body_at(v).swing_moment_ff * swing_moment)
+                                        ev["plant_state"], mem, self.whole_body_at(v).swing_moment_ff * swing_moment,
+                                        traction)
         state.get_mutable_discrete_state(self._tau).set_value(self.torques(out, forces, ev["stance"],
-                                                                          ev["plant_state"], v))
+                                                                          ev["plant_state"], v, traction))
         state.get_mutable_discrete_state(self._out).set_value(out)
         state.get_mutable_discrete_state(self._forces).set_value(forces)
         state.get_mutable_discrete_state(self._mem).set_value(mem)

@@ -84,7 +84,7 @@ def ramp_wb():
 
 
 def test_whole_body_ramp_never_falls(ramp_wb):
-    # measured: the whole 20 s, 20.8 m, peak pitch 18.6 deg. Fall criterion: closed_loop.FallCriterion
+    # measured: the whole 20 s, 20.7 m, peak pitch 19.9 deg. Fall criterion: closed_loop.FallCriterion
     # (|pitch| > 0.7 rad, trunk below 0.22 m, or trunk/head/elbow/knee on the ground). Without the gallop
     # values the torque mode pitched over at 13.7 s, with them but without the sweep-centre shift at 16.08 s
     run, _ = ramp_wb
@@ -101,16 +101,18 @@ def test_whole_body_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp
     assert b is not None, gait
     ratio = b["mean_speed"] / b["mean_command"]
     geometry = plant.stance_gains().sweep_at(b["mean_command"]) / PARAMS.stance_stride
-    # measured 0.60, 0.61, 0.43, 0.38, 0.38 of the command; geometry 0.54, 0.54 and, with the gallop sweep of
+    # measured 0.60, 0.63, 0.43, 0.40, 0.36 of the command; geometry 0.54, 0.54 and, with the gallop sweep of
     # 0.22 m, 0.33 (the canter band starts right after the sweep has shrunk: the trunk still carries the
     # trot's speed)
     assert ratio > 0.2 and abs(ratio - geometry) < 0.12, (gait, ratio, geometry)
 
 
-@pytest.mark.parametrize("gait, bound", [("walk", 0.87), ("trot", 0.91), ("canter", 0.86), ("transverse_gallop", 0.83),
-                                         ("rotary_gallop", 0.86)])
+@pytest.mark.parametrize("gait, bound", [("walk", 0.90), ("trot", 0.92), ("canter", 0.83), ("transverse_gallop", 0.84),
+                                         ("rotary_gallop", 0.85)])
 def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
-    # measured overall 0.889, 0.928, 0.875, 0.851, 0.876 (position-mode layer: 0.879, 0.829, 0.867, 0.765, 0.799)
+    # measured overall 0.917, 0.936, 0.846, 0.854, 0.868 (the values before finding 20's search: 0.889, 0.928,
+    # 0.875, 0.851, 0.876, the canter band traded for the rest; position-mode layer: 0.879, 0.829, 0.867,
+    # 0.765, 0.799)
     _, bands = ramp_wb
     assert bands[gait]["contact_agreement"]["overall"] >= bound
 
@@ -118,27 +120,26 @@ def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
 def test_whole_body_ramp_agrees_better_than_the_position_mode_layer(ramp_wb):
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
-    # measured 0.880 overall (LF 0.874 LH 0.883 RF 0.864 RH 0.898); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
-    assert agree["overall"] >= 0.87
-    assert min(agree["per_foot"].values()) >= 0.85
+    # measured 0.888 overall (LF 0.880 LH 0.879 RF 0.882 RH 0.912); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
+    assert agree["overall"] >= 0.88
+    assert min(agree["per_foot"].values()) >= 0.87
 
 
-@pytest.mark.xfail(strict=True, reason="per foot over the ramp LF 0.874 LH 0.883 RF 0.864 RH 0.898; lowest per band: "
-                                       "walk RF 0.847, trot LF 0.863, canter LF 0.642, transverse RF 0.766, rotary LH 0.768")
+@pytest.mark.xfail(strict=True, reason="per foot over the ramp LF 0.880 LH 0.879 RF 0.882 RH 0.912; lowest per band: "
+                                       "walk RF 0.877, trot LF 0.907, canter LF 0.630, transverse LF 0.785, rotary LH 0.726")
 def test_whole_body_ramp_reaches_ninety_percent_per_foot(ramp_wb):
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
     assert not run.fall.fallen and min(agree["per_foot"].values()) >= 0.9
 
 
-_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's gallop bands: canter LF, RH (RF and LH "
-                                                     "without a footfall in LF's one clean stride); transverse LF+RF+RH, "
-                                                     "LH; rotary LF, RF, LH+RH")
+_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's canter and transverse gallop bands: canter "
+                                                     "LF, LH (RF and RH without a footfall in LF's one clean stride); "
+                                                     "transverse LF+RF, RH, LH")
 
 
 @pytest.mark.parametrize("gait", ["walk", "trot", pytest.param("canter", marks=_ORDER_XFAIL),
-                                  pytest.param("transverse_gallop", marks=_ORDER_XFAIL),
-                                  pytest.param("rotary_gallop", marks=_ORDER_XFAIL)])
+                                  pytest.param("transverse_gallop", marks=_ORDER_XFAIL), "rotary_gallop"])
 def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
     _, bands = ramp_wb
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
@@ -146,14 +147,15 @@ def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
 
 def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb):
     """The walk band starts near 0 m/s, where a stance lasts seconds: the front feet lose their load in
-    place there (the feet stay within a few mm of the ground), which contact alone counts as footfalls."""
+    place there (the feet stay within a few mm of the ground), which contact alone counts as footfalls.
+    (Before finding 20's values these onsets also put the contact-alone order of the band out of Table 2's:
+    LF, RF+RH, LH; now both orders are Table 2's, the onsets remain.)"""
     run, bands = ramp_wb
     window = bands["walk"]["window"]
-    assert M.footfall_order(run.contact, run.t, window) != M.expected_order("walk")
     loose = M.touchdowns(run.contact, run.t)
     stepped = M.touchdowns(run.contact, run.t, height=run.foot_height)
     lf_loose = set(np.round(loose[0][loose[0] < window[1]], 4)) - set(np.round(stepped[0], 4))
-    assert len(lf_loose) >= 5  # measured 9 in the walk band, 4 of them in LF's first stance (0-4.4 s)
+    assert len(lf_loose) >= 5  # measured 9 in the walk band (RF 7), every one within 1.6 mm of the ground
     for t_on in lf_loose:
         k = int(np.searchsorted(run.t, t_on))
         last_on = int(np.flatnonzero(run.contact[:k, 0] > 0.5)[-1])
@@ -163,8 +165,8 @@ def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb)
 
 @pytest.mark.parametrize("change", [{"friction": 0.6}, {"friction": 0.8}, {"stance_sweep_fast": 0.24}])
 def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
-    # the gallop values were searched for this (friction 0.8 in the score); measured: no fall with friction
-    # 0.6 (overall 0.860), 0.8, or a 0.24 m gallop sweep (0.855)
+    # the values were searched for this (friction 0.8 in the score, the kept point checked at the others);
+    # measured: no fall with friction 0.6 (overall 0.882), 0.8 (0.895), or a 0.24 m gallop sweep (0.879)
     import dataclasses
 
     loaded = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml")

@@ -303,3 +303,78 @@ def test_foot_height_sensor_reads_the_foot_spheres_lowest_points(loop):
     got = sensor.get_output_port().Eval(ctx)
     np.testing.assert_allclose(got, foot_positions(plant, diagram_ctx, loop.model)[:, 2] - FOOT_RADIUS, atol=1e-12)
     assert got[0] > got[1]  # nose up: the front feet higher
+
+
+def test_traction_is_minus_j_transpose_of_a_world_fore_aft_force(loop):
+    """The fore-aft force ``traction`` (world x) of a stance foot enters the torques as -J^T f with
+    MultibodyPlant's own foot Jacobian: the task wrench's x force moves by exactly -traction, its
+    vertical force and paw moment stay; a swing leg ignores it."""
+    plant, layer = loop.plant, loop.stance_layer
+    ctx = plant.CreateDefaultContext()
+    base = plant.GetJointByName("planar_base", loop.model)
+    q = plant.GetPositions(ctx)
+    jq = [plant.GetJointByName(n, loop.model).position_start() for n in JOINT_NAMES]
+    jv = [plant.GetJointByName(n, loop.model).velocity_start() for n in JOINT_NAMES]
+    from drake_gait.core.generator import generate
+
+    ref = generate(np.full(2, 1.19))
+    pose, height = layer.initial_pose(ref.q[0], ref.qdot[0], np.ones(4), np.array([0.1, 0.5, 0.9, 0.3]) * math.pi, 1.19)
+    q[jq] = pose
+    q[base.position_start() + 1] = height
+    q[base.position_start() + 2] = 0.08
+    plant.SetPositions(ctx, q)
+    x = plant.GetPositionsAndVelocities(ctx)
+    desired = np.concatenate([x[jq] + 0.02, np.zeros(12)])
+    forces = np.array([80.0, 50.0, 0.0, 60.0])
+    stance = np.array([1.0, 1.0, 0.0, 1.0])
+    traction = np.array([-25.0, 18.0, 40.0, 7.0])
+    without = layer.torques(desired, forces, stance, x)
+    with_t = layer.torques(desired, forces, stance, x, traction=traction)
+    for i, link in enumerate(foot_link_names()):
+        body = plant.GetBodyByName(link, loop.model)
+        p = np.array([0.0, 0.0, -leg_lengths(LEGS[i])[2]])
+        jt = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p,
+                                                     plant.world_frame(), plant.world_frame())
+        jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), plant.world_frame(),
+                                               plant.world_frame())
+        cols = jv[3 * i:3 * i + 3]
+        task = np.vstack([jt[0, cols], jt[2, cols], jw[1, cols]])
+        dw = np.linalg.solve(task.T, with_t[3 * i:3 * i + 3] - without[3 * i:3 * i + 3])
+        expected = [-traction[i], 0.0, 0.0] if stance[i] else [0.0, 0.0, 0.0]
+        np.testing.assert_allclose(dw, expected, atol=1e-9)
+
+
+def test_fore_aft_forces_make_the_pitch_moment_the_vertical_split_leaves_within_the_friction_budget(loop):
+    """``traction_moment`` = a: the fore-aft forces make a times the moment the vertical forces leave
+    unmade (a fore-aft force F_x at the ground makes height * F_x about the COM, nose up positive),
+    shared by the feet's weights, each within ``traction_limit`` of its vertical force; 0 makes none.
+    A lone front foot ahead of the COM (its vertical force lifts the nose) brakes, a lone hind foot pushes."""
+    layer = loop.stance_layer
+    h = 0.45
+
+    def at(a, limit, x_feet, w, f, my):
+        layer._wb = dataclasses.replace(WholeBodyGains(), traction_moment=a, traction_limit=limit)
+        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+        try:
+            return layer._fore_aft(np.array(x_feet), np.array(w), np.array(f), my, h, 1.0)
+        finally:
+            layer._wb = WholeBodyGains()
+            layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+
+    np.testing.assert_array_equal(at(0.0, 0.4, [0.38], [1.0], [200.0], 0.0), [0.0])
+    front = at(1.0, 1.0, [0.38], [1.0], [200.0], 0.0)
+    assert front[0] < 0.0
+    assert 0.38 * 200.0 + h * front[0] == pytest.approx(0.0, abs=1e-9)
+    hind = at(1.0, 1.0, [-0.22], [1.0], [200.0], 0.0)
+    assert hind[0] > 0.0
+    assert -0.22 * 200.0 + h * hind[0] == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(at(1.0, 0.4, [0.38], [1.0], [200.0], 0.0), [-80.0])  # the friction budget
+    x_feet, w, f, my = [0.30, -0.25], [1.0, 0.5], [120.0, 100.0], 10.0
+    fx = at(0.5, 1.0, x_feet, w, f, my)
+    residual = my - float(np.dot(x_feet, f))
+    assert h * fx.sum() == pytest.approx(0.5 * residual, rel=1e-12)
+    assert fx[0] / fx[1] == pytest.approx(2.0, rel=1e-12)  # in proportion to the weights
+    with pytest.raises(ValueError, match=r"WholeBodyGains.traction_moment = 1.2 must be in \[0, 1\]"):
+        WholeBodyGains(traction_moment=1.2).validate()
+    with pytest.raises(ValueError, match=r"WholeBodyGains.traction_limit = -0.1 must be a finite number >= 0"):
+        WholeBodyGains(traction_limit=-0.1).validate()

@@ -48,11 +48,12 @@ SPACE = {
     "stance_damp_height": (0.5, 1.0, False), "stance_damp_pitch": (0.5, 1.0, False),
     "stance_shift": (0.0, 0.2, False),
     "vertical_impedance": (0.0, 1.0, False),
+    "traction_moment": (0.0, 1.0, False), "traction_limit": (0.1, 0.6, False),
 }
 SETTLE = 1.0
 #: the SPACE names that are WholeBodyGains fields (the others are PlantConfig's stance_* fields)
 WB_FIELDS = ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
-             "swing_moment_ff", "moment_weight", "vertical_impedance")
+             "swing_moment_ff", "moment_weight", "vertical_impedance", "traction_moment", "traction_limit")
 
 
 #: gallop mode: values that stay the slow set's (the sweep's schedule is not gallop-schedulable)
@@ -230,6 +231,33 @@ def evaluate_file(kw: dict, path: Path, best: float) -> dict:
     return {"kw": kw, "runs": runs, "score": score}
 
 
+def write_point(path: Path, kw: dict, dest: Path) -> None:
+    """Write ``path``'s scenario with the ``--ramp`` point ``kw`` (4 significant digits) to ``dest``: the
+    slow values in ``plant`` / ``plant.whole_body``, a gallop value in ``plant.gallop`` where it differs
+    from the slow one or the file already schedules it. The header comment is kept, to be edited."""
+    import yaml
+
+    text = path.read_text()
+    header = "".join(line for line in text.splitlines(keepends=True) if line.startswith("#"))
+    data = yaml.safe_load(text)
+    plant = data["plant"]
+    kw = _digits4(kw)
+    wb = plant.setdefault("whole_body", {})
+    gallop = plant.setdefault("gallop", {})
+    for k, v in kw.items():
+        if k.startswith("gallop."):
+            continue
+        (wb if k in WB_FIELDS else plant)[k] = v
+    for k, v in kw.items():
+        if not k.startswith("gallop."):
+            continue
+        name = k.split(".", 1)[1]
+        key = f"whole_body.{name}" if name in WB_FIELDS else name
+        if key in gallop or v != kw[name]:
+            gallop[key] = v
+    dest.write_text(header + yaml.safe_dump(data, sort_keys=False))
+
+
 def mutate_file(rng, base: dict, scale: float) -> dict:
     """Mutate either the slow values or the gallop values of a ``--ramp`` point, each with probability 0.2."""
     group = "gallop." if rng.random() < 0.5 else ""
@@ -274,11 +302,17 @@ def main() -> None:
                     help="search gallop values (PlantConfig.gallop) over this fixed slow set, on the ramp")
     ap.add_argument("--robust", action="store_true",
                     help="with --gallop: score the values as a file holds them, through three runs (see evaluate_gallop)")
+    ap.add_argument("--write", type=Path, metavar="YAML",
+                    help="with --ramp: write the best point of OUT into this scenario file instead of searching")
     ap.add_argument("--ramp", type=Path, metavar="SCENARIO",
                     help="search every value of this ramp scenario file (slow and gallop) from the file's point, "
                          "scored through the report pipeline (see evaluate_file)")
     args = ap.parse_args()
     rng = np.random.default_rng(args.seed)
+    if args.ramp and args.write:
+        rows = [json.loads(line) for line in args.out.read_text().splitlines() if line.strip()]
+        write_point(args.ramp, max(rows, key=lambda r: r["score"])["kw"], args.write)
+        return
     if args.ramp:
         search_file(args, rng)
         return
