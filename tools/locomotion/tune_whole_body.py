@@ -16,7 +16,11 @@ measured over 1-4 s). ``--gallop SLOW_JSON`` searches the ``PlantConfig.gallop``
 fixed slow set instead (score: the ramp above 2.8 m/s); ``--robust`` scores each point as a file
 holds it (4 digits) through the report pipeline, ``closed_loop.simulate`` and the report pipeline at
 friction 0.8 (the lowest). ``paper_ramp_whole_body.yaml``'s gallop values came from ~130 plain and
-~60 two-pipeline evaluations, and a final 32 ``--robust`` ones.
+~60 two-pipeline evaluations, and a final 32 ``--robust`` ones; then every value of the file, slow
+and gallop, from 196 ``--ramp`` evaluations (seed 12; the kept point the fourth best, the first that
+also ran through friction 0.6, a 0.24 m gallop sweep and ``closed_loop.simulate`` without a fall:
+docs/locomotion.md, finding 20). ``--ramp FILE --write YAML`` writes the best point of ``out`` as a
+scenario file.
 """
 
 from __future__ import annotations
