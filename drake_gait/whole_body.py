@@ -18,7 +18,10 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
   moment to cancel (``swing_moment_ff``);
 * ``vertical_impedance`` < 1 takes that fraction of the stance impedance's world-vertical force at
   the foot away (its fore-aft force and paw moment stay), so the split's force alone presses the foot
-  down (default 1: measured in docs/locomotion.md finding 19, not used by the scenarios);
+  down (default 1: measured in docs/locomotion.md finding 19; the ramp scenario's walk/trot use 0.82);
+* ``traction_moment`` > 0 makes that fraction of the pitch moment the vertical split leaves unmade
+  (one foot down, or only a front or a hind pair) with fore-aft forces at the stance feet, each within
+  ``traction_limit`` of its vertical force (default 0: finding 20);
 * the swing may end ``touchdown_depth`` below the ground (default 0: measured harmful with the stiff
   swing PD, docs/locomotion.md finding 18);
 * every value may follow a gallop-speed schedule (``gallop_gains``, ``gallop_whole_body``).
