@@ -402,6 +402,8 @@ class StanceLayer(LeafSystem):
         x_lever = np.array([self._joint_x[i] * c + (sweep / 2.0 + centre[i] - sweep * sigma[i]) - self._com_x * c
                             for i in range(4)])
         forces = np.zeros(4)
+        if traction is not None:
+            traction[:] = 0.0
         if st.any():
             fz = self._mass * GRAVITY + g.kz * (g.height - z) - g.dz * vz
             # nose-up positive torque answers a nose-down error
@@ -413,10 +415,7 @@ class StanceLayer(LeafSystem):
                 # a foot that has just landed (or is about to lift) takes its load gradually
                 forces[st] = np.minimum(forces[st], g.min_force + w[st] * g.landing_cap * self._mass * GRAVITY)
             if traction is not None:
-                traction[:] = 0.0
                 traction[st] = self._fore_aft(x_lever[st], w[st], forces[st], my, z + self._com_x * s, v)
-        elif traction is not None:
-            traction[:] = 0.0
 
         for i in range(4):
             lengths = self._lengths[i]

@@ -67,7 +67,7 @@ class WholeBodyGains:
     vertical_impedance: float = 1.0
     #: fraction of the pitch moment the vertical load split leaves unmade (one foot down, or a
     #: front or hind pair) that the stance feet make with fore-aft forces below the COM: braking
-    #: raises no nose, pushing does (0: none)
+    #: lowers the nose, pushing raises it (0: none)
     traction_moment: float = 0.0
     #: each stance foot's fore-aft force at most this fraction of its vertical force (keep it under
     #: the foot friction coefficient)
@@ -237,7 +237,7 @@ class WholeBodyController(StanceLayer):
         tau_prev = context.get_discrete_state(self._tau).get_value()
         swing_moment = float(sum(tau_prev[3 * i] for i in range(4) if ev["stance"][i] <= 0.5))
         v = float(ev["speed"][0])
-        traction = np.zeros(4)
+        traction = np.empty(4)
         out, forces, mem = self.compute(ev["q_desired"], ev["qdot_desired"], ev["stance"], ev["leg_phases"], v,
                                         ev["plant_state"], mem, self.whole_body_at(v).swing_moment_ff * swing_moment,
                                         traction)

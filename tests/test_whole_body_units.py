@@ -1,5 +1,6 @@
 """The whole-body torque mode's pieces (drake_gait.whole_body), without running the closed loop."""
 
+import contextlib
 import dataclasses
 import math
 
@@ -224,55 +225,71 @@ def test_landing_blend_brings_the_swing_foot_to_the_ground_at_rest_in_the_world(
     assert abs(results[0.0][1]) > 0.3, results  # without it the foot still moves over the ground
 
 
-def test_vertical_impedance_scales_only_the_vertical_force_the_stance_impedance_makes(loop):
-    """With ``vertical_impedance`` = v the stance legs' torques are the impedance's fore-aft force and paw
-    moment as they are, its world-vertical force times v, and -J^T f: checked in the task wrench of
-    MultibodyPlant's own foot Jacobian (translational x, z and the paw's angular rate)."""
+def _stance_configuration(loop, pitch):
+    """A plant context with the legs where the layer puts stance feet (front and back of the sweep,
+    mid-stance) at the trunk ``pitch``; returns (context, state vector, joint position indices)."""
     from drake_gait.core.generator import generate
 
     plant, layer = loop.plant, loop.stance_layer
     ctx = plant.CreateDefaultContext()
-    rng = np.random.default_rng(5)
     base = plant.GetJointByName("planar_base", loop.model)
     q = plant.GetPositions(ctx)
     jq = [plant.GetJointByName(n, loop.model).position_start() for n in JOINT_NAMES]
-    # the legs where the layer puts stance feet (front and back of the sweep, mid-stance)
     ref = generate(np.full(2, 1.19))
     pose, height = layer.initial_pose(ref.q[0], ref.qdot[0], np.ones(4), np.array([0.1, 0.5, 0.9, 0.3]) * math.pi, 1.19)
     q[jq] = pose
     q[base.position_start() + 1] = height
-    q[base.position_start() + 2] = -0.05
+    q[base.position_start() + 2] = pitch
     plant.SetPositions(ctx, q)
-    x = plant.GetPositionsAndVelocities(ctx)
+    return ctx, plant.GetPositionsAndVelocities(ctx), jq
+
+
+def _task_wrenches(loop, ctx, tau):
+    """Per leg, the task wrench (world x force, world z force, paw moment) whose MultibodyPlant foot
+    Jacobian transpose gives the leg's torques ``tau``."""
+    plant = loop.plant
+    jv = [plant.GetJointByName(n, loop.model).velocity_start() for n in JOINT_NAMES]
+    out = []
+    for i, link in enumerate(foot_link_names()):
+        body = plant.GetBodyByName(link, loop.model)
+        p = np.array([0.0, 0.0, -leg_lengths(LEGS[i])[2]])
+        jt = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p,
+                                                     plant.world_frame(), plant.world_frame())
+        jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), plant.world_frame(),
+                                               plant.world_frame())
+        cols = jv[3 * i:3 * i + 3]
+        task = np.vstack([jt[0, cols], jt[2, cols], jw[1, cols]])  # world x, world z, pitch of the paw
+        out.append(np.linalg.solve(task.T, tau[3 * i:3 * i + 3]))
+    return out
+
+
+@contextlib.contextmanager
+def _whole_body(layer, **changes):
+    """The layer with these WholeBodyGains changes (no gallop schedule) inside the block, the defaults after."""
+    layer._wb = dataclasses.replace(WholeBodyGains(), **changes)
+    layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+    try:
+        yield layer
+    finally:
+        layer._wb = WholeBodyGains()
+        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+
+
+def test_vertical_impedance_scales_only_the_vertical_force_the_stance_impedance_makes(loop):
+    """With ``vertical_impedance`` = v the stance legs' torques are the impedance's fore-aft force and paw
+    moment as they are, its world-vertical force times v, and -J^T f: checked in the task wrench of
+    MultibodyPlant's own foot Jacobian (translational x, z and the paw's angular rate)."""
+    layer = loop.stance_layer
+    rng = np.random.default_rng(5)
+    ctx, x, jq = _stance_configuration(loop, -0.05)
     forces = np.array([70.0, 0.0, 90.0, 40.0])
     stance = np.array([1.0, 0.0, 1.0, 1.0])
     desired = np.concatenate([x[jq] + rng.normal(0.0, 0.05, 12), rng.normal(0.0, 0.5, 12)])
-    jv = [plant.GetJointByName(n, loop.model).velocity_start() for n in JOINT_NAMES]
-
-    def wrenches(tau):
-        out = []
-        for i, link in enumerate(foot_link_names()):
-            body = plant.GetBodyByName(link, loop.model)
-            p = np.array([0.0, 0.0, -leg_lengths(LEGS[i])[2]])
-            jt = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p,
-                                                         plant.world_frame(), plant.world_frame())
-            jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), plant.world_frame(),
-                                                   plant.world_frame())
-            cols = jv[3 * i:3 * i + 3]
-            task = np.vstack([jt[0, cols], jt[2, cols], jw[1, cols]])  # world x, world z, pitch of the paw
-            out.append(np.linalg.solve(task.T, tau[3 * i:3 * i + 3]))
-        return out
-
-    full = wrenches(layer.torques(desired, forces, stance, x))
-    impedance = wrenches(layer.torques(desired, np.zeros(4), stance, x))
+    full = _task_wrenches(loop, ctx, layer.torques(desired, forces, stance, x))
+    impedance = _task_wrenches(loop, ctx, layer.torques(desired, np.zeros(4), stance, x))
     for v in (0.0, 0.4):
-        layer._wb = dataclasses.replace(layer.whole_body, vertical_impedance=v)
-        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
-        try:
-            got = wrenches(layer.torques(desired, forces, stance, x))
-        finally:
-            layer._wb = WholeBodyGains()
-            layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+        with _whole_body(layer, vertical_impedance=v):
+            got = _task_wrenches(loop, ctx, layer.torques(desired, forces, stance, x))
         for i in range(4):
             if not stance[i]:
                 np.testing.assert_allclose(got[i], full[i], atol=1e-9)  # a swing leg keeps its whole impedance
@@ -309,37 +326,15 @@ def test_traction_is_minus_j_transpose_of_a_world_fore_aft_force(loop):
     """The fore-aft force ``traction`` (world x) of a stance foot enters the torques as -J^T f with
     MultibodyPlant's own foot Jacobian: the task wrench's x force moves by exactly -traction, its
     vertical force and paw moment stay; a swing leg ignores it."""
-    plant, layer = loop.plant, loop.stance_layer
-    ctx = plant.CreateDefaultContext()
-    base = plant.GetJointByName("planar_base", loop.model)
-    q = plant.GetPositions(ctx)
-    jq = [plant.GetJointByName(n, loop.model).position_start() for n in JOINT_NAMES]
-    jv = [plant.GetJointByName(n, loop.model).velocity_start() for n in JOINT_NAMES]
-    from drake_gait.core.generator import generate
-
-    ref = generate(np.full(2, 1.19))
-    pose, height = layer.initial_pose(ref.q[0], ref.qdot[0], np.ones(4), np.array([0.1, 0.5, 0.9, 0.3]) * math.pi, 1.19)
-    q[jq] = pose
-    q[base.position_start() + 1] = height
-    q[base.position_start() + 2] = 0.08
-    plant.SetPositions(ctx, q)
-    x = plant.GetPositionsAndVelocities(ctx)
+    layer = loop.stance_layer
+    ctx, x, jq = _stance_configuration(loop, 0.08)
     desired = np.concatenate([x[jq] + 0.02, np.zeros(12)])
     forces = np.array([80.0, 50.0, 0.0, 60.0])
     stance = np.array([1.0, 1.0, 0.0, 1.0])
     traction = np.array([-25.0, 18.0, 40.0, 7.0])
     without = layer.torques(desired, forces, stance, x)
     with_t = layer.torques(desired, forces, stance, x, traction=traction)
-    for i, link in enumerate(foot_link_names()):
-        body = plant.GetBodyByName(link, loop.model)
-        p = np.array([0.0, 0.0, -leg_lengths(LEGS[i])[2]])
-        jt = plant.CalcJacobianTranslationalVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), p,
-                                                     plant.world_frame(), plant.world_frame())
-        jw = plant.CalcJacobianAngularVelocity(ctx, JacobianWrtVariable.kV, body.body_frame(), plant.world_frame(),
-                                               plant.world_frame())
-        cols = jv[3 * i:3 * i + 3]
-        task = np.vstack([jt[0, cols], jt[2, cols], jw[1, cols]])
-        dw = np.linalg.solve(task.T, with_t[3 * i:3 * i + 3] - without[3 * i:3 * i + 3])
+    for i, dw in enumerate(_task_wrenches(loop, ctx, with_t - without)):
         expected = [-traction[i], 0.0, 0.0] if stance[i] else [0.0, 0.0, 0.0]
         np.testing.assert_allclose(dw, expected, atol=1e-9)
 
@@ -353,13 +348,8 @@ def test_fore_aft_forces_make_the_pitch_moment_the_vertical_split_leaves_within_
     h = 0.45
 
     def at(a, limit, x_feet, w, f, my):
-        layer._wb = dataclasses.replace(WholeBodyGains(), traction_moment=a, traction_limit=limit)
-        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
-        try:
+        with _whole_body(layer, traction_moment=a, traction_limit=limit):
             return layer._fore_aft(np.array(x_feet), np.array(w), np.array(f), my, h, 1.0)
-        finally:
-            layer._wb = WholeBodyGains()
-            layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
 
     np.testing.assert_array_equal(at(0.0, 0.4, [0.38], [1.0], [200.0], 0.0), [0.0])
     front = at(1.0, 1.0, [0.38], [1.0], [200.0], 0.0)

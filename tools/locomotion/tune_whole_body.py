@@ -19,8 +19,8 @@ friction 0.8 (the lowest). ``paper_ramp_whole_body.yaml``'s gallop values came f
 ~60 two-pipeline evaluations, and a final 32 ``--robust`` ones; then every value of the file, slow
 and gallop, from 196 ``--ramp`` evaluations (seed 12; the kept point the fourth best, the first that
 also ran through friction 0.6, a 0.24 m gallop sweep and ``closed_loop.simulate`` without a fall:
-docs/locomotion.md, finding 20). ``--ramp FILE --write YAML`` writes the best point of ``out`` as a
-scenario file.
+docs/locomotion.md, finding 20; ``--ramp FILE --write YAML --pick 3`` wrote it). ``--ramp FILE --write
+YAML`` writes the best point of ``out`` as a scenario file.
 """
 
 from __future__ import annotations
@@ -308,6 +308,8 @@ def main() -> None:
                     help="with --gallop: score the values as a file holds them, through three runs (see evaluate_gallop)")
     ap.add_argument("--write", type=Path, metavar="YAML",
                     help="with --ramp: write the best point of OUT into this scenario file instead of searching")
+    ap.add_argument("--pick", type=int, default=0, metavar="K",
+                    help="with --write: the K-th best point instead (0: the best)")
     ap.add_argument("--ramp", type=Path, metavar="SCENARIO",
                     help="search every value of this ramp scenario file (slow and gallop) from the file's point, "
                          "scored through the report pipeline (see evaluate_file)")
@@ -315,7 +317,8 @@ def main() -> None:
     rng = np.random.default_rng(args.seed)
     if args.ramp and args.write:
         rows = [json.loads(line) for line in args.out.read_text().splitlines() if line.strip()]
-        write_point(args.ramp, max(rows, key=lambda r: r["score"])["kw"], args.write)
+        rows.sort(key=lambda r: -r["score"])  # stable: of equal scores the earlier evaluation first
+        write_point(args.ramp, rows[args.pick]["kw"], args.write)
         return
     if args.ramp:
         search_file(args, rng)
