@@ -1,12 +1,15 @@
 # paper_ramp.yaml in the stance layer's whole-body torque mode (drake_gait.whole_body, beyond the
 # paper). Between stance_sweep_fast_from and _to (2.8 -> 3.2 m/s) every float moves linearly from its
-# value here to its `gallop` value (PlantConfig.gallop). The gallop values came from a random search
-# on this ramp with the slow values fixed (docs/locomotion.md, finding 18); then every value, slow and
-# gallop, from a search over the whole file (tools/locomotion/tune_whole_body.py --ramp, finding 20),
-# each point scored through the report pipeline as written here (4 significant digits) and, when it
-# beat the best, at friction 0.8; the point kept also runs through closed_loop.simulate, friction 0.6
-# and a 0.24 m gallop sweep without a fall. The slow values started from walk_whole_body.yaml /
-# trot_whole_body.yaml and now differ from them (vertical_impedance, traction_moment: finding 20).
+# value here to its `gallop` value (PlantConfig.gallop). Half of every stance force comes from the
+# stride plan (whole_body.plan: drake_gait.stride_plan, forces planned over the next 0.3 s on the
+# generator's contact schedule), 0.42 at the gallop (docs/locomotion.md, finding 21). The values:
+# the gallop ones first from a search on this ramp with the slow values fixed (finding 18), then all
+# from searches over the whole file (tools/locomotion/tune_whole_body.py --ramp: finding 20, then
+# finding 21 with the plan's fields, 160 evaluations, seed 21, from the file with plan 0.5), each
+# point scored through the report pipeline as written here (4 significant digits) and, when it beat
+# the best, at friction 0.8; the point kept (the search's best, `--write YAML --pick 0`) also runs
+# through closed_loop.simulate, friction 0.6 and a 0.24 m gallop sweep without a fall. The slow values
+# started from walk_whole_body.yaml / trot_whole_body.yaml and now differ from them (findings 20-21).
 description: paper ramp 0 -> 7.5 body lengths/s, planar base, whole-body torque mode
   (beyond the paper)
 profile: paper-ramp
@@ -17,72 +20,90 @@ plant:
   stance_layer: true
   controller: whole_body
   stance_hold_height: 0.2551
-  stance_hold_pitch: 0.08169
+  stance_hold_pitch: 0.221
   stance_hold_pitch_front: 0.0
-  stance_catch_up: 36.49
+  stance_catch_up: 36.53
   stance_catch_up_stance: 2.638
-  stance_min_force: 30.42
+  stance_min_force: 30.41
   stance_min_force_front: 14.75
-  stance_ramp_in: 0.02
+  stance_ramp_in: 0.02184
   stance_ramp_out: 0.1349
   stance_kz: 3440.0
-  stance_dz: 675.8
-  stance_kpitch: 999.7
-  stance_dpitch: 435.9
-  stance_ipitch: 3235.0
+  stance_dz: 641.9
+  stance_kpitch: 525.8
+  stance_dpitch: 600.0
+  stance_ipitch: 4735.0
   stance_landing: 0.08443
-  stance_landing_height: 0.01
-  stance_clearance: 0.02271
+  stance_landing_height: 0.01155
+  stance_clearance: 0.02
   stance_height: 0.4484
-  stance_sweep: 0.356
+  stance_sweep: 0.3128
   stance_damp_height: 1.0
-  stance_damp_pitch: 0.9868
+  stance_damp_pitch: 1.0
   stance_sweep_fast: 0.22
   whole_body:
     kp_swing: 4416.0
-    kd_swing: 10.87
-    kp_stance: 1591.0
+    kd_swing: 31.01
+    kp_stance: 1565.0
     kd_stance: 5.0
     kp_stance_front: 435.5
-    kd_stance_front: 8.257
-    swing_moment_ff: 0.0
-    moment_weight: 1384.0
-    vertical_impedance: 0.8236
-    traction_moment: 0.0997
+    kd_stance_front: 7.635
+    swing_moment_ff: 0.01933
+    moment_weight: 1730.0
+    vertical_impedance: 0.6027
+    traction_moment: 0.6989
     traction_limit: 0.4486
+    plan: 0.5
+    plan_horizon: 0.3
+    plan_disturbance: 0.0
+    plan_w_height: 874.8
+    plan_w_pitch: 2000.0
+    plan_w_vz: 45.53
+    plan_w_rate: 12.27
+    plan_r_fz: 0.0001
+    plan_r_fx: 0.0006027
+    plan_friction: 0.3301
   gallop:
-    whole_body.kp_swing: 2050.0
+    whole_body.kp_swing: 4274.0
     whole_body.kd_swing: 33.54
     whole_body.kp_stance: 375.4
-    whole_body.kd_stance: 27.33
-    whole_body.kp_stance_front: 1837.0
-    whole_body.kd_stance_front: 50.16
+    whole_body.kd_stance: 25.31
+    whole_body.kp_stance_front: 2185.0
+    whole_body.kd_stance_front: 45.22
     whole_body.swing_moment_ff: 0.4968
-    whole_body.moment_weight: 4305.0
-    stance_hold_height: 0.07754
+    whole_body.moment_weight: 3682.0
+    stance_hold_height: 0.1337
     stance_hold_pitch: 0.0
-    stance_hold_pitch_front: 0.1306
+    stance_hold_pitch_front: 0.1342
     stance_catch_up: 14.25
-    stance_catch_up_stance: 5.904
-    stance_min_force: 69.96
+    stance_catch_up_stance: 6.983
+    stance_min_force: 71.3
     stance_min_force_front: 35.51
-    stance_ramp_in: 0.0944
-    stance_ramp_out: 0.05766
-    stance_kz: 8000.0
+    stance_ramp_in: 0.1293
+    stance_ramp_out: 0.08399
+    stance_kz: 6376.0
     stance_dz: 1200.0
-    stance_kpitch: 1771.0
-    stance_dpitch: 161.3
+    stance_kpitch: 1400.0
+    stance_dpitch: 144.6
     stance_ipitch: 14080.0
-    stance_landing: 0.0214
+    stance_landing: 0.0178
     stance_landing_height: 0.01914
     stance_clearance: 0.04462
-    stance_height: 0.4544
-    stance_damp_height: 0.888
+    stance_height: 0.4484
+    stance_damp_height: 1.0
     stance_damp_pitch: 1.0
     stance_shift: 0.1288
     whole_body.vertical_impedance: 1.0
     whole_body.traction_moment: 0.0
-    whole_body.traction_limit: 0.3539
+    whole_body.traction_limit: 0.398
+    whole_body.plan: 0.4219
+    whole_body.plan_horizon: 0.3612
+    whole_body.plan_w_height: 2000.0
+    whole_body.plan_w_pitch: 1977.0
+    whole_body.plan_w_vz: 41.02
+    whole_body.plan_w_rate: 27.26
+    whole_body.plan_r_fx: 0.0004821
+    whole_body.plan_friction: 0.5821
   stance_shift: 0.0
 meshcat:
   record: true

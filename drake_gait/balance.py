@@ -324,6 +324,13 @@ class StanceLayer(LeafSystem):
                 break
         return f
 
+    def _levers(self, sigma, c: float, sweep: float, centre) -> np.ndarray:
+        """Each foot's lever arm ahead of the COM (m, world x) at stance progress ``sigma`` (4, or
+        (K, 4)) with the trunk's pitch cosine ``c``: the foot sweeps back from ``sweep / 2`` ahead of
+        its sweep centre to ``sweep / 2`` behind it."""
+        jx = np.asarray(self._joint_x)
+        return jx * c + (sweep / 2.0 + np.asarray(centre) - sweep * np.asarray(sigma)) - self._com_x * c
+
     def _touchdown_depth(self, v: float) -> float:
         """How far below the ground the swing's planned touchdown point lies at speed ``v``, m (the
         torque mode's; 0 here)."""
@@ -399,8 +406,7 @@ class StanceLayer(LeafSystem):
         sigma = np.clip(ph / math.pi, 0.0, 1.0)
         w = np.where(st, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 0.0, 1.0), 0.0)
         w = np.where(st, np.maximum(w, 1e-3), 0.0)
-        x_lever = np.array([self._joint_x[i] * c + (sweep / 2.0 + centre[i] - sweep * sigma[i]) - self._com_x * c
-                            for i in range(4)])
+        x_lever = self._levers(sigma, c, sweep, centre)
         forces = np.zeros(4)
         if traction is not None:
             traction[:] = 0.0

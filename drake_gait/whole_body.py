@@ -22,6 +22,10 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
 * ``traction_moment`` > 0 makes that fraction of the pitch moment the vertical split leaves unmade
   (one foot down, or only a front or a hind pair) with fore-aft forces at the stance feet, each within
   ``traction_limit`` of its vertical force (default 0: finding 20);
+* ``plan`` > 0 takes that fraction of each stance foot's vertical and fore-aft force from a stride
+  plan (:mod:`drake_gait.stride_plan`): forces over the next ``plan_horizon`` seconds, on the contact
+  schedule the generator's phases will follow, that keep the trunk's height and pitch near their
+  targets, re-solved every ``plan_period`` (default 0: finding 21);
 * the swing may end ``touchdown_depth`` below the ground (default 0: measured harmful with the stiff
   swing PD, docs/locomotion.md finding 18);
 * every value may follow a gallop-speed schedule (``gallop_gains``, ``gallop_whole_body``).
@@ -37,10 +41,26 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .balance import GainSchedule, StanceGains, StanceLayer
+from .balance import GRAVITY, GainSchedule, StanceGains, StanceLayer
+from .model import BODY_LENGTH
 
 #: damping (m^2) of the task-wrench inverse behind ``WholeBodyGains.vertical_impedance``
 VERTICAL_DAMPING = 1.0e-4
+#: the stride plan's largest vertical force per foot, in body weights
+PLAN_MAX_WEIGHTS = 3.0
+#: the plan's disturbance estimate is held within this fraction of the weight (force) and of the
+#: weight times a body length (moment): a fall must not wind it up
+PLAN_DISTURBANCE_LIMIT = 0.5
+#: layout of the plan's discrete state (see WholeBodyController.__init__)
+PLAN_STATE = 18
+
+
+def _pitch_inertia(plant, model) -> float:
+    """The whole model's pitch moment of inertia about its COM (kg m^2), legs at zero."""
+    ctx = plant.CreateDefaultContext()
+    com = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
+    inertia = plant.CalcSpatialInertia(ctx, plant.world_frame(), plant.GetBodyIndices(model))
+    return float(inertia.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()[1, 1])
 
 
 @dataclass
@@ -72,11 +92,38 @@ class WholeBodyGains:
     #: each stance foot's fore-aft force at most this fraction of its vertical force (keep it under
     #: the foot friction coefficient)
     traction_limit: float = 0.4
+    #: fraction of each stance foot's vertical and fore-aft force taken from the stride plan
+    #: (:mod:`drake_gait.stride_plan`) instead of the per-step split (0: no plan is made)
+    plan: float = 0.0
+    #: the plan's horizon and knot length, s, and how often it is re-solved, s
+    plan_horizon: float = 0.3
+    plan_dt: float = 0.02
+    plan_period: float = 0.01
+    #: the plan's weights: trunk height (1/m^2), pitch (1/rad^2), their rates, and the forces' (1/N^2)
+    plan_w_height: float = 2.0e3
+    plan_w_pitch: float = 2.0e3
+    plan_w_vz: float = 50.0
+    plan_w_rate: float = 20.0
+    plan_r_fz: float = 1.0e-4
+    plan_r_fx: float = 5.0e-4
+    #: the plan's friction budget |fx| <= plan_friction fz (keep it under the foot friction)
+    plan_friction: float = 0.5
+    #: fraction of the last plan's prediction error taken into its disturbance estimate per solve
+    #: (0: none; measured harmful on the ramp at 0.3, docs/locomotion.md finding 21)
+    plan_disturbance: float = 0.0
+
+    def plan_weights(self):
+        from .stride_plan import PlanWeights
+
+        return PlanWeights(self.plan_horizon, self.plan_dt, self.plan_w_height, self.plan_w_pitch, self.plan_w_vz,
+                           self.plan_w_rate, self.plan_r_fz, self.plan_r_fx, self.plan_friction)
 
     def validate(self) -> None:
         for name in ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
                      "touchdown_depth", "swing_moment_ff",
-                     "moment_weight", "vertical_impedance", "traction_moment", "traction_limit"):
+                     "moment_weight", "vertical_impedance", "traction_moment", "traction_limit", "plan", "plan_horizon",
+                     "plan_dt", "plan_period", "plan_w_height", "plan_w_pitch", "plan_w_vz", "plan_w_rate", "plan_r_fz",
+                     "plan_r_fx", "plan_friction", "plan_disturbance"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"WholeBodyGains.{name} = {value!r} must be a finite number >= 0")
@@ -86,6 +133,15 @@ class WholeBodyGains:
         if self.traction_moment > 1.0:
             raise ValueError(f"WholeBodyGains.traction_moment = {self.traction_moment!r} must be in [0, 1] (a fraction "
                              "of the pitch moment the vertical split leaves unmade)")
+        for name in ("plan", "plan_disturbance"):
+            if getattr(self, name) > 1.0:
+                raise ValueError(f"WholeBodyGains.{name} = {getattr(self, name)!r} must be in [0, 1] (a fraction)")
+        for name in ("plan_dt", "plan_period"):
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"WholeBodyGains.{name} = {getattr(self, name)!r} must be > 0 s")
+        if self.plan_horizon < self.plan_dt:
+            raise ValueError(f"WholeBodyGains.plan_horizon = {self.plan_horizon!r} must be at least plan_dt = "
+                             f"{self.plan_dt!r} s (one knot)")
 
 
 def distribute(x_feet, w, fz, my, f_min, moment_weight: float = 1.0e3) -> np.ndarray:
@@ -152,11 +208,13 @@ class WholeBodyController(StanceLayer):
     vertical force asked of each foot (N). One periodic unrestricted update per plant step computes
     all three from the plant state at that step, so the plant's step at ``t_k`` uses torques of
     ``t_k``. ``gallop_gains`` / ``gallop_whole_body`` are the values at gallop speeds
-    (``PlantConfig.gallop``), blended in on the gallop sweep's schedule.
+    (``PlantConfig.gallop``), blended in on the gallop sweep's schedule. ``pitch_inertia`` (kg m^2,
+    about the COM) is the stride plan's; by default the plant's, legs at zero.
     """
 
     def __init__(self, plant, model, gains: StanceGains | None = None, whole_body: WholeBodyGains | None = None,
-                 gallop_gains: StanceGains | None = None, gallop_whole_body: WholeBodyGains | None = None, **kwargs):
+                 gallop_gains: StanceGains | None = None, gallop_whole_body: WholeBodyGains | None = None,
+                 pitch_inertia: float | None = None, **kwargs):
         super().__init__(plant, model, gains or StanceGains(), gallop_gains=gallop_gains, **kwargs)
         self._wb = whole_body or WholeBodyGains()
         self._wb.validate()
@@ -165,6 +223,14 @@ class WholeBodyController(StanceLayer):
         self._wb_schedule = GainSchedule(self._wb, gallop_whole_body, self._g.gallop_blend)
         self._tau = self.DeclareDiscreteState(12)
         self.DeclareStateOutputPort("actuation", self._tau)
+        # the stride plan (stride_plan.py): the time to its next solve (s), the first knot's vertical
+        # and fore-aft forces (4 + 4) and the legs it has down (4), its prediction of (vz, omega) at
+        # the next solve, its disturbance estimate (force N, moment N m) and whether a prediction exists
+        self._plan = self.DeclareDiscreteState(PLAN_STATE)
+        self._planner = None
+        if pitch_inertia is None:
+            pitch_inertia = _pitch_inertia(plant, model)
+        self._inertia = float(pitch_inertia)
 
     @property
     def whole_body(self) -> WholeBodyGains:
@@ -229,6 +295,54 @@ class WholeBodyController(StanceLayer):
                 tau[j] -= (c * jx - s * jz) * traction[i]
         return tau
 
+    def advance_plan(self, plan, wb: WholeBodyGains, v: float, phases, stance, x_state, swing_moment: float = 0.0):
+        """One plant step of the stride plan: returns its new state (PLAN_STATE), re-solved if due
+        (``plan[0]``, the time to the next solve, has run out). ``swing_moment`` (N m, nose up) is the
+        swing legs' reaction moment on the trunk, known to the plan as a disturbance."""
+        from .stride_plan import StridePlanner, leg_schedule
+
+        plan = np.array(plan, dtype=float)
+        plan[0] -= self._dt
+        if plan[0] > 1e-9:
+            return plan
+        if self._planner is None:
+            self._planner = StridePlanner(self._mass, self._inertia)
+        g = self.gains_at(v)
+        bq, bv = self._base_q, self._base_v
+        z, th = float(x_state[bq + 1]), float(x_state[bq + 2])
+        vz, om = float(x_state[bv + 1]), float(x_state[bv + 2])
+        weight = self._mass * GRAVITY
+        if plan[17] > 0.5 and wb.plan_disturbance > 0.0:
+            # offset-free: what the model missed over the last period (the stance impedances' forces,
+            # the plan's blend with the split) is taken as a disturbance held over the next horizon
+            err = np.array([self._mass * (vz - plan[13]), self._inertia * (om - plan[14])]) / wb.plan_period
+            plan[15:17] += wb.plan_disturbance * err
+            limit = PLAN_DISTURBANCE_LIMIT * weight * np.array([1.0, BODY_LENGTH])
+            plan[15:17] = np.clip(plan[15:17], -limit, limit)
+        weights = wb.plan_weights()
+        n_k = max(1, int(round(weights.horizon / weights.dt)))
+        times = weights.dt * np.arange(n_k)
+        sched, sigma = leg_schedule(phases, v / self._params.stance_stride, 1.0 / self._params.swing_time, times)
+        sched[0] = stance
+        sigma[0] = np.where(stance, np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0), 0.0)
+        sweep = self._g.sweep_at(v)
+        centre = [-g.shift if f else g.shift for f in self._front]
+        levers = self._levers(sigma, math.cos(th), sweep, centre)
+        w = np.where(sched, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 1e-3, 1.0), 0.0)
+        share = weight * w / np.maximum(w.sum(axis=1, keepdims=True), 1e-9)
+        floors = np.array([g.min_force_front if f else g.min_force for f in self._front])
+        height = z + self._com_x * math.sin(th)
+        disturbance = (plan[15], plan[16] + swing_moment)
+        fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, floors,
+                                        PLAN_MAX_WEIGHTS * weight, weights, disturbance)
+        plan[1:5], plan[5:9], plan[9:13] = fz[0], fx[0], sched[0]
+        # the state the plan expects at the next solve, its first knot's forces held until then
+        pred = self._planner.predict((z, th, vz, om), fz[:1], fx[:1], levers[:1], height, wb.plan_period, disturbance)
+        plan[13:15] = pred[0, 2:]
+        plan[17] = 1.0
+        plan[0] = wb.plan_period
+        return plan
+
     def _update(self, context, state):
         ev = {k: p.Eval(context) for k, p in self._u.items()}
         mem = context.get_discrete_state(self._mem).get_value()
@@ -241,6 +355,17 @@ class WholeBodyController(StanceLayer):
         out, forces, mem = self.compute(ev["q_desired"], ev["qdot_desired"], ev["stance"], ev["leg_phases"], v,
                                         ev["plant_state"], mem, self.whole_body_at(v).swing_moment_ff * swing_moment,
                                         traction)
+        wb = self.whole_body_at(v)
+        st = np.asarray(ev["stance"]) > 0.5
+        plan = context.get_discrete_state(self._plan).get_value()
+        if wb.plan > 0.0:
+            plan = self.advance_plan(plan, wb, v, ev["leg_phases"], st, ev["plant_state"], swing_moment)
+            use = st & (plan[9:13] > 0.5)
+            forces[use] += wb.plan * (plan[1:5][use] - forces[use])
+            traction[use] += wb.plan * (plan[5:9][use] - traction[use])
+        elif plan[17] > 0.0:
+            plan = np.zeros(PLAN_STATE)  # switched off: the next plan starts afresh
+        state.get_mutable_discrete_state(self._plan).set_value(plan)
         state.get_mutable_discrete_state(self._tau).set_value(self.torques(out, forces, ev["stance"],
                                                                           ev["plant_state"], v, traction))
         state.get_mutable_discrete_state(self._out).set_value(out)

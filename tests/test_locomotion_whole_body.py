@@ -2,7 +2,7 @@
 
 Every number is measured from the plant's contact results and trunk pose through the report pipeline
 (``drake_gait.run.simulate``: scenario file -> GaitGenerator -> layer -> actuation input), the path
-``drake-gait run`` takes. Bounds are the measured values of docs/locomotion.md (finding 18) rounded
+``drake-gait run`` takes. Bounds are the measured values of docs/locomotion.md (findings 18-21) rounded
 down; unmet targets are strict xfails with the measured numbers in their reasons.
 """
 
@@ -84,7 +84,7 @@ def ramp_wb():
 
 
 def test_whole_body_ramp_never_falls(ramp_wb):
-    # measured: the whole 20 s, 20.7 m, peak pitch 19.9 deg. Fall criterion: closed_loop.FallCriterion
+    # measured: the whole 20 s, 19.5 m, peak pitch 17.7 deg. Fall criterion: closed_loop.FallCriterion
     # (|pitch| > 0.7 rad, trunk below 0.22 m, or trunk/head/elbow/knee on the ground). Without the gallop
     # values the torque mode pitched over at 13.7 s, with them but without the sweep-centre shift at 16.08 s
     run, _ = ramp_wb
@@ -101,18 +101,18 @@ def test_whole_body_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp
     assert b is not None, gait
     ratio = b["mean_speed"] / b["mean_command"]
     geometry = plant.stance_gains().sweep_at(b["mean_command"]) / PARAMS.stance_stride
-    # measured 0.60, 0.63, 0.43, 0.40, 0.36 of the command; geometry 0.54, 0.54 and, with the gallop sweep of
-    # 0.22 m, 0.33 (the canter band starts right after the sweep has shrunk: the trunk still carries the
-    # trot's speed)
+    # measured 0.52, 0.56, 0.37, 0.38, 0.39 of the command; geometry 0.47, 0.47 and, with the gallop sweep of
+    # 0.22 m, 0.33
     assert ratio > 0.2 and abs(ratio - geometry) < 0.12, (gait, ratio, geometry)
 
 
-@pytest.mark.parametrize("gait, bound", [("walk", 0.90), ("trot", 0.92), ("canter", 0.83), ("transverse_gallop", 0.84),
+@pytest.mark.parametrize("gait, bound", [("walk", 0.95), ("trot", 0.95), ("canter", 0.78), ("transverse_gallop", 0.85),
                                          ("rotary_gallop", 0.85)])
 def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
-    # measured overall 0.917, 0.936, 0.846, 0.854, 0.868 (the values before finding 20's search: 0.889, 0.928,
-    # 0.875, 0.851, 0.876, the canter band traded for the rest; position-mode layer: 0.879, 0.829, 0.867,
-    # 0.765, 0.799)
+    # measured overall 0.965, 0.961, 0.789, 0.866, 0.864 with the stride plan (finding 21); before it 0.917,
+    # 0.936, 0.846, 0.854, 0.868 (finding 20) and 0.889, 0.928, 0.875, 0.851, 0.876 (finding 19): each search
+    # traded the canter band, whose LF barely steps, for the worst foot over the whole ramp; position-mode
+    # layer: 0.879, 0.829, 0.867, 0.765, 0.799
     _, bands = ramp_wb
     assert bands[gait]["contact_agreement"]["overall"] >= bound
 
@@ -120,26 +120,26 @@ def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
 def test_whole_body_ramp_agrees_better_than_the_position_mode_layer(ramp_wb):
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
-    # measured 0.888 overall (LF 0.880 LH 0.879 RF 0.882 RH 0.912); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
-    assert agree["overall"] >= 0.88
-    assert min(agree["per_foot"].values()) >= 0.87
+    # measured 0.912 overall (LF 0.913 LH 0.909 RF 0.921 RH 0.906); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
+    assert agree["overall"] >= 0.91
 
 
-@pytest.mark.xfail(strict=True, reason="per foot over the ramp LF 0.880 LH 0.879 RF 0.882 RH 0.912; lowest per band: "
-                                       "walk RF 0.877, trot LF 0.907, canter LF 0.630, transverse LF 0.785, rotary LH 0.726")
 def test_whole_body_ramp_reaches_ninety_percent_per_foot(ramp_wb):
+    """The issue's target over the whole ramp: measured LF 0.913 LH 0.909 RF 0.921 RH 0.906 with the stride
+    plan (finding 21; 0.880 0.879 0.882 0.912 before it). Not in every band: the lowest per band are walk RH
+    0.948, trot LF 0.937, canter RH 0.714 (LF 0.716), transverse RF 0.811, rotary LH 0.741."""
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
-    assert not run.fall.fallen and min(agree["per_foot"].values()) >= 0.9
+    assert not run.fall.fallen and min(agree["per_foot"].values()) >= 0.9, agree
 
 
-_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's canter and transverse gallop bands: canter "
-                                                     "LF, LH (RF and RH without a footfall in LF's one clean stride); "
-                                                     "transverse LF+RF, RH, LH")
+_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's canter band: LF makes fewer than two "
+                                                     "footfalls (steps of >= 5 mm lift) there, so there is no stride to "
+                                                     "order (its agreement 0.716: the front leg out of reach, finding 19)")
 
 
-@pytest.mark.parametrize("gait", ["walk", "trot", pytest.param("canter", marks=_ORDER_XFAIL),
-                                  pytest.param("transverse_gallop", marks=_ORDER_XFAIL), "rotary_gallop"])
+@pytest.mark.parametrize("gait", ["walk", "trot", pytest.param("canter", marks=_ORDER_XFAIL), "transverse_gallop",
+                                  "rotary_gallop"])
 def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
     _, bands = ramp_wb
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
@@ -148,25 +148,30 @@ def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
 def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb):
     """The walk band starts near 0 m/s, where a stance lasts seconds: the front feet lose their load in
     place there (the feet stay within a few mm of the ground), which contact alone counts as footfalls.
-    (Before finding 20's values these onsets also put the contact-alone order of the band out of Table 2's:
-    LF, RF+RH, LH; now both orders are Table 2's, the onsets remain.)"""
+    (With finding 21's values these onsets put the contact-alone order of the band out of Table 2's, LF+RF,
+    RH, LH, as before finding 20; the steps' order is Table 2's.)"""
     run, bands = ramp_wb
     window = bands["walk"]["window"]
     loose = M.touchdowns(run.contact, run.t)
     stepped = M.touchdowns(run.contact, run.t, height=run.foot_height)
-    lf_loose = set(np.round(loose[0][loose[0] < window[1]], 4)) - set(np.round(stepped[0], 4))
-    assert len(lf_loose) >= 5  # measured 9 in the walk band (RF 7), every one within 1.6 mm of the ground
-    for t_on in lf_loose:
-        k = int(np.searchsorted(run.t, t_on))
-        last_on = int(np.flatnonzero(run.contact[:k, 0] > 0.5)[-1])
-        assert run.foot_height[last_on + 1:k, 0].max() < M.MIN_LIFT, t_on
+    count = 0
+    for i in range(4):
+        in_place = set(np.round(loose[i][loose[i] < window[1]], 4)) - set(np.round(stepped[i], 4))
+        count += len(in_place)
+        for t_on in in_place:
+            k = int(np.searchsorted(run.t, t_on))
+            last_on = int(np.flatnonzero(run.contact[:k, i] > 0.5)[-1])
+            assert run.foot_height[last_on + 1:k, i].max() < M.MIN_LIFT, (i, t_on)
+    # measured 10 in the walk band (LF 2, LH 1, RF 3, RH 4), every one within 1.9 mm of the ground (finding 19's
+    # values: LF 9, RF 7)
+    assert count >= 6
     assert bands["walk"]["footfall_order"] == M.expected_order("walk")
 
 
 @pytest.mark.parametrize("change", [{"friction": 0.6}, {"friction": 0.8}, {"stance_sweep_fast": 0.24}])
 def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
     # the values were searched for this (friction 0.8 in the score, the kept point checked at the others);
-    # measured: no fall with friction 0.6 (overall 0.882), 0.8 (0.895), or a 0.24 m gallop sweep (0.879)
+    # measured: no fall with friction 0.6 (overall 0.908), 0.8 (0.913), or a 0.24 m gallop sweep (0.910)
     import dataclasses
 
     loaded = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml")
@@ -174,7 +179,7 @@ def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
     run = run_scenario(dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant)),
                        record=False)
     assert not run.fall.fallen, (change, run.fall.time, run.fall.reason)
-    assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.83
+    assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.90
 
 
 def test_whole_body_ramp_runs_through_the_offline_stand_in_too():

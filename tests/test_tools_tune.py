@@ -30,7 +30,10 @@ def test_a_changed_point_is_written_as_point_config_scores_it(tmp_path):
     T.write_point(RAMP, kw, out)
     written = load_scenario(out).scenario.plant
     scored = T.point_config(RAMP, kw).scenario.plant
-    assert dataclasses.asdict(written) == dataclasses.asdict(scored)
+    # the same values at slow and at gallop speeds (the file leaves a gallop value unscheduled where it
+    # equals the slow one; point_config schedules every one)
+    assert dataclasses.replace(written, gallop={}) == dataclasses.replace(scored, gallop={})
+    assert written.gallop_config() == scored.gallop_config()
     assert written.whole_body.traction_moment == 0.1235  # 4 significant digits, as the search scores it
     assert written.gallop_config().whole_body.traction_moment == 0.3
     assert written.stance_kz == 3000.0

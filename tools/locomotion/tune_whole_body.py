@@ -53,11 +53,17 @@ SPACE = {
     "stance_shift": (0.0, 0.2, False),
     "vertical_impedance": (0.0, 1.0, False),
     "traction_moment": (0.0, 1.0, False), "traction_limit": (0.1, 0.6, False),
+    "plan": (0.0, 1.0, False), "plan_horizon": (0.1, 0.5, False), "plan_disturbance": (0.0, 1.0, False),
+    "plan_w_height": (100, 3e4, True), "plan_w_pitch": (100, 3e4, True), "plan_w_vz": (1, 1000, True),
+    "plan_w_rate": (1, 1000, True), "plan_r_fz": (1e-5, 1e-2, True), "plan_r_fx": (1e-5, 1e-2, True),
+    "plan_friction": (0.2, 0.6, False),
 }
 SETTLE = 1.0
 #: the SPACE names that are WholeBodyGains fields (the others are PlantConfig's stance_* fields)
 WB_FIELDS = ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
-             "swing_moment_ff", "moment_weight", "vertical_impedance", "traction_moment", "traction_limit")
+             "swing_moment_ff", "moment_weight", "vertical_impedance", "traction_moment", "traction_limit",
+             "plan", "plan_horizon", "plan_disturbance", "plan_w_height", "plan_w_pitch", "plan_w_vz", "plan_w_rate",
+             "plan_r_fz", "plan_r_fx", "plan_friction")
 
 
 #: gallop mode: values that stay the slow set's (the sweep's schedule is not gallop-schedulable)
