@@ -43,6 +43,7 @@ import numpy as np
 
 from .balance import GRAVITY, GainSchedule, StanceGains, StanceLayer
 from .model import BODY_LENGTH
+from .stride_plan import PlanWeights, StridePlanner, leg_schedule
 
 #: damping (m^2) of the task-wrench inverse behind ``WholeBodyGains.vertical_impedance``
 VERTICAL_DAMPING = 1.0e-4
@@ -112,9 +113,8 @@ class WholeBodyGains:
     #: (0: none; measured harmful on the ramp at 0.3, docs/locomotion.md finding 21)
     plan_disturbance: float = 0.0
 
-    def plan_weights(self):
-        from .stride_plan import PlanWeights
-
+    def plan_weights(self) -> PlanWeights:
+        """The stride plan's horizon and weights."""
         return PlanWeights(self.plan_horizon, self.plan_dt, self.plan_w_height, self.plan_w_pitch, self.plan_w_vz,
                            self.plan_w_rate, self.plan_r_fz, self.plan_r_fx, self.plan_friction)
 
@@ -299,8 +299,6 @@ class WholeBodyController(StanceLayer):
         """One plant step of the stride plan: returns its new state (PLAN_STATE), re-solved if due
         (``plan[0]``, the time to the next solve, has run out). ``swing_moment`` (N m, nose up) is the
         swing legs' reaction moment on the trunk, known to the plan as a disturbance."""
-        from .stride_plan import StridePlanner, leg_schedule
-
         plan = np.array(plan, dtype=float)
         plan[0] -= self._dt
         if plan[0] > 1e-9:

@@ -19,8 +19,11 @@ friction 0.8 (the lowest). ``paper_ramp_whole_body.yaml``'s gallop values came f
 ~60 two-pipeline evaluations, and a final 32 ``--robust`` ones; then every value of the file, slow
 and gallop, from 196 ``--ramp`` evaluations (seed 12; the kept point the fourth best, the first that
 also ran through friction 0.6, a 0.24 m gallop sweep and ``closed_loop.simulate`` without a fall:
-docs/locomotion.md, finding 20; ``--ramp FILE --write YAML --pick 3`` wrote it). ``--ramp FILE --write
-YAML`` writes the best point of ``out`` as a scenario file.
+docs/locomotion.md, finding 20; ``--ramp FILE --write YAML --pick 3`` wrote it); then, with the
+stride plan's fields in the space, 160 ``--ramp`` evaluations (seed 21) from that file with plan 0.5,
+whose best point passed every check and is the file now (finding 21, ``--pick 0``). ``--ramp FILE
+--write YAML`` writes the best point of ``out`` as a scenario file; ``--band-weight W`` adds W times the
+lowest per-foot agreement inside any one gait band to the ``--ramp`` score.
 """
 
 from __future__ import annotations
@@ -217,21 +220,24 @@ def ramp_score(loaded, **plant_changes) -> dict:
     agree = M.contact_agreement(run.contact, run.stance)
     bands = M.band_summary(run.t, run.command, run.trunk[:, 0], run.contact, run.stance, height=run.foot_height)
     orders = sum(1 for b in bands.values() if b is not None and b["footfall_order"] == b["expected_order"])
+    band_worst = min((min(b["contact_agreement"]["per_foot"].values()) for b in bands.values() if b is not None),
+                     default=0.0)
     worst = 0.5 * run.fall.time / loaded.duration if run.fall.fallen else min(agree["per_foot"].values())
     return {"fall": run.fall.fallen, "t_fall": run.fall.time, "per_foot": agree["per_foot"], "overall": agree["overall"],
-            "orders": orders, "worst": worst}
+            "orders": orders, "worst": worst, "band_worst": 0.0 if run.fall.fallen else band_worst}
 
 
-def evaluate_file(kw: dict, path: Path, best: float) -> dict:
+def evaluate_file(kw: dict, path: Path, best: float, band_weight: float = 0.0) -> dict:
     """``--ramp`` mode: score = the lowest per-foot agreement over the ramp + 0.01 per band in Table 2's
-    order, through the report pipeline; a point that beats ``best`` there is run again at friction 0.8
+    order (+ ``band_weight`` times the lowest per-foot agreement inside any one gait band), through the
+    report pipeline; a point that beats ``best`` there is run again at friction 0.8
     and, if it falls there, scored by that fall (0.5 t_fall / 20), so a kept point does not fall at the
     friction the tests try."""
     try:
         loaded = point_config(path, kw)
         loaded.scenario.plant.validate()
         runs = {"report": ramp_score(loaded)}
-        score = runs["report"]["worst"] + 0.01 * runs["report"]["orders"]
+        score = runs["report"]["worst"] + 0.01 * runs["report"]["orders"] + band_weight * runs["report"]["band_worst"]
         if score > best:
             runs["report_friction_0.8"] = ramp_score(loaded, friction=0.8)
             if runs["report_friction_0.8"]["fall"]:
@@ -314,6 +320,8 @@ def main() -> None:
                     help="with --gallop: score the values as a file holds them, through three runs (see evaluate_gallop)")
     ap.add_argument("--write", type=Path, metavar="YAML",
                     help="with --ramp: write the best point of OUT into this scenario file instead of searching")
+    ap.add_argument("--band-weight", type=float, default=0.0, metavar="W",
+                    help="--ramp: add W times the lowest per-foot agreement inside any gait band to the score")
     ap.add_argument("--pick", type=int, default=0, metavar="K",
                     help="with --write: the K-th best point instead (0: the best)")
     ap.add_argument("--ramp", type=Path, metavar="SCENARIO",
@@ -355,7 +363,7 @@ def search_file(args, rng) -> None:
                 cands = [best["kw"], mutate_file(rng, best["kw"], 1.0)]
             else:
                 cands = [mutate_file(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0) for _ in range(2)]
-            for r in pool.starmap(evaluate_file, [(c, args.ramp, best["score"]) for c in cands]):
+            for r in pool.starmap(evaluate_file, [(c, args.ramp, best["score"], args.band_weight) for c in cands]):
                 f.write(json.dumps(r) + "\n")
                 f.flush()
                 if r["score"] > best["score"]:
