@@ -52,7 +52,11 @@ PLAN_MAX_WEIGHTS = 3.0
 #: the plan's disturbance estimate is held within this fraction of the weight (force) and of the
 #: weight times a body length (moment): a fall must not wind it up
 PLAN_DISTURBANCE_LIMIT = 0.5
-#: layout of the plan's discrete state (see WholeBodyController.__init__)
+#: layout of the plan's discrete state: time to the next solve (s), the first knot's vertical and
+#: fore-aft forces (N), the legs it has down, its prediction of (vz, omega) at the next solve, its
+#: disturbance estimate (force N, moment N m), whether a prediction exists
+PLAN_NEXT, PLAN_FZ, PLAN_FX, PLAN_DOWN = 0, slice(1, 5), slice(5, 9), slice(9, 13)
+PLAN_PREDICTED, PLAN_DISTURBANCE, PLAN_VALID = slice(13, 15), slice(15, 17), 17
 PLAN_STATE = 18
 
 
@@ -223,9 +227,7 @@ class WholeBodyController(StanceLayer):
         self._wb_schedule = GainSchedule(self._wb, gallop_whole_body, self._g.gallop_blend)
         self._tau = self.DeclareDiscreteState(12)
         self.DeclareStateOutputPort("actuation", self._tau)
-        # the stride plan (stride_plan.py): the time to its next solve (s), the first knot's vertical
-        # and fore-aft forces (4 + 4) and the legs it has down (4), its prediction of (vz, omega) at
-        # the next solve, its disturbance estimate (force N, moment N m) and whether a prediction exists
+        # the stride plan's state (PLAN_* above)
         self._plan = self.DeclareDiscreteState(PLAN_STATE)
         self._planner = None
         if pitch_inertia is None:
@@ -297,11 +299,11 @@ class WholeBodyController(StanceLayer):
 
     def advance_plan(self, plan, wb: WholeBodyGains, v: float, phases, stance, x_state, swing_moment: float = 0.0):
         """One plant step of the stride plan: returns its new state (PLAN_STATE), re-solved if due
-        (``plan[0]``, the time to the next solve, has run out). ``swing_moment`` (N m, nose up) is the
+        (``plan[PLAN_NEXT]``, the time to the next solve, has run out). ``swing_moment`` (N m, nose up) is the
         swing legs' reaction moment on the trunk, known to the plan as a disturbance."""
         plan = np.array(plan, dtype=float)
-        plan[0] -= self._dt
-        if plan[0] > 1e-9:
+        plan[PLAN_NEXT] -= self._dt
+        if plan[PLAN_NEXT] > 1e-9:
             return plan
         if self._planner is None:
             self._planner = StridePlanner(self._mass, self._inertia)
@@ -310,13 +312,13 @@ class WholeBodyController(StanceLayer):
         z, th = float(x_state[bq + 1]), float(x_state[bq + 2])
         vz, om = float(x_state[bv + 1]), float(x_state[bv + 2])
         weight = self._mass * GRAVITY
-        if plan[17] > 0.5 and wb.plan_disturbance > 0.0:
+        if plan[PLAN_VALID] > 0.5 and wb.plan_disturbance > 0.0:
             # offset-free: what the model missed over the last period (the stance impedances' forces,
             # the plan's blend with the split) is taken as a disturbance held over the next horizon
-            err = np.array([self._mass * (vz - plan[13]), self._inertia * (om - plan[14])]) / wb.plan_period
-            plan[15:17] += wb.plan_disturbance * err
+            err = np.array([self._mass, self._inertia]) * (np.array([vz, om]) - plan[PLAN_PREDICTED]) / wb.plan_period
+            plan[PLAN_DISTURBANCE] += wb.plan_disturbance * err
             limit = PLAN_DISTURBANCE_LIMIT * weight * np.array([1.0, BODY_LENGTH])
-            plan[15:17] = np.clip(plan[15:17], -limit, limit)
+            plan[PLAN_DISTURBANCE] = np.clip(plan[PLAN_DISTURBANCE], -limit, limit)
         weights = wb.plan_weights()
         n_k = max(1, int(round(weights.horizon / weights.dt)))
         times = weights.dt * np.arange(n_k)
@@ -330,15 +332,16 @@ class WholeBodyController(StanceLayer):
         share = weight * w / np.maximum(w.sum(axis=1, keepdims=True), 1e-9)
         floors = np.array([g.min_force_front if f else g.min_force for f in self._front])
         height = z + self._com_x * math.sin(th)
-        disturbance = (plan[15], plan[16] + swing_moment)
+        d_force, d_moment = plan[PLAN_DISTURBANCE]
+        disturbance = (d_force, d_moment + swing_moment)
         fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, floors,
                                         PLAN_MAX_WEIGHTS * weight, weights, disturbance)
-        plan[1:5], plan[5:9], plan[9:13] = fz[0], fx[0], sched[0]
+        plan[PLAN_FZ], plan[PLAN_FX], plan[PLAN_DOWN] = fz[0], fx[0], sched[0]
         # the state the plan expects at the next solve, its first knot's forces held until then
         pred = self._planner.predict((z, th, vz, om), fz[:1], fx[:1], levers[:1], height, wb.plan_period, disturbance)
-        plan[13:15] = pred[0, 2:]
-        plan[17] = 1.0
-        plan[0] = wb.plan_period
+        plan[PLAN_PREDICTED] = pred[0, 2:]
+        plan[PLAN_VALID] = 1.0
+        plan[PLAN_NEXT] = wb.plan_period
         return plan
 
     def _update(self, context, state):
@@ -358,10 +361,10 @@ class WholeBodyController(StanceLayer):
         plan = context.get_discrete_state(self._plan).get_value()
         if wb.plan > 0.0:
             plan = self.advance_plan(plan, wb, v, ev["leg_phases"], st, ev["plant_state"], swing_moment)
-            use = st & (plan[9:13] > 0.5)
-            forces[use] += wb.plan * (plan[1:5][use] - forces[use])
-            traction[use] += wb.plan * (plan[5:9][use] - traction[use])
-        elif plan[17] > 0.0:
+            use = st & (plan[PLAN_DOWN] > 0.5)
+            forces[use] += wb.plan * (plan[PLAN_FZ][use] - forces[use])
+            traction[use] += wb.plan * (plan[PLAN_FX][use] - traction[use])
+        elif plan[PLAN_VALID] > 0.0:
             plan = np.zeros(PLAN_STATE)  # switched off: the next plan starts afresh
         state.get_mutable_discrete_state(self._plan).set_value(plan)
         state.get_mutable_discrete_state(self._tau).set_value(self.torques(out, forces, ev["stance"],

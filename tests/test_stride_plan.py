@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drake_gait.stride_plan import GRAVITY, PlanWeights, StridePlanner, leg_schedule
-from drake_gait.whole_body import PLAN_STATE, WholeBodyGains, distribute
+from drake_gait.whole_body import PLAN_DISTURBANCE, PLAN_FZ, PLAN_NEXT, PLAN_STATE, PLAN_VALID, WholeBodyGains, distribute
 
 MASS, INERTIA = 21.0, 5.58
 WEIGHT = MASS * GRAVITY
@@ -145,19 +145,19 @@ def test_the_controller_re_solves_every_period_and_learns_a_constant_disturbance
     phases = np.array([0.5, 0.5, 0.5, 0.5]) * math.pi
     stance = np.ones(4, bool)
     plan = layer.advance_plan(np.zeros(PLAN_STATE), wb, 1.19, phases, stance, x)
-    assert plan[0] == pytest.approx(0.005) and plan[17] == 1.0
-    assert plan[1:5].sum() == pytest.approx(layer._mass * GRAVITY, rel=0.05)
+    assert plan[PLAN_NEXT] == pytest.approx(0.005) and plan[PLAN_VALID] == 1.0
+    assert plan[PLAN_FZ].sum() == pytest.approx(layer._mass * GRAVITY, rel=0.05)
     solved = plan.copy()
     for _ in range(4):  # no solve inside the period: the forces stay
         plan = layer.advance_plan(plan, wb, 1.19, phases, stance, x)
-        np.testing.assert_array_equal(plan[1:13], solved[1:13])
+        np.testing.assert_array_equal(plan[1:PLAN_VALID], solved[1:PLAN_VALID])
     x_up = x.copy()
     x_up[plant.num_positions() + base.velocity_start() + 2] = 0.5  # pitch rate nose up, not predicted
     plan = layer.advance_plan(plan, wb, 1.19, phases, stance, x_up)
-    assert plan[0] == pytest.approx(0.005)
-    assert plan[16] > 0.0  # a nose-up disturbance
+    assert plan[PLAN_NEXT] == pytest.approx(0.005)
+    assert plan[PLAN_DISTURBANCE][1] > 0.0  # a nose-up disturbance
     for _ in range(200):
-        plan[0] = 0.0
+        plan[PLAN_NEXT] = 0.0
         plan = layer.advance_plan(plan, wb, 1.19, phases, stance, x_up)
-    assert plan[16] <= 0.5 * layer._mass * GRAVITY * 0.6 + 1e-9
+    assert plan[PLAN_DISTURBANCE][1] <= 0.5 * layer._mass * GRAVITY * 0.6 + 1e-9  # PLAN_DISTURBANCE_LIMIT
     assert np.isfinite(plan).all()
