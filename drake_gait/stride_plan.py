@@ -23,6 +23,9 @@ sagittal plane:
 * cost ``sum_k w_z (z - z_ref)^2 + w_theta theta^2 + w_vz vz^2 + w_omega omega^2`` at the knots'
   ends, plus ``r_z (fz - share)^2 + r_x fx^2`` (``share``: the weight shared by the feet's load
   weights, the per-step split's even share);
+* optionally ``w_reach (z + x_front theta - z_ref)^2`` at the knots where a front foot is to be down
+  (``x_front``: the front joints' lever ahead of the COM): a nose-up trunk lifts the front joints
+  and the front feet out of reach;
 * each stance ``fz`` in ``[floor, f_max]``, ``|fx| <= mu fz`` (the friction budget), swing legs 0.
 
 The dynamics are linear in the forces (lever arms from the schedule, not from the plan), so the
@@ -54,6 +57,7 @@ class PlanWeights:
     r_fz: float = 1.0e-4
     r_fx: float = 5.0e-4
     friction: float = 0.5
+    w_reach: float = 0.0
 
 
 def leg_schedule(phases, rate_stance: float, rate_swing: float, times) -> tuple[np.ndarray, np.ndarray]:
@@ -119,11 +123,12 @@ class StridePlanner:
         return out
 
     def solve(self, s0, z_ref: float, stance, levers, height: float, share, floor, f_max: float,
-              weights: PlanWeights, disturbance=(0.0, 0.0)) -> tuple[np.ndarray, np.ndarray, bool]:
+              weights: PlanWeights, disturbance=(0.0, 0.0), reach=None) -> tuple[np.ndarray, np.ndarray, bool]:
         """Forces (fz, fx), each (K, 4), for the K knots of ``stance`` / ``levers`` / ``share``
         (K, 4), from the state ``s0 = (z, theta, vz, omega)``; ``floor`` (4) is each stance
-        foot's least vertical force. Returns (fz, fx, solved): if OSQP fails, the shares with no
-        fore-aft force (a plan that at least carries the weight)."""
+        foot's least vertical force; ``reach = (knots (K,) bool, x_front)`` the knots and lever of the
+        ``w_reach`` term. Returns (fz, fx, solved): if OSQP fails, the shares with no fore-aft force (a
+        plan that at least carries the weight)."""
         stance = np.asarray(stance, bool)
         levers = np.asarray(levers, dtype=float)
         share = np.asarray(share, dtype=float)
@@ -159,6 +164,15 @@ class StridePlanner:
                 off = free + lmat @ c[rows]
                 hess += 2.0 * w * g_mat.T @ g_mat
                 grad += 2.0 * w * g_mat.T @ off
+        if reach is not None and weights.w_reach > 0.0:
+            # the front joints' height z + x theta at the knots where a front foot is to be down
+            knots, lever = reach
+            rows_k = np.flatnonzero(knots)
+            if rows_k.size:
+                g_mat = (lp @ (b[:n_k] + lever * b[n_k:]))[rows_k]
+                off = (z0 + steps * vz0 - z_ref + lever * (th0 + steps * om0) + lp @ (c[:n_k] + lever * c[n_k:]))[rows_k]
+                hess += 2.0 * weights.w_reach * g_mat.T @ g_mat
+                grad += 2.0 * weights.w_reach * g_mat.T @ off
         lo, hi = np.empty(n), np.empty(n)
         for k, lk in enumerate(legs):
             o, m = offset[k], len(lk)

@@ -116,18 +116,21 @@ class WholeBodyGains:
     #: fraction of the last plan's prediction error taken into its disturbance estimate per solve
     #: (0: none; measured harmful on the ramp at 0.3, docs/locomotion.md finding 21)
     plan_disturbance: float = 0.0
+    #: the plan's weight on the front joints' height above its target where a front foot is to be down,
+    #: 1/m^2 (their reach: a nose-up trunk lifts them out of it; 0: none, finding 21)
+    plan_w_reach: float = 0.0
 
     def plan_weights(self) -> PlanWeights:
         """The stride plan's horizon and weights."""
         return PlanWeights(self.plan_horizon, self.plan_dt, self.plan_w_height, self.plan_w_pitch, self.plan_w_vz,
-                           self.plan_w_rate, self.plan_r_fz, self.plan_r_fx, self.plan_friction)
+                           self.plan_w_rate, self.plan_r_fz, self.plan_r_fx, self.plan_friction, self.plan_w_reach)
 
     def validate(self) -> None:
         for name in ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
                      "touchdown_depth", "swing_moment_ff",
                      "moment_weight", "vertical_impedance", "traction_moment", "traction_limit", "plan", "plan_horizon",
                      "plan_dt", "plan_period", "plan_w_height", "plan_w_pitch", "plan_w_vz", "plan_w_rate", "plan_r_fz",
-                     "plan_r_fx", "plan_friction", "plan_disturbance"):
+                     "plan_r_fx", "plan_friction", "plan_disturbance", "plan_w_reach"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"WholeBodyGains.{name} = {value!r} must be a finite number >= 0")
@@ -335,7 +338,8 @@ class WholeBodyController(StanceLayer):
         d_force, d_moment = plan[PLAN_DISTURBANCE]
         disturbance = (d_force, d_moment + swing_moment)
         fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, floors,
-                                        PLAN_MAX_WEIGHTS * weight, weights, disturbance)
+                                        PLAN_MAX_WEIGHTS * weight, weights, disturbance,
+                                        (sched[:, self._front].any(axis=1), BODY_LENGTH / 2.0 - self._com_x))
         plan[PLAN_FZ], plan[PLAN_FX], plan[PLAN_DOWN] = fz[0], fx[0], sched[0]
         # the state the plan expects at the next solve, its first knot's forces held until then
         pred = self._planner.predict((z, th, vz, om), fz[:1], fx[:1], levers[:1], height, wb.plan_period, disturbance)

@@ -110,6 +110,29 @@ def test_the_plan_sets_the_trunk_up_before_a_front_feet_only_phase_better_than_t
     assert abs(planned[-1, 1]) < abs(split[-1, 1])
 
 
+def test_the_reach_weight_holds_the_front_joints_height_where_a_front_foot_is_down():
+    """``w_reach`` weighs the front joints' height ``z + x theta`` (x: their lever ahead of the COM) at
+    the knots with a front foot down: over a hind-feet-only phase followed by four feet, the plan with it
+    keeps that height nearer its target once the front feet are down than the plan without it."""
+    n_k = 30
+    st, levers, _ = _steady(n_k)
+    st[5:15, [0, 2]] = False  # the hind pair alone: its push lifts the nose until the front feet land
+    share = np.where(st, WEIGHT / st.sum(axis=1, keepdims=True), 0.0)
+    front = st[:, [0, 2]].any(axis=1)
+    s0 = (0.44, 0.03, 0.0, 0.3)  # nose up and rising
+    planner = StridePlanner(MASS, INERTIA)
+    errors = {}
+    for w_reach in (0.0, 2.0e4):
+        w = PlanWeights(horizon=0.3, dt=0.01, w_reach=w_reach)
+        fz, fx, ok = planner.solve(s0, 0.44, st, levers, 0.44, share, np.full(4, 10.0), 3 * WEIGHT, w,
+                                   reach=(front, 0.38))
+        assert ok
+        pred = planner.predict(s0, fz, fx, levers, 0.44, w.dt)
+        # from the front feet's touchdown on (before it, the start's error is the same for both)
+        errors[w_reach] = np.abs(pred[15:, 0] + 0.38 * pred[15:, 1] - 0.44)
+    assert errors[2.0e4].max() < 0.5 * errors[0.0].max()
+
+
 def test_plan_options_name_their_limits():
     with pytest.raises(ValueError, match=r"WholeBodyGains.plan = 1.5 must be in \[0, 1\]"):
         WholeBodyGains(plan=1.5).validate()

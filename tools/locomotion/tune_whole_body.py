@@ -59,14 +59,14 @@ SPACE = {
     "plan": (0.0, 1.0, False), "plan_horizon": (0.1, 0.5, False), "plan_disturbance": (0.0, 1.0, False),
     "plan_w_height": (100, 3e4, True), "plan_w_pitch": (100, 3e4, True), "plan_w_vz": (1, 1000, True),
     "plan_w_rate": (1, 1000, True), "plan_r_fz": (1e-5, 1e-2, True), "plan_r_fx": (1e-5, 1e-2, True),
-    "plan_friction": (0.2, 0.6, False),
+    "plan_friction": (0.2, 0.6, False), "plan_w_reach": (0.0, 2e4, False),
 }
 SETTLE = 1.0
 #: the SPACE names that are WholeBodyGains fields (the others are PlantConfig's stance_* fields)
 WB_FIELDS = ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
              "swing_moment_ff", "moment_weight", "vertical_impedance", "traction_moment", "traction_limit",
              "plan", "plan_horizon", "plan_disturbance", "plan_w_height", "plan_w_pitch", "plan_w_vz", "plan_w_rate",
-             "plan_r_fz", "plan_r_fx", "plan_friction")
+             "plan_r_fz", "plan_r_fx", "plan_friction", "plan_w_reach")
 
 
 #: gallop mode: values that stay the slow set's (the sweep's schedule is not gallop-schedulable)
