@@ -324,6 +324,22 @@ class StanceLayer(LeafSystem):
                 break
         return f
 
+    def _centres(self, g: StanceGains) -> list[float]:
+        """Each leg's sweep centre relative to its joint under gains ``g`` (front feet shifted back, hind
+        feet forward; the gallop gains may move them toward the COM)."""
+        return self._centre if g is self._g else [-g.shift if f else g.shift for f in self._front]
+
+    def _floors(self, g: StanceGains) -> np.ndarray:
+        """Each leg's least stance load under gains ``g``, N."""
+        return np.array([g.min_force_front if f else g.min_force for f in self._front])
+
+    @staticmethod
+    def _load_weights(stance, sigma, g: StanceGains) -> np.ndarray:
+        """Each foot's load weight in (0, 1] at stance progress ``sigma`` (4, or (K, 4)): ramped in after
+        touchdown and out before lift-off, at least 1e-3 in stance; 0 in swing."""
+        ramp = np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 1e-3, 1.0)
+        return np.where(stance, ramp, 0.0)
+
     def _levers(self, sigma, c: float, sweep: float, centre) -> np.ndarray:
         """Each foot's lever arm ahead of the COM (m, world x) at stance progress ``sigma`` (4, or
         (K, 4)) with the trunk's pitch cosine ``c``: the foot sweeps back from ``sweep / 2`` ahead of
@@ -367,7 +383,7 @@ class StanceLayer(LeafSystem):
         # (the sweep moves with the speed only on a ramp, at most ~0.02 m/s: its rate is left out)
         sweep = self._g.sweep_at(v)
         # each sweep's centre relative to its joint (the gallop gains may move it toward the COM)
-        centre = self._centre if g is self._g else [-g.shift if f else g.shift for f in self._front]
+        centre = self._centres(g)
         q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
         bq, bv = self._base_q, self._base_v
         z, th = x_state[bq + 1], x_state[bq + 2]
@@ -404,8 +420,7 @@ class StanceLayer(LeafSystem):
         # stance load split: trunk height and pitch PD
         st = np.asarray(stance) > 0.5
         sigma = np.clip(ph / math.pi, 0.0, 1.0)
-        w = np.where(st, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 0.0, 1.0), 0.0)
-        w = np.where(st, np.maximum(w, 1e-3), 0.0)
+        w = self._load_weights(st, sigma, g)
         x_lever = self._levers(sigma, c, sweep, centre)
         forces = np.zeros(4)
         if traction is not None:
@@ -415,8 +430,7 @@ class StanceLayer(LeafSystem):
             # nose-up positive torque answers a nose-down error
             my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20] - swing_moment
             fz = max(fz, 0.0)
-            floors = np.array([g.min_force_front if f else g.min_force for f in self._front])
-            forces[st] = self._load_split(x_lever[st], w[st], fz, my, floors[st], v)
+            forces[st] = self._load_split(x_lever[st], w[st], fz, my, self._floors(g)[st], v)
             if g.landing_cap > 0.0:
                 # a foot that has just landed (or is about to lift) takes its load gradually
                 forces[st] = np.minimum(forces[st], g.min_force + w[st] * g.landing_cap * self._mass * GRAVITY)

@@ -184,20 +184,17 @@ class StridePlanner:
             lo[o + m:o + 2 * m] = -f_max
             hi[o + m:o + 2 * m] = f_max
         # friction budget: fx - mu fz <= 0 and -fx - mu fz <= 0 for every stance force pair
-        rows = []
-        for k, lk in enumerate(legs):
-            o, m = offset[k], len(lk)
-            for j in range(m):
-                for sign in (1.0, -1.0):
-                    r = np.zeros(n)
-                    r[o + m + j] = sign
-                    r[o + j] = -weights.friction
-                    rows.append(r)
+        iz = np.concatenate([np.arange(offset[k], offset[k] + len(lk)) for k, lk in enumerate(legs)])
+        ix = iz + np.repeat([len(lk) for lk in legs], [len(lk) for lk in legs])
+        rows = np.zeros((2 * len(iz), n))
+        pair = np.arange(len(iz))
+        rows[2 * pair, ix], rows[2 * pair + 1, ix] = 1.0, -1.0
+        rows[2 * pair, iz] = rows[2 * pair + 1, iz] = -weights.friction
         prog = MathematicalProgram()
         u = prog.NewContinuousVariables(n, "u")
         prog.AddQuadraticCost(hess, grad, u, is_convex=True)
         prog.AddBoundingBoxConstraint(lo, hi, u)
-        prog.AddLinearConstraint(np.array(rows), np.full(len(rows), -np.inf), np.zeros(len(rows)), u)
+        prog.AddLinearConstraint(rows, np.full(len(rows), -np.inf), np.zeros(len(rows)), u)
         result = self._solver.Solve(prog, None, self._options)
         ok = result.is_success()
         sol = result.GetSolution(u) if ok else None

@@ -36,6 +36,7 @@ Everything the paper prescribes about timing is kept: each leg's phase (eqs 22-2
 stance/swing flag, the footfall order of Table 2 and the duty factors of eqs 18-21.
 """
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -100,37 +101,32 @@ class WholeBodyGains:
     #: fraction of each stance foot's vertical and fore-aft force taken from the stride plan
     #: (:mod:`drake_gait.stride_plan`) instead of the per-step split (0: no plan is made)
     plan: float = 0.0
-    #: the plan's horizon and knot length, s, and how often it is re-solved, s
-    plan_horizon: float = 0.3
-    plan_dt: float = 0.02
+    #: the plan's horizon and knot length, s (defaults: PlanWeights'), and how often it is re-solved, s
+    plan_horizon: float = PlanWeights.horizon
+    plan_dt: float = PlanWeights.dt
     plan_period: float = 0.01
     #: the plan's weights: trunk height (1/m^2), pitch (1/rad^2), their rates, and the forces' (1/N^2)
-    plan_w_height: float = 2.0e3
-    plan_w_pitch: float = 2.0e3
-    plan_w_vz: float = 50.0
-    plan_w_rate: float = 20.0
-    plan_r_fz: float = 1.0e-4
-    plan_r_fx: float = 5.0e-4
+    plan_w_height: float = PlanWeights.w_height
+    plan_w_pitch: float = PlanWeights.w_pitch
+    plan_w_vz: float = PlanWeights.w_vz
+    plan_w_rate: float = PlanWeights.w_rate
+    plan_r_fz: float = PlanWeights.r_fz
+    plan_r_fx: float = PlanWeights.r_fx
     #: the plan's friction budget |fx| <= plan_friction fz (keep it under the foot friction)
-    plan_friction: float = 0.5
+    plan_friction: float = PlanWeights.friction
     #: fraction of the last plan's prediction error taken into its disturbance estimate per solve
     #: (0: none; measured harmful on the ramp at 0.3, docs/locomotion.md finding 21)
     plan_disturbance: float = 0.0
     #: the plan's weight on the front joints' height above its target where a front foot is to be down,
     #: 1/m^2 (their reach: a nose-up trunk lifts them out of it; 0: none, finding 21)
-    plan_w_reach: float = 0.0
+    plan_w_reach: float = PlanWeights.w_reach
 
     def plan_weights(self) -> PlanWeights:
-        """The stride plan's horizon and weights."""
-        return PlanWeights(self.plan_horizon, self.plan_dt, self.plan_w_height, self.plan_w_pitch, self.plan_w_vz,
-                           self.plan_w_rate, self.plan_r_fz, self.plan_r_fx, self.plan_friction, self.plan_w_reach)
+        """The stride plan's horizon and weights: each PlanWeights field from its ``plan_`` field here."""
+        return PlanWeights(**{f.name: getattr(self, f"plan_{f.name}") for f in dataclasses.fields(PlanWeights)})
 
     def validate(self) -> None:
-        for name in ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
-                     "touchdown_depth", "swing_moment_ff",
-                     "moment_weight", "vertical_impedance", "traction_moment", "traction_limit", "plan", "plan_horizon",
-                     "plan_dt", "plan_period", "plan_w_height", "plan_w_pitch", "plan_w_vz", "plan_w_rate", "plan_r_fz",
-                     "plan_r_fx", "plan_friction", "plan_disturbance", "plan_w_reach"):
+        for name in (f.name for f in dataclasses.fields(self)):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
                 raise ValueError(f"WholeBodyGains.{name} = {value!r} must be a finite number >= 0")
@@ -232,10 +228,8 @@ class WholeBodyController(StanceLayer):
         self.DeclareStateOutputPort("actuation", self._tau)
         # the stride plan's state (PLAN_* above)
         self._plan = self.DeclareDiscreteState(PLAN_STATE)
-        self._planner = None
-        if pitch_inertia is None:
-            pitch_inertia = _pitch_inertia(plant, model)
-        self._inertia = float(pitch_inertia)
+        self._inertia = float(pitch_inertia if pitch_inertia is not None else _pitch_inertia(plant, model))
+        self._planner = StridePlanner(self._mass, self._inertia)
 
     @property
     def whole_body(self) -> WholeBodyGains:
@@ -308,8 +302,6 @@ class WholeBodyController(StanceLayer):
         plan[PLAN_NEXT] -= self._dt
         if plan[PLAN_NEXT] > 1e-9:
             return plan
-        if self._planner is None:
-            self._planner = StridePlanner(self._mass, self._inertia)
         g = self.gains_at(v)
         bq, bv = self._base_q, self._base_v
         z, th = float(x_state[bq + 1]), float(x_state[bq + 2])
@@ -328,16 +320,13 @@ class WholeBodyController(StanceLayer):
         sched, sigma = leg_schedule(phases, v / self._params.stance_stride, 1.0 / self._params.swing_time, times)
         sched[0] = stance
         sigma[0] = np.where(stance, np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0), 0.0)
-        sweep = self._g.sweep_at(v)
-        centre = [-g.shift if f else g.shift for f in self._front]
-        levers = self._levers(sigma, math.cos(th), sweep, centre)
-        w = np.where(sched, np.clip(np.minimum(sigma / g.ramp_in, (1.0 - sigma) / g.ramp_out), 1e-3, 1.0), 0.0)
+        levers = self._levers(sigma, math.cos(th), self._g.sweep_at(v), self._centres(g))
+        w = self._load_weights(sched, sigma, g)
         share = weight * w / np.maximum(w.sum(axis=1, keepdims=True), 1e-9)
-        floors = np.array([g.min_force_front if f else g.min_force for f in self._front])
         height = z + self._com_x * math.sin(th)
         d_force, d_moment = plan[PLAN_DISTURBANCE]
         disturbance = (d_force, d_moment + swing_moment)
-        fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, floors,
+        fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, self._floors(g),
                                         PLAN_MAX_WEIGHTS * weight, weights, disturbance,
                                         (sched[:, self._front].any(axis=1), BODY_LENGTH / 2.0 - self._com_x))
         plan[PLAN_FZ], plan[PLAN_FX], plan[PLAN_DOWN] = fz[0], fx[0], sched[0]
@@ -356,11 +345,10 @@ class WholeBodyController(StanceLayer):
         tau_prev = context.get_discrete_state(self._tau).get_value()
         swing_moment = float(sum(tau_prev[3 * i] for i in range(4) if ev["stance"][i] <= 0.5))
         v = float(ev["speed"][0])
+        wb = self.whole_body_at(v)
         traction = np.empty(4)
         out, forces, mem = self.compute(ev["q_desired"], ev["qdot_desired"], ev["stance"], ev["leg_phases"], v,
-                                        ev["plant_state"], mem, self.whole_body_at(v).swing_moment_ff * swing_moment,
-                                        traction)
-        wb = self.whole_body_at(v)
+                                        ev["plant_state"], mem, wb.swing_moment_ff * swing_moment, traction)
         st = np.asarray(ev["stance"]) > 0.5
         plan = context.get_discrete_state(self._plan).get_value()
         if wb.plan > 0.0:

@@ -36,6 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_gait.whole_body import WholeBodyGains
+
 #: name -> (low, high, log scale)
 SPACE = {
     "kp_swing": (1000, 8000, True), "kd_swing": (10, 100, True),
@@ -63,10 +65,7 @@ SPACE = {
 }
 SETTLE = 1.0
 #: the SPACE names that are WholeBodyGains fields (the others are PlantConfig's stance_* fields)
-WB_FIELDS = ("kp_swing", "kd_swing", "kp_stance", "kd_stance", "kp_stance_front", "kd_stance_front",
-             "swing_moment_ff", "moment_weight", "vertical_impedance", "traction_moment", "traction_limit",
-             "plan", "plan_horizon", "plan_disturbance", "plan_w_height", "plan_w_pitch", "plan_w_vz", "plan_w_rate",
-             "plan_r_fz", "plan_r_fx", "plan_friction", "plan_w_reach")
+WB_FIELDS = tuple(f.name for f in dataclasses.fields(WholeBodyGains) if f.name in SPACE)
 
 
 #: gallop mode: values that stay the slow set's (the sweep's schedule is not gallop-schedulable)
@@ -77,7 +76,6 @@ def plant_config(kw: dict, gallop: dict | None = None):
     """The torque-mode PlantConfig of a point ``kw``; with ``gallop``, those values (same keys) are
     its PlantConfig.gallop schedule and its gallop sweep."""
     from drake_gait.closed_loop import PlantConfig
-    from drake_gait.whole_body import WholeBodyGains
 
     wb = {k: float(v) for k, v in kw.items() if k in WB_FIELDS}
     st = {k: float(v) for k, v in kw.items() if k not in WB_FIELDS}
