@@ -84,6 +84,9 @@ class StanceGains:
     sweep: float = 0.42
     #: the sweeps' centres move toward the COM by this much (front back, hind forward), m
     shift: float = 0.0
+    #: the hind feet's share of that shift (1: the same as the front feet's; less keeps a lone hind
+    #: foot's lever behind the COM, which pitches the nose down: docs/locomotion.md finding 22)
+    shift_hind: float = 1.0
     #: minimum swing-foot clearance above the ground, m
     clearance: float = 0.04
     #: trunk height PD: N/m and N s/m
@@ -92,6 +95,9 @@ class StanceGains:
     #: trunk pitch PID: N m/rad, N m s/rad (and ipitch below)
     kpitch: float = 1500.0
     dpitch: float = 200.0
+    #: the trunk pitch the PID holds and the stance legs are sized for, rad, nose up positive (0:
+    #: level; docs/locomotion.md finding 22)
+    pitch: float = 0.0
     #: effective stiffness that turns a foot force into its commanded penetration, N/m
     k_eff: float = 3.0e4
     #: fraction of stance over which a foot's load ramps in after touchdown / out before lift-off
@@ -203,6 +209,29 @@ def _ik(x, z, a3, lengths, front: bool):
     return -b1, -(b2 - b1), -(b3 - b2), (b1, b2, b3)
 
 
+def _fold_paw(x, z, a3, lengths, q2_bound: float):
+    """The absolute paw angle, nearest ``a3``, at which the foot reaches (x, z) (trunk frame, relative
+    to the joint) with the knee/elbow angle at ``q2_bound`` (model rad): the paw turns so that the
+    hock/wrist lies as far from the joint as that joint angle allows. None where no paw angle does."""
+    l1, l2, l3 = lengths
+    d_req = math.sqrt(max(l1 * l1 + l2 * l2 + 2.0 * l1 * l2 * math.cos(q2_bound), 0.0))
+    r = math.hypot(x, z)
+    if r < 1e-9:
+        return None
+    # |foot - l3 (sin b, -cos b)| = d_req  <=>  x sin b - z cos b = r sin(b - phi) = k
+    k = (r * r + l3 * l3 - d_req * d_req) / (2.0 * l3 * r)
+    if abs(k) > 1.0:
+        return None
+    phi = math.atan2(z, x)
+    b3 = -a3
+    best = None
+    for b in (phi + math.asin(k), phi + math.pi - math.asin(k)):
+        diff = math.remainder(b - b3, 2.0 * math.pi)
+        if best is None or abs(diff) < abs(best):
+            best = diff
+    return -(b3 + best)
+
+
 def _rates(rdx, rdz, b, b3dot, lengths):
     """Model joint rates for a trunk-frame foot velocity, the paw's absolute rate given."""
     l1, l2, l3 = lengths
@@ -267,7 +296,7 @@ class StanceLayer(LeafSystem):
         self._dt = time_step
         self._limits = _model_limits()
         # each sweep's centre relative to its joint: front feet shifted back, hind feet forward
-        self._centre = [-self._g.shift if f else self._g.shift for f in self._front]
+        self._centre = self._centres_of(self._g)
         self._u = {name: self.DeclareVectorInputPort(name, size) for name, size in
                    (("q_desired", 12), ("qdot_desired", 12), ("stance", 4), ("leg_phases", 4), ("speed", 1))}
         self._u["plant_state"] = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
@@ -327,7 +356,10 @@ class StanceLayer(LeafSystem):
     def _centres(self, g: StanceGains) -> list[float]:
         """Each leg's sweep centre relative to its joint under gains ``g`` (front feet shifted back, hind
         feet forward; the gallop gains may move them toward the COM)."""
-        return self._centre if g is self._g else [-g.shift if f else g.shift for f in self._front]
+        return self._centre if g is self._g else self._centres_of(g)
+
+    def _centres_of(self, g: StanceGains) -> list[float]:
+        return [-g.shift if f else g.shift_hind * g.shift for f in self._front]
 
     def _floors(self, g: StanceGains) -> np.ndarray:
         """Each leg's least stance load under gains ``g``, N."""
@@ -346,6 +378,11 @@ class StanceLayer(LeafSystem):
         its sweep centre to ``sweep / 2`` behind it."""
         jx = np.asarray(self._joint_x)
         return jx * c + (sweep / 2.0 + np.asarray(centre) - sweep * np.asarray(sigma)) - self._com_x * c
+
+    def _paw_fold(self, v: float) -> float:
+        """Fraction of the paw's turn that keeps a swing foot on its path where the knee/elbow would
+        pass its limit, at speed ``v`` (the torque mode's; 0 here: the limit clips)."""
+        return 0.0
 
     def _touchdown_depth(self, v: float) -> float:
         """How far below the ground the swing's planned touchdown point lies at speed ``v``, m (the
@@ -409,12 +446,12 @@ class StanceLayer(LeafSystem):
         # alone regulates height and pitch)
         z_r = g.hold_height * g.height + (1.0 - g.hold_height) * z
         zd_r = (1.0 - g.damp_height) * vz
-        th_r = (1.0 - g.hold_pitch) * th
+        th_r = g.hold_pitch * g.pitch + (1.0 - g.hold_pitch) * th
         # the front legs may hold the pitch less than the hind ones: held, a nose-up of 0.03 rad
         # raises their targets hold * 0.38 m * 0.03 (3 mm at 0.3), above their ~1.3 mm commanded
         # penetration. Following it (0) brings them back mid-stance, which breaks the walk's
         # footfall order, so the default is hold_pitch (docs/locomotion.md, finding 17)
-        th_r_front = (1.0 - g.hold_pitch_front) * th
+        th_r_front = g.hold_pitch_front * g.pitch + (1.0 - g.hold_pitch_front) * th
         thd_r = (1.0 - g.damp_pitch) * thd
 
         # stance load split: trunk height and pitch PD
@@ -428,7 +465,7 @@ class StanceLayer(LeafSystem):
         if st.any():
             fz = self._mass * GRAVITY + g.kz * (g.height - z) - g.dz * vz
             # nose-up positive torque answers a nose-down error
-            my = -g.kpitch * th - g.dpitch * thd - g.ipitch * mem[20] - swing_moment
+            my = -g.kpitch * (th - g.pitch) - g.dpitch * thd - g.ipitch * mem[20] - swing_moment
             fz = max(fz, 0.0)
             forces[st] = self._load_split(x_lever[st], w[st], fz, my, self._floors(g)[st], v)
             if g.landing_cap > 0.0:
@@ -516,6 +553,15 @@ class StanceLayer(LeafSystem):
             rdx_ = c * ddx + s * ddz + thd * (-s * dx + c * dz)
             rdz_ = -s * ddx + c * ddz + thd * (-c * dx - s * dz)
             q1, q2, q3, bb = _ik(rx_, rz_, a3, lengths, self._front[i])
+            fold = 0.0 if st[i] else self._paw_fold(v)
+            lo, hi = self._limits[3 * i + 1]
+            if fold > 0.0 and not lo <= q2 <= hi:
+                # the knee/elbow would pass its limit, where the clip below would leave the foot
+                # short of its path (low in the swing, at the ground): the paw turns instead
+                a3_fold = _fold_paw(rx_, rz_, a3, lengths, min(max(q2, lo + 1e-6), hi - 1e-6))
+                if a3_fold is not None:
+                    q1, q2, q3, bb = _ik(rx_, rz_, a3 + fold * math.remainder(a3_fold - a3, 2.0 * math.pi), lengths,
+                                         self._front[i])
             out_q[j] = (q1, q2, q3)
             out_qd[j] = _rates(rdx_, rdz_, bb, b3dot, lengths)
             # eq 27's Kd/Kp = 0.17 s closes a position error that slowly: a swing that lags lands
@@ -526,7 +572,7 @@ class StanceLayer(LeafSystem):
         mem[16:20] = ph
         # the pitch integral (anti-windup: at most 0.1 rad s) runs while a foot is down
         if st.any():
-            mem[20] = min(max(mem[20] + th * self._dt, -0.1), 0.1)
+            mem[20] = min(max(mem[20] + (th - g.pitch) * self._dt, -0.1), 0.1)
         clipped = np.clip(out_q, self._limits[:, 0], self._limits[:, 1])
         out_qd[clipped != out_q] = 0.0
         np.clip(out_qd, -MAX_RATE, MAX_RATE, out=out_qd)

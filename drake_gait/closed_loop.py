@@ -116,6 +116,8 @@ class PlantConfig:
     stance_dz: float = 600.0
     stance_kpitch: float = 1500.0
     stance_dpitch: float = 200.0
+    #: the trunk pitch target, rad, nose up positive (StanceGains.pitch)
+    stance_pitch: float = 0.0
     stance_k_eff: float = 3.0e4
     stance_hold_height: float = 0.1
     stance_hold_pitch: float = 0.3
@@ -134,6 +136,8 @@ class PlantConfig:
     stance_ramp_in: float = 0.08
     stance_ramp_out: float = 0.12
     stance_shift: float = 0.0
+    #: the hind feet's share of stance_shift (StanceGains.shift_hind)
+    stance_shift_hind: float = 1.0
     #: the sweep at gallop speeds (0: stance_sweep at every speed), m, reached linearly in the
     #: commanded speed between stance_sweep_fast_from and stance_sweep_fast_to, m/s
     stance_sweep_fast: float = 0.34
@@ -171,10 +175,14 @@ class PlantConfig:
             value = getattr(self, f.name)
             if not f.name.startswith("stance_") or not isinstance(value, (int, float)) or isinstance(value, bool):
                 continue
-            # every stance parameter is a finite number; all but the sweep-centre shift are >= 0
-            if not math.isfinite(value) or (value < 0.0 and f.name != "stance_shift"):
-                raise ValueError(f"PlantConfig.{f.name} = {value!r} must be a finite number"
-                                 + ("" if f.name == "stance_shift" else " >= 0"))
+            # every stance parameter is a finite number; all but the sweep-centre shift and the pitch
+            # target are >= 0
+            signed = f.name in ("stance_shift", "stance_pitch")
+            if not math.isfinite(value) or (value < 0.0 and not signed):
+                raise ValueError(f"PlantConfig.{f.name} = {value!r} must be a finite number" + ("" if signed else " >= 0"))
+        if abs(self.stance_pitch) > 0.3:
+            raise ValueError(f"PlantConfig.stance_pitch = {self.stance_pitch!r} must be within +-0.3 rad (the fall "
+                             "criterion's 0.7 rad less the gait's own pitching)")
         for name in ("stance_height", "stance_sweep"):
             if not getattr(self, name) > 0.0:
                 raise ValueError(f"PlantConfig.{name} = {getattr(self, name)!r} must be > 0 m")
@@ -199,7 +207,10 @@ class PlantConfig:
                     raise ValueError(f"PlantConfig.gallop[{key!r}] = {value!r} must be a finite number")
             if not self.stance_layer:
                 raise ValueError("PlantConfig.gallop needs stance_layer = true (it schedules the stance layer's gains)")
-            self.gallop_config().whole_body.validate()
+            try:  # the values at gallop speeds obey the same rules
+                self.gallop_config().validate()
+            except ValueError as err:
+                raise ValueError(f"PlantConfig.gallop (the values at gallop speeds): {err}") from None
         if self.controller == "whole_body":
             if not self.stance_layer:
                 raise ValueError("PlantConfig.controller = 'whole_body' needs stance_layer = true (it is the stance "
@@ -217,14 +228,14 @@ class PlantConfig:
 
         return StanceGains(height=self.stance_height, sweep=self.stance_sweep, clearance=self.stance_clearance,
                            kz=self.stance_kz, dz=self.stance_dz, kpitch=self.stance_kpitch,
-                           dpitch=self.stance_dpitch, k_eff=self.stance_k_eff, hold_height=self.stance_hold_height,
+                           dpitch=self.stance_dpitch, pitch=self.stance_pitch, k_eff=self.stance_k_eff, hold_height=self.stance_hold_height,
                            hold_pitch=self.stance_hold_pitch, hold_pitch_front=self.stance_hold_pitch_front,
                            damp_height=self.stance_damp_height,
                            damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up, catch_up_stance=self.stance_catch_up_stance,
                            ipitch=self.stance_ipitch, min_force=self.stance_min_force,
                            min_force_front=self.stance_min_force_front,
                            landing_cap=self.stance_landing_cap, ramp_in=self.stance_ramp_in, ramp_out=self.stance_ramp_out,
-                           shift=self.stance_shift,
+                           shift=self.stance_shift, shift_hind=self.stance_shift_hind,
                            sweep_fast=self.stance_sweep_fast, sweep_fast_from=self.stance_sweep_fast_from,
                            sweep_fast_to=self.stance_sweep_fast_to, landing=self.stance_landing,
                            landing_height=self.stance_landing_height)

@@ -20,10 +20,10 @@ sagittal plane:
   (``d``: a disturbance held constant over the horizon: the swing legs' reaction moment on the
   trunk and, optionally, an estimate from the last plan's prediction error of what else the model
   omits, the stance impedances' forces above all);
-* cost ``sum_k w_z (z - z_ref)^2 + w_theta theta^2 + w_vz vz^2 + w_omega omega^2`` at the knots'
-  ends, plus ``r_z (fz - share)^2 + r_x fx^2`` (``share``: the weight shared by the feet's load
+* cost ``sum_k w_z (z - z_ref)^2 + w_theta (theta - theta_ref)^2 + w_vz vz^2 + w_omega omega^2`` at
+  the knots' ends, plus ``r_z (fz - share)^2 + r_x fx^2`` (``share``: the weight shared by the feet's load
   weights, the per-step split's even share);
-* optionally ``w_reach (z + x_front theta - z_ref)^2`` at the knots where a front foot is to be down
+* optionally ``w_reach (z + x_front theta - z_ref - x_front theta_ref)^2`` at the knots where a front foot is to be down
   (``x_front``: the front joints' lever ahead of the COM): a nose-up trunk lifts the front joints
   and the front feet out of reach;
 * each stance ``fz`` in ``[floor, f_max]``, ``|fx| <= mu fz`` (the friction budget), swing legs 0.
@@ -123,12 +123,14 @@ class StridePlanner:
         return out
 
     def solve(self, s0, z_ref: float, stance, levers, height: float, share, floor, f_max: float,
-              weights: PlanWeights, disturbance=(0.0, 0.0), reach=None) -> tuple[np.ndarray, np.ndarray, bool]:
+              weights: PlanWeights, disturbance=(0.0, 0.0), reach=None,
+              theta_ref: float = 0.0) -> tuple[np.ndarray, np.ndarray, bool]:
         """Forces (fz, fx), each (K, 4), for the K knots of ``stance`` / ``levers`` / ``share``
         (K, 4), from the state ``s0 = (z, theta, vz, omega)``; ``floor`` (4) is each stance
         foot's least vertical force; ``reach = (knots (K,) bool, x_front)`` the knots and lever of the
-        ``w_reach`` term. Returns (fz, fx, solved): if OSQP fails, the shares with no fore-aft force (a
-        plan that at least carries the weight)."""
+        ``w_reach`` term; ``theta_ref`` the pitch target (rad, nose up positive). Returns (fz, fx,
+        solved): if OSQP fails, the shares with no fore-aft force (a plan that at least carries the
+        weight)."""
         stance = np.asarray(stance, bool)
         levers = np.asarray(levers, dtype=float)
         share = np.asarray(share, dtype=float)
@@ -158,7 +160,7 @@ class StridePlanner:
         grad = np.zeros(n)
         z0, th0, vz0, om0 = (float(v) for v in s0)
         for rows, p0, v0, ref, wp, wv in ((slice(0, n_k), z0, vz0, z_ref, weights.w_height, weights.w_vz),
-                                          (slice(n_k, 2 * n_k), th0, om0, 0.0, weights.w_pitch, weights.w_rate)):
+                                          (slice(n_k, 2 * n_k), th0, om0, theta_ref, weights.w_pitch, weights.w_rate)):
             for lmat, free, w in ((lp, p0 + steps * v0 - ref, wp), (lv, np.full(n_k, v0), wv)):
                 g_mat = lmat @ b[rows]
                 off = free + lmat @ c[rows]
@@ -170,7 +172,8 @@ class StridePlanner:
             rows_k = np.flatnonzero(knots)
             if rows_k.size:
                 g_mat = (lp @ (b[:n_k] + lever * b[n_k:]))[rows_k]
-                off = (z0 + steps * vz0 - z_ref + lever * (th0 + steps * om0) + lp @ (c[:n_k] + lever * c[n_k:]))[rows_k]
+                off = (z0 + steps * vz0 - z_ref + lever * (th0 + steps * om0 - theta_ref)
+                       + lp @ (c[:n_k] + lever * c[n_k:]))[rows_k]
                 hess += 2.0 * weights.w_reach * g_mat.T @ g_mat
                 grad += 2.0 * weights.w_reach * g_mat.T @ off
         lo, hi = np.empty(n), np.empty(n)

@@ -28,6 +28,8 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
   targets, re-solved every ``plan_period`` (default 0: finding 21);
 * the swing may end ``touchdown_depth`` below the ground (default 0: measured harmful with the stiff
   swing PD, docs/locomotion.md finding 18);
+* ``paw_fold`` > 0 turns a swing leg's paw where its knee/elbow would pass the joint limit, so the
+  foot stays on its path instead of being clipped toward the ground (default 0: finding 22);
 * every value may follow a gallop-speed schedule (``gallop_gains``, ``gallop_whole_body``).
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads WholeBodyGains' field types.)
@@ -81,6 +83,10 @@ class WholeBodyGains:
     kd_stance: float = 30.0
     kp_stance_front: float = 1000.0
     kd_stance_front: float = 30.0
+    #: fraction of the paw's turn that keeps a swing foot on its path where the knee/elbow would pass
+    #: its joint limit (0: the limit clips the joint and the foot falls short of its path, at gallop
+    #: speeds to the ground mid-swing)
+    paw_fold: float = 0.0
     #: the swing's planned touchdown point lies this far below the ground, m
     touchdown_depth: float = 0.0
     #: fraction of the swing legs' reaction moment on the trunk the stance feet are asked to cancel
@@ -136,7 +142,7 @@ class WholeBodyGains:
         if self.traction_moment > 1.0:
             raise ValueError(f"WholeBodyGains.traction_moment = {self.traction_moment!r} must be in [0, 1] (a fraction "
                              "of the pitch moment the vertical split leaves unmade)")
-        for name in ("plan", "plan_disturbance"):
+        for name in ("plan", "plan_disturbance", "paw_fold"):
             if getattr(self, name) > 1.0:
                 raise ValueError(f"WholeBodyGains.{name} = {getattr(self, name)!r} must be in [0, 1] (a fraction)")
         for name in ("plan_dt", "plan_period"):
@@ -260,6 +266,9 @@ class WholeBodyController(StanceLayer):
     def _touchdown_depth(self, v):
         return self.whole_body_at(v).touchdown_depth
 
+    def _paw_fold(self, v):
+        return self.whole_body_at(v).paw_fold
+
     def torques(self, desired_state, forces, stance, x_state, v: float = 0.0, traction=None) -> np.ndarray:
         """Joint torques (12): the per-phase joint impedance about ``desired_state`` plus, on each
         stance leg, ``-J^T f`` for its foot's vertical force ``f`` (world) and fore-aft force
@@ -328,7 +337,8 @@ class WholeBodyController(StanceLayer):
         disturbance = (d_force, d_moment + swing_moment)
         fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, self._floors(g),
                                         PLAN_MAX_WEIGHTS * weight, weights, disturbance,
-                                        (sched[:, self._front].any(axis=1), BODY_LENGTH / 2.0 - self._com_x))
+                                        (sched[:, self._front].any(axis=1), BODY_LENGTH / 2.0 - self._com_x),
+                                        theta_ref=g.pitch)
         plan[PLAN_FZ], plan[PLAN_FX], plan[PLAN_DOWN] = fz[0], fx[0], sched[0]
         # the state the plan expects at the next solve, its first knot's forces held until then
         pred = self._planner.predict((z, th, vz, om), fz[:1], fx[:1], levers[:1], height, wb.plan_period, disturbance)

@@ -58,6 +58,25 @@ def test_standing_at_the_reference_the_plan_carries_the_weight_with_no_moment():
     assert np.abs(pred[:, 0] - 0.44).max() < 1e-3 and np.abs(pred[:, 1]).max() < 1e-3
 
 
+def test_a_pitch_target_turns_the_trunk_toward_it_and_a_level_trunk_at_it_needs_no_moment():
+    w = PlanWeights()
+    n_k = int(round(w.horizon / w.dt))
+    st, levers, share = _steady(n_k)
+    planner = StridePlanner(MASS, INERTIA)
+    args = (0.44, st, levers, 0.44, share, np.full(4, 30.0), 3 * WEIGHT, w)
+    target = -0.05  # nose down
+    fz, fx, ok = planner.solve((0.44, 0.0, 0.0, 0.0), *args, theta_ref=target)
+    assert ok
+    moment = (levers * fz).sum(axis=1) + 0.44 * fx.sum(axis=1)
+    assert moment[0] < -1.0  # a nose-down moment first
+    pred = planner.predict((0.44, 0.0, 0.0, 0.0), fz, fx, levers, 0.44, w.dt)
+    assert pred[-1, 1] < 0.5 * target  # more than half way there within the horizon
+    # already there: the weight with no moment, as at a level target
+    fz, fx, _ = planner.solve((0.44, target, 0.0, 0.0), *args, theta_ref=target)
+    moment = (levers * fz).sum(axis=1) + 0.44 * fx.sum(axis=1)
+    np.testing.assert_allclose(moment[:n_k // 2], 0.0, atol=0.5)
+
+
 def test_every_planned_force_keeps_its_bounds_and_the_friction_budget():
     w = PlanWeights(friction=0.3)
     n_k = 15

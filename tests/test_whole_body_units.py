@@ -153,7 +153,7 @@ def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_spee
     from drake_gait.core.generator import generate
 
     layers = []
-    for gallop in ({}, {"stance_shift": 0.1}):
+    for gallop in ({}, {"stance_shift": 0.1}, {"stance_shift": 0.1, "stance_shift_hind": 0.5}):
         builder = DiagramBuilder()
         gen = trajectory_generator(generate(np.full(10, 4.0)))
         cfg = PlantConfig(stance_layer=True, controller="whole_body", gallop=gallop)
@@ -173,6 +173,8 @@ def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_spee
     np.testing.assert_allclose(feet[1.0, 1], feet[1.0, 0], atol=1e-12)  # below the gallop: unchanged
     # at gallop speed: front feet (LF, RF) 0.1 m back, hind feet (LH, RH) 0.1 m forward, relative to their joints
     np.testing.assert_allclose(feet[4.0, 1] - feet[4.0, 0], [-0.1, 0.1, -0.1, 0.1], atol=2e-3)
+    # stance_shift_hind 0.5: the hind feet move half as far
+    np.testing.assert_allclose(feet[4.0, 2] - feet[4.0, 0], [-0.1, 0.05, -0.1, 0.05], atol=2e-3)
 
 
 def test_stance_options_name_their_limits():
@@ -186,6 +188,15 @@ def test_stance_options_name_their_limits():
         PlantConfig(stance_layer=True, stance_shift=math.nan).validate()
     with pytest.raises(ValueError, match=r"stance_height = 0.0 must be > 0 m"):
         PlantConfig(stance_layer=True, stance_height=0.0).validate()
+    PlantConfig(stance_layer=True, stance_pitch=-0.05).validate()  # a pitch target may be nose down
+    with pytest.raises(ValueError, match=r"stance_pitch = 0.5 must be within \+-0.3 rad"):
+        PlantConfig(stance_layer=True, stance_pitch=0.5).validate()
+    with pytest.raises(ValueError, match=r"PlantConfig.gallop .*stance_pitch = 0.5 must be within"):
+        PlantConfig(stance_layer=True, gallop={"stance_pitch": 0.5}).validate()
+    with pytest.raises(ValueError, match=r"PlantConfig.gallop .*stance_shift_hind = -1.0 must be a finite number >= 0"):
+        PlantConfig(stance_layer=True, gallop={"stance_shift_hind": -1.0}).validate()
+    with pytest.raises(ValueError, match=r"WholeBodyGains.paw_fold = 2.0 must be in \[0, 1\]"):
+        WholeBodyGains(paw_fold=2.0).validate()
 
 
 def test_landing_blend_brings_the_swing_foot_to_the_ground_at_rest_in_the_world():
@@ -368,3 +379,49 @@ def test_fore_aft_forces_make_the_pitch_moment_the_vertical_split_leaves_within_
         WholeBodyGains(traction_moment=1.2).validate()
     with pytest.raises(ValueError, match=r"WholeBodyGains.traction_limit = -0.1 must be a finite number >= 0"):
         WholeBodyGains(traction_limit=-0.1).validate()
+
+
+def test_fold_paw_reaches_the_foot_point_with_the_knee_at_its_bound():
+    from drake_gait.balance import _fk, _fold_paw, _ik, _model_limits
+
+    lengths = leg_lengths("lh")
+    lo, hi = _model_limits()[4]  # LH knee
+    x, z, a3 = -0.05, -0.30, 0.1
+    assert _ik(x, z, a3, lengths, False)[1] > hi  # the paw's angle kept, the knee passes its limit
+    a3_fold = _fold_paw(x, z, a3, lengths, hi)
+    q = _ik(x, z, a3_fold, lengths, False)[:3]
+    assert q[1] == pytest.approx(hi, abs=1e-9)
+    assert np.allclose(_fk(*q, lengths), (x, z), atol=1e-9)
+    assert _fold_paw(0.0, -0.01, a3, lengths, hi) is None  # no paw angle puts the hock that far out
+
+
+def test_paw_fold_keeps_a_swing_foot_above_its_clearance_where_the_knee_limit_would_clip_it():
+    """A hind swing that starts far ahead of the paper's path (its lift-off point near the COM, as the
+    gallop's sweep shift puts it) asks the knee past its limit; clipped, the foot drops to the ground
+    mid-swing (finding 22), with the paw turned it stays above the clearance."""
+    from drake_gait.balance import _fk, _model_limits
+    from drake_gait.closed_loop import trajectory_generator
+    from drake_gait.core.generator import generate
+
+    v, i, z, clearance = 3.3, 1, 0.40, 0.045
+    traj = generate(np.full(3000, v))
+    k = int(np.flatnonzero(traj.phases[:, i] > 1.4 * math.pi)[0])  # LH 40 % into its swing
+    heights, knees = {}, {}
+    for fold in (0.0, 1.0):
+        cfg = PlantConfig(stance_layer=True, controller="whole_body", stance_clearance=clearance,
+                          whole_body=WholeBodyGains(paw_fold=fold))
+        lp = build_closed_loop(DiagramBuilder(), cfg, trajectory_generator(traj))
+        plant = lp.plant
+        x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
+        x[plant.GetJointByName("planar_base", lp.model).position_start() + 1] = z
+        stance = traj.stance[k].astype(float)
+        mem = np.concatenate([stance, np.zeros(12), traj.phases[k - 1], [0.0]])
+        mem[8 + 2 * i] = 0.39  # its lift-off point 0.39 m ahead of the paper's
+        out, _, _ = lp.stance_layer.compute(traj.q[k], traj.qdot[k], stance, traj.phases[k], v, x, mem)
+        q = out[3 * i:3 * i + 3]
+        heights[fold] = z + _fk(*q, leg_lengths("lh"))[1] - FOOT_RADIUS  # trunk level
+        knees[fold] = q[1]
+    hi = _model_limits()[3 * i + 1][1]
+    # measured 3.7 mm clipped, 57.5 mm with the paw turned (the hock then at its own limit)
+    assert heights[0.0] < 0.5 * clearance and knees[0.0] == pytest.approx(hi)
+    assert heights[1.0] >= clearance and knees[1.0] <= hi + 1e-9, heights

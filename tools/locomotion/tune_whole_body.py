@@ -61,7 +61,8 @@ SPACE = {
     "plan": (0.0, 1.0, False), "plan_horizon": (0.1, 0.5, False), "plan_disturbance": (0.0, 1.0, False),
     "plan_w_height": (100, 3e4, True), "plan_w_pitch": (100, 3e4, True), "plan_w_vz": (1, 1000, True),
     "plan_w_rate": (1, 1000, True), "plan_r_fz": (1e-5, 1e-2, True), "plan_r_fx": (1e-5, 1e-2, True),
-    "plan_friction": (0.2, 0.6, False), "plan_w_reach": (0.0, 2e4, False),
+    "plan_friction": (0.2, 0.6, False), "plan_w_reach": (0.0, 2e4, False), "paw_fold": (0.0, 1.0, False),
+    "stance_shift_hind": (0.0, 1.0, False), "stance_pitch": (-0.08, 0.03, False),
 }
 SETTLE = 1.0
 #: the SPACE names that are WholeBodyGains fields (the others are PlantConfig's stance_* fields)
@@ -272,9 +273,10 @@ def write_point(path: Path, kw: dict, dest: Path) -> None:
     dest.write_text(header + yaml.safe_dump(data, sort_keys=False))
 
 
-def mutate_file(rng, base: dict, scale: float) -> dict:
-    """Mutate either the slow values or the gallop values of a ``--ramp`` point, each with probability 0.2."""
-    group = "gallop." if rng.random() < 0.5 else ""
+def mutate_file(rng, base: dict, scale: float, only: str | None = None) -> dict:
+    """Mutate either the slow values or the gallop values of a ``--ramp`` point (``only``: always that
+    group, "slow" or "gallop"), each with probability 0.2."""
+    group = {"slow": "", "gallop": "gallop."}.get(only) if only else ("gallop." if rng.random() < 0.5 else "")
     out = dict(base)
     while out == base:
         for k, (lo, hi, log) in SPACE.items():
@@ -322,6 +324,7 @@ def main() -> None:
                     help="--ramp: add W times the lowest per-foot agreement inside any gait band to the score")
     ap.add_argument("--pick", type=int, default=0, metavar="K",
                     help="with --write: the K-th best point instead (0: the best)")
+    ap.add_argument("--only", choices=("slow", "gallop"), help="--ramp: mutate only the slow or only the gallop values")
     ap.add_argument("--ramp", type=Path, metavar="SCENARIO",
                     help="search every value of this ramp scenario file (slow and gallop) from the file's point, "
                          "scored through the report pipeline (see evaluate_file)")
@@ -358,9 +361,9 @@ def search_file(args, rng) -> None:
         done = 0
         while done < args.evaluations:
             if done == 0:
-                cands = [best["kw"], mutate_file(rng, best["kw"], 1.0)]
+                cands = [best["kw"], mutate_file(rng, best["kw"], 1.0, args.only)]
             else:
-                cands = [mutate_file(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0) for _ in range(2)]
+                cands = [mutate_file(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0, args.only) for _ in range(2)]
             for r in pool.starmap(evaluate_file, [(c, args.ramp, best["score"], args.band_weight) for c in cands]):
                 f.write(json.dumps(r) + "\n")
                 f.flush()
