@@ -84,7 +84,7 @@ def ramp_wb():
 
 
 def test_whole_body_ramp_never_falls(ramp_wb):
-    # measured: the whole 20 s, 19.5 m, peak pitch 17.7 deg. Fall criterion: closed_loop.FallCriterion
+    # measured: the whole 20 s, 19.45 m, peak pitch 15.6 deg. Fall criterion: closed_loop.FallCriterion
     # (|pitch| > 0.7 rad, trunk below 0.22 m, or trunk/head/elbow/knee on the ground). Without the gallop
     # values the torque mode pitched over at 13.7 s, with them but without the sweep-centre shift at 16.08 s
     run, _ = ramp_wb
@@ -101,18 +101,18 @@ def test_whole_body_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp
     assert b is not None, gait
     ratio = b["mean_speed"] / b["mean_command"]
     geometry = plant.stance_gains().sweep_at(b["mean_command"]) / PARAMS.stance_stride
-    # measured 0.52, 0.56, 0.37, 0.38, 0.39 of the command; geometry 0.47, 0.47 and, with the gallop sweep of
+    # measured 0.52, 0.56, 0.40, 0.39, 0.36 of the command; geometry 0.47, 0.47 and, with the gallop sweep of
     # 0.22 m, 0.33
     assert ratio > 0.2 and abs(ratio - geometry) < 0.12, (gait, ratio, geometry)
 
 
-@pytest.mark.parametrize("gait, bound", [("walk", 0.95), ("trot", 0.95), ("canter", 0.78), ("transverse_gallop", 0.85),
+@pytest.mark.parametrize("gait, bound", [("walk", 0.95), ("trot", 0.95), ("canter", 0.92), ("transverse_gallop", 0.91),
                                          ("rotary_gallop", 0.85)])
 def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
-    # measured overall 0.965, 0.961, 0.789, 0.866, 0.864 with the stride plan (finding 21); before it 0.917,
-    # 0.936, 0.846, 0.854, 0.868 (finding 20) and 0.889, 0.928, 0.875, 0.851, 0.876 (finding 19): each search
-    # traded the canter band, whose LF barely steps, for the worst foot over the whole ramp; position-mode
-    # layer: 0.879, 0.829, 0.867, 0.765, 0.799
+    # measured overall 0.965, 0.961, 0.926, 0.914, 0.860 with the hind feet's own sweep shift (finding 22);
+    # before it 0.965, 0.961, 0.789, 0.866, 0.864 with the stride plan (finding 21), 0.917, 0.936, 0.846, 0.854,
+    # 0.868 (finding 20) and 0.889, 0.928, 0.875, 0.851, 0.876 (finding 19); position-mode layer: 0.879, 0.829,
+    # 0.867, 0.765, 0.799
     _, bands = ramp_wb
     assert bands[gait]["contact_agreement"]["overall"] >= bound
 
@@ -120,27 +120,23 @@ def test_whole_body_ramp_contact_agreement_per_band(ramp_wb, gait, bound):
 def test_whole_body_ramp_agrees_better_than_the_position_mode_layer(ramp_wb):
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
-    # measured 0.912 overall (LF 0.913 LH 0.909 RF 0.921 RH 0.906); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
-    assert agree["overall"] >= 0.91
+    # measured 0.926 overall (LF 0.920 LH 0.932 RF 0.931 RH 0.923); position-mode layer 0.820 (0.769 0.869 0.767 0.875)
+    assert agree["overall"] >= 0.92
 
 
 def test_whole_body_ramp_reaches_ninety_percent_per_foot(ramp_wb):
-    """The issue's target over the whole ramp: measured LF 0.913 LH 0.909 RF 0.921 RH 0.906 with the stride
-    plan (finding 21; 0.880 0.879 0.882 0.912 before it). Not in every band: the lowest per band are walk RH
-    0.948, trot LF 0.937, canter RH 0.714 (LF 0.716), transverse RF 0.811, rotary LH 0.741."""
+    """The issue's target over the whole ramp: measured LF 0.920 LH 0.932 RF 0.931 RH 0.923 (finding 22; 0.913
+    0.909 0.921 0.906 with finding 21's values, 0.880 0.879 0.882 0.912 before the stride plan). Not in every
+    band: the lowest per band are walk RH 0.948, trot LF 0.937, canter LF 0.887, transverse RH 0.863, rotary
+    LH 0.843."""
     run, _ = ramp_wb
     agree = M.contact_agreement(run.contact, run.stance)
     assert not run.fall.fallen and min(agree["per_foot"].values()) >= 0.9, agree
 
 
-_ORDER_XFAIL = pytest.mark.xfail(strict=True, reason="measured in the ramp's canter band: LF makes fewer than two "
-                                                     "footfalls (steps of >= 5 mm lift) there, so there is no stride to "
-                                                     "order (its agreement 0.716: the front leg out of reach, finding 19)")
-
-
-@pytest.mark.parametrize("gait", ["walk", "trot", pytest.param("canter", marks=_ORDER_XFAIL), "transverse_gallop",
-                                  "rotary_gallop"])
+@pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
 def test_whole_body_ramp_footfall_order_is_table2_in_every_band(ramp_wb, gait):
+    # every band since finding 22 (the canter's was a strict xfail: its LF made one step in the band)
     _, bands = ramp_wb
     assert bands[gait] is not None and bands[gait]["footfall_order"] == bands[gait]["expected_order"]
 
@@ -171,7 +167,7 @@ def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb)
 @pytest.mark.parametrize("change", [{"friction": 0.6}, {"friction": 0.8}, {"stance_sweep_fast": 0.24}])
 def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
     # the values were searched for this (friction 0.8 in the score, the kept point checked at the others);
-    # measured: no fall with friction 0.6 (overall 0.908), 0.8 (0.913), or a 0.24 m gallop sweep (0.910)
+    # measured: no fall with friction 0.6 (overall 0.921), 0.8 (0.924), or a 0.24 m gallop sweep (0.925)
     import dataclasses
 
     loaded = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml")
@@ -179,7 +175,7 @@ def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
     run = run_scenario(dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant)),
                        record=False)
     assert not run.fall.fallen, (change, run.fall.time, run.fall.reason)
-    assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.90
+    assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.92
 
 
 def test_whole_body_ramp_runs_through_the_offline_stand_in_too():
