@@ -21,9 +21,12 @@ and gallop, from 196 ``--ramp`` evaluations (seed 12; the kept point the fourth 
 also ran through friction 0.6, a 0.24 m gallop sweep and ``closed_loop.simulate`` without a fall:
 docs/locomotion.md, finding 20; ``--ramp FILE --write YAML --pick 3`` wrote it); then, with the
 stride plan's fields in the space, 160 ``--ramp`` evaluations (seed 21) from that file with plan 0.5,
-whose best point passed every check and is the file now (finding 21, ``--pick 0``). ``--ramp FILE
+whose best point passed every check (finding 21, ``--pick 0``); then the gallop values alone (``--only
+gallop --band-weight 0.1``, 100 evaluations, seed 81) from that file with gallop ``stance_shift_hind``
+0.75, whose best point passed every check and is the file now (finding 22, ``--pick 0``). ``--ramp FILE
 --write YAML`` writes the best point of ``out`` as a scenario file; ``--band-weight W`` adds W times the
-lowest per-foot agreement inside any one gait band to the ``--ramp`` score.
+lowest per-foot agreement inside any one gait band to the ``--ramp`` score; ``--only slow|gallop``
+mutates only that group of a ``--ramp`` point's values.
 """
 
 from __future__ import annotations
@@ -222,19 +225,13 @@ def ramp_score(loaded, **plant_changes) -> dict:
     band_worst = min((min(b["contact_agreement"]["per_foot"].values()) for b in bands.values() if b is not None),
                      default=0.0)
     worst = 0.5 * run.fall.time / loaded.duration if run.fall.fallen else min(agree["per_foot"].values())
-    # per band, the largest circular distance of a leg's footfall phase from Table 2's (0.5 for a leg
-    # without one, or a band the run did not reach), summed over the bands
-    phase_error = sum(0.5 if b is None else float(np.max(np.nan_to_num(b["phase_errors"], nan=0.5)))
-                      for b in bands.values())
     return {"fall": run.fall.fallen, "t_fall": run.fall.time, "per_foot": agree["per_foot"], "overall": agree["overall"],
-            "orders": orders, "worst": worst, "band_worst": 0.0 if run.fall.fallen else band_worst,
-            "phase_error": phase_error}
+            "orders": orders, "worst": worst, "band_worst": 0.0 if run.fall.fallen else band_worst}
 
 
-def evaluate_file(kw: dict, path: Path, best: float, band_weight: float = 0.0, phase_weight: float = 0.0) -> dict:
+def evaluate_file(kw: dict, path: Path, best: float, band_weight: float = 0.0) -> dict:
     """``--ramp`` mode: score = the lowest per-foot agreement over the ramp + 0.01 per band in Table 2's
-    order (+ ``band_weight`` times the lowest per-foot agreement inside any one gait band, - ``phase_weight``
-    times the bands' summed largest footfall-phase errors against Table 2), through the
+    order (+ ``band_weight`` times the lowest per-foot agreement inside any one gait band), through the
     report pipeline; a point that beats ``best`` there is run again at friction 0.8
     and, if it falls there, scored by that fall (0.5 t_fall / 20), so a kept point does not fall at the
     friction the tests try."""
@@ -242,8 +239,7 @@ def evaluate_file(kw: dict, path: Path, best: float, band_weight: float = 0.0, p
         loaded = point_config(path, kw)
         loaded.scenario.plant.validate()
         runs = {"report": ramp_score(loaded)}
-        rep = runs["report"]
-        score = rep["worst"] + 0.01 * rep["orders"] + band_weight * rep["band_worst"] - phase_weight * rep["phase_error"]
+        score = runs["report"]["worst"] + 0.01 * runs["report"]["orders"] + band_weight * runs["report"]["band_worst"]
         if score > best:
             runs["report_friction_0.8"] = ramp_score(loaded, friction=0.8)
             if runs["report_friction_0.8"]["fall"]:
@@ -331,8 +327,6 @@ def main() -> None:
                     help="--ramp: add W times the lowest per-foot agreement inside any gait band to the score")
     ap.add_argument("--pick", type=int, default=0, metavar="K",
                     help="with --write: the K-th best point instead (0: the best)")
-    ap.add_argument("--phase-weight", type=float, default=0.0, metavar="W",
-                    help="--ramp: subtract W times the bands' summed largest footfall-phase errors against Table 2")
     ap.add_argument("--only", choices=("slow", "gallop"), help="--ramp: mutate only the slow or only the gallop values")
     ap.add_argument("--ramp", type=Path, metavar="SCENARIO",
                     help="search every value of this ramp scenario file (slow and gallop) from the file's point, "
@@ -373,8 +367,7 @@ def search_file(args, rng) -> None:
                 cands = [best["kw"], mutate_file(rng, best["kw"], 1.0, args.only)]
             else:
                 cands = [mutate_file(rng, best["kw"], 1.0 if rng.random() < 0.7 else 2.0, args.only) for _ in range(2)]
-            for r in pool.starmap(evaluate_file, [(c, args.ramp, best["score"], args.band_weight, args.phase_weight)
-                                                  for c in cands]):
+            for r in pool.starmap(evaluate_file, [(c, args.ramp, best["score"], args.band_weight) for c in cands]):
                 f.write(json.dumps(r) + "\n")
                 f.flush()
                 if r["score"] > best["score"]:
