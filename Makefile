@@ -1,5 +1,6 @@
 # `make report`: set up (venv + package + graphviz) and run the paper's ramp through the
-# closed-loop diagram, writing report/.  `make test`: set up and run the whole test suite.
+# closed-loop diagram, writing report/, beside the same ramp with the whole-body stance layer
+# (report/compare/, report/comparison.html).  `make test`: set up and run the whole test suite.
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -15,7 +16,7 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 	touch $(STAMP)
 
 report: setup
-	$(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --out report
+	$(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_whole_body.yaml --out report
 
 test: setup
 	$(PY) -m pytest -q

@@ -67,7 +67,7 @@ def cmd_plot(args: argparse.Namespace) -> int:
 def cmd_run(args: argparse.Namespace) -> int:
     from .report import run_scenario_file
 
-    run_scenario_file(Path(args.scenario), Path(args.out), progress=not args.quiet)
+    run_scenario_file(Path(args.scenario), Path(args.out), progress=not args.quiet, compare=args.compare or ())
     return 0
 
 
@@ -102,6 +102,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="a scenario YAML, e.g. diagrams/paper_ramp.yaml")
     p.add_argument("--out", required=True, help="report folder")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.add_argument("--compare", action="append", metavar="SCENARIO",
+                   help="also run this scenario (repeatable): its report in OUT/compare/<name>/, the runs side by "
+                        "side in OUT/comparison.html and comparison.json")
     p.set_defaults(func=cmd_run)
 
     p = sub.add_parser("build-fmu", help="compile the C generator into FMI 2 and FMI 3 co-simulation FMUs")

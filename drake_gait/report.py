@@ -343,9 +343,96 @@ def write_report(run: RunResult, out_dir: Path) -> dict[str, Path]:
     return {w.name: w for w in written}
 
 
-def run_scenario_file(path: Path, out_dir: Path, progress: bool = True) -> dict[str, Path]:
+def comparison(metrics_by_name: dict[str, dict]) -> dict:
+    """Side by side, from each run's ``metrics.json`` content (its :func:`compute_metrics`): the fall,
+    distance, contact agreement (overall and per foot), real-time factor, and per gait band the contact
+    agreement, whether the measured footfall order is Table 2's, and achieved / commanded speed."""
+    out: dict = {}
+    for name, m in metrics_by_name.items():
+        bands = {}
+        for gait in GAITS:
+            f = m["footfalls"].get(gait)
+            agree = m["contact_agreement"]["per_band"].get(gait)
+            speed = m["mean_speed_mps"].get(gait)
+            bands[gait] = None if f is None else {
+                "contact_agreement": agree["overall"], "lowest_foot": min(agree["per_foot"].values()),
+                "footfall_order": f["measured_order"], "table2_order": f["measured_order"] == f["expected_order"],
+                "speed_ratio": speed["ratio"]}
+        out[name] = {"description": m["description"], "fell": m["fell"], "fall_time": m["fall_time"],
+                     "distance_m": m["distance_m"], "contact_agreement": m["contact_agreement"]["overall"],
+                     "contact_agreement_per_foot": m["contact_agreement"]["per_foot"],
+                     "realtime_factor": m["realtime_factor"], "bands": bands}
+    return out
+
+
+def _comparison_html(table: dict, links: dict[str, str]) -> str:
+    def fmt(v):
+        return "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
+
+    names = list(table)
+    head = "".join(f'<th><a href="{links[n]}">{n}</a></th>' for n in names)
+
+    def row(label, cells):
+        return f"<tr><td>{label}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+
+    rows = [row("fell", [f"at {fmt(table[n]['fall_time'])} s" if table[n]["fell"] else "no" for n in names]),
+            row("distance (m)", [fmt(table[n]["distance_m"]) for n in names]),
+            row("contact agreement", [fmt(table[n]["contact_agreement"]) for n in names]),
+            row("per foot (" + " ".join(leg.upper() for leg in LEGS) + ")",
+                [" ".join(fmt(table[n]["contact_agreement_per_foot"][leg]) for leg in LEGS) for n in names]),
+            row("real-time factor", [fmt(table[n]["realtime_factor"]) for n in names])]
+    def cell(n, gait):
+        b = table[n]["bands"][gait]
+        if b is None:
+            return "not reached"
+        order = "Table 2" if b["table2_order"] else " ".join("+".join(g).upper() for g in b["footfall_order"]) or "none"
+        return (f"agreement {fmt(b['contact_agreement'])} (lowest foot {fmt(b['lowest_foot'])}), order {order}, "
+                f"speed {fmt(b['speed_ratio'])} of the command")
+
+    rows += [row(gait.replace("_", " "), [cell(n, gait) for n in names]) for gait in GAITS]
+    return f"""<!doctype html><html><head><meta charset="utf-8"><title>side by side</title></head>
+<body style="font-family:sans-serif;max-width:1300px;margin:auto">
+<h1>Side by side</h1>
+<p>Each column is one scenario's run (its report behind the link); every number comes from the plant's
+contact results and trunk pose (metrics.json of each report).</p>
+<table border="1" cellpadding="4"><tr><th></th>{head}</tr>{''.join(rows)}</table>
+<p><a href="comparison.json">comparison.json</a></p>
+</body></html>
+"""
+
+
+def run_scenario_file(path: Path, out_dir: Path, progress: bool = True, compare=()) -> dict[str, Path]:
     """The ``drake-gait run`` command: load ``path``, simulate it (a progress line per simulated second on
-    stderr when ``progress``), write the report into ``out_dir``."""
+    stderr when ``progress``), write the report into ``out_dir``. Each scenario in ``compare`` is run
+    too, its report written into ``out_dir/compare/<name>/``, and ``out_dir`` gets ``comparison.json``
+    and ``comparison.html`` (:func:`comparison`: the runs side by side), linked from its index.html."""
+    compare = [Path(c) for c in compare]
+    for c in compare:
+        load_scenario(c)  # a bad file fails before the first simulation, not after it
+    files = _run_one(Path(path), Path(out_dir), progress)
+    if not compare:
+        return files
+    out_dir = Path(out_dir)
+    main_metrics = json.loads(files["metrics.json"].read_text())
+    table = {main_metrics["scenario"]: main_metrics}
+    links = {main_metrics["scenario"]: "index.html"}
+    for c in compare:
+        sub = out_dir / "compare" / c.stem
+        m = json.loads(_run_one(c, sub, progress)["metrics.json"].read_text())
+        table[m["scenario"]] = m
+        links[m["scenario"]] = f"compare/{c.stem}/index.html"
+    side = comparison(table)
+    files["comparison.json"] = out_dir / "comparison.json"
+    files["comparison.json"].write_text(json.dumps(side, indent=2, allow_nan=False) + "\n")
+    files["comparison.html"] = out_dir / "comparison.html"
+    files["comparison.html"].write_text(_comparison_html(side, links))
+    index = files["index.html"]
+    index.write_text(index.read_text().replace(
+        "</body>", '<p><a href="comparison.html">side by side with ' + ", ".join(list(table)[1:]) + "</a></p>\n</body>"))
+    return files
+
+
+def _run_one(path: Path, out_dir: Path, progress: bool) -> dict[str, Path]:
     loaded = load_scenario(path)
     if progress:
         print(f"[{loaded.name}] {loaded.scenario.description or loaded.scenario.profile}: simulating "

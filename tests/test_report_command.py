@@ -54,6 +54,34 @@ def test_a_fall_stops_the_run_and_is_reported(tmp_path):
     assert m["fall_reason"]
 
 
+def test_run_command_compares_scenarios_side_by_side(tmp_path, capsys):
+    paper = tmp_path / "walk.yaml"
+    paper.write_text("description: paper walk\nprofile: constant:1.19\nduration: 1.2\nmeshcat: {record: false}\n")
+    layer = tmp_path / "walk_layer.yaml"
+    layer.write_text("description: walk with the stance layer\nprofile: constant:1.19\nduration: 1.2\n"
+                     "meshcat: {record: false}\nplant: {stance_layer: true, controller: whole_body}\n")
+    out = tmp_path / "report"
+    assert main(["run", str(paper), "--compare", str(layer), "--out", str(out), "--quiet"]) == 0
+    side = json.loads((out / "comparison.json").read_text())
+    assert list(side) == ["walk", "walk_layer"]
+    for name, sub in (("walk", out), ("walk_layer", out / "compare" / "walk_layer")):
+        m = json.loads((sub / "metrics.json").read_text())  # each column is its own report's numbers
+        assert side[name]["contact_agreement"] == pytest.approx(m["contact_agreement"]["overall"])
+        assert side[name]["fell"] == m["fell"] and side[name]["distance_m"] == pytest.approx(m["distance_m"])
+        walk = side[name]["bands"]["walk"]
+        assert walk["table2_order"] == (m["footfalls"]["walk"]["measured_order"]
+                                        == m["footfalls"]["walk"]["expected_order"])
+        assert side[name]["bands"]["rotary_gallop"] is None  # a walk never reaches it
+    html = (out / "comparison.html").read_text()
+    assert "compare/walk_layer/index.html" in html and "not reached" in html
+    assert "comparison.html" in (out / "index.html").read_text()
+    # a bad comparison file is refused before anything runs
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("profile: constant:1\nplant: {bse: free}\n")
+    assert main(["run", str(paper), "--compare", str(bad), "--out", str(tmp_path / "out2")]) == 2
+    assert not (tmp_path / "out2").exists()
+
+
 def test_run_command_reports_scenario_errors(tmp_path, capsys):
     scenario = tmp_path / "bad.yaml"
     scenario.write_text("profile: constant:1\nplant: {bse: free}\n")
