@@ -359,6 +359,7 @@ class StanceLayer(LeafSystem):
         return self._centre if g is self._g else self._centres_of(g)
 
     def _centres_of(self, g: StanceGains) -> list[float]:
+        """The sweep centres ``g`` asks for: front feet ``shift`` back, hind feet ``shift_hind * shift`` forward."""
         return [-g.shift if f else g.shift_hind * g.shift for f in self._front]
 
     def _floors(self, g: StanceGains) -> np.ndarray:

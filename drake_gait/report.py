@@ -407,6 +407,9 @@ def run_scenario_file(path: Path, out_dir: Path, progress: bool = True, compare=
     too, its report written into ``out_dir/compare/<name>/``, and ``out_dir`` gets ``comparison.json``
     and ``comparison.html`` (:func:`comparison`: the runs side by side), linked from its index.html."""
     compare = [Path(c) for c in compare]
+    names = [Path(path).stem] + [c.stem for c in compare]
+    if len(set(names)) < len(names):
+        raise ValueError(f"--compare: scenario names {names} repeat (each run's report is named after its file)")
     for c in compare:
         load_scenario(c)  # a bad file fails before the first simulation, not after it
     files = _run_one(Path(path), Path(out_dir), progress)
@@ -433,6 +436,7 @@ def run_scenario_file(path: Path, out_dir: Path, progress: bool = True, compare=
 
 
 def _run_one(path: Path, out_dir: Path, progress: bool) -> dict[str, Path]:
+    """Simulate one scenario file and write its report into ``out_dir``."""
     loaded = load_scenario(path)
     if progress:
         print(f"[{loaded.name}] {loaded.scenario.description or loaded.scenario.profile}: simulating "

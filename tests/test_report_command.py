@@ -80,6 +80,8 @@ def test_run_command_compares_scenarios_side_by_side(tmp_path, capsys):
     bad.write_text("profile: constant:1\nplant: {bse: free}\n")
     assert main(["run", str(paper), "--compare", str(bad), "--out", str(tmp_path / "out2")]) == 2
     assert not (tmp_path / "out2").exists()
+    assert main(["run", str(paper), "--compare", str(paper), "--out", str(tmp_path / "out3")]) == 2
+    assert "repeat" in capsys.readouterr().err and not (tmp_path / "out3").exists()
 
 
 def test_run_command_reports_scenario_errors(tmp_path, capsys):
