@@ -295,8 +295,6 @@ class StanceLayer(LeafSystem):
         self._joint_x = [BODY_LENGTH / 2.0 if f else -BODY_LENGTH / 2.0 for f in self._front]
         self._dt = time_step
         self._limits = _model_limits()
-        # each sweep's centre relative to its joint: front feet shifted back, hind feet forward
-        self._centre = self._centres_of(self._g)
         self._u = {name: self.DeclareVectorInputPort(name, size) for name, size in
                    (("q_desired", 12), ("qdot_desired", 12), ("stance", 4), ("leg_phases", 4), ("speed", 1))}
         self._u["plant_state"] = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
@@ -354,12 +352,8 @@ class StanceLayer(LeafSystem):
         return f
 
     def _centres(self, g: StanceGains) -> list[float]:
-        """Each leg's sweep centre relative to its joint under gains ``g`` (front feet shifted back, hind
-        feet forward; the gallop gains may move them toward the COM)."""
-        return self._centre if g is self._g else self._centres_of(g)
-
-    def _centres_of(self, g: StanceGains) -> list[float]:
-        """The sweep centres ``g`` asks for: front feet ``shift`` back, hind feet ``shift_hind * shift`` forward."""
+        """Each leg's sweep centre relative to its joint under gains ``g``: front feet ``shift`` back, hind
+        feet ``shift_hind * shift`` forward (toward the COM)."""
         return [-g.shift if f else g.shift_hind * g.shift for f in self._front]
 
     def _floors(self, g: StanceGains) -> np.ndarray:
@@ -475,6 +469,8 @@ class StanceLayer(LeafSystem):
             if traction is not None:
                 traction[st] = self._fore_aft(x_lever[st], w[st], forces[st], my, z + self._com_x * s, v)
 
+        # the torque mode's swing options at this speed (0 here), looked up once per step
+        depth, fold_swing = self._touchdown_depth(v), self._paw_fold(v)
         for i in range(4):
             lengths = self._lengths[i]
             j = slice(3 * i, 3 * i + 3)
@@ -507,7 +503,6 @@ class StanceLayer(LeafSystem):
                     q_td = self._td_reference(v)
                 tx, tz = _fk(*q_td[j], lengths)
                 # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
-                depth = self._touchdown_depth(v)
                 gx, gz = sweep / 2.0 + centre[i], FOOT_RADIUS - depth - jwz
                 px, pz = c * gx + s * gz, -s * gx + c * gz
                 wgt, wdot = _smoothstep(u)
@@ -554,8 +549,8 @@ class StanceLayer(LeafSystem):
             rdx_ = c * ddx + s * ddz + thd * (-s * dx + c * dz)
             rdz_ = -s * ddx + c * ddz + thd * (-c * dx - s * dz)
             q1, q2, q3, bb = _ik(rx_, rz_, a3, lengths, self._front[i])
-            fold = 0.0 if st[i] else self._paw_fold(v)
             lo, hi = self._limits[3 * i + 1]
+            fold = 0.0 if st[i] else fold_swing
             if fold > 0.0 and not lo <= q2 <= hi:
                 # the knee/elbow would pass its limit, where the clip below would leave the foot
                 # short of its path (low in the swing, at the ground): the paw turns instead
@@ -592,7 +587,7 @@ class StanceLayer(LeafSystem):
         """Model joint angles (12) and trunk height that put every stance foot on the ground
         (unloaded) at the layer's stance positions, trunk level at ``gains.height``."""
         g = self._g
-        sweep = g.sweep_at(v)
+        sweep, centre = g.sweep_at(v), self._centres(g)
         q_ref = self._map.to_model(q_paper)
         q = np.empty(12)
         sigma = np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0)
@@ -600,7 +595,7 @@ class StanceLayer(LeafSystem):
             j = slice(3 * i, 3 * i + 3)
             a3 = q_ref[3 * i] + q_ref[3 * i + 1] + q_ref[3 * i + 2]
             if stance[i] > 0.5:
-                x, z = sweep / 2.0 + self._centre[i] - sweep * sigma[i], FOOT_RADIUS - g.height
+                x, z = sweep / 2.0 + centre[i] - sweep * sigma[i], FOOT_RADIUS - g.height
             else:
                 x, z = _fk(*q_ref[j], self._lengths[i])
                 z = max(z, FOOT_RADIUS + g.clearance - g.height)

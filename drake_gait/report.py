@@ -296,12 +296,13 @@ def write_logs(run: RunResult, path: Path) -> Path:
     return path
 
 
-def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
-    def fmt(v):
-        return "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
+def _fmt(v) -> str:
+    return "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
 
-    rows = "".join(f"<tr><td>{g.replace('_', ' ')}</td><td>{fmt(b['commanded'])}</td><td>{fmt(b['achieved'])}</td>"
-                   f"<td>{fmt(b['ratio'])}</td></tr>" for g, b in m["mean_speed_mps"].items() if b)
+
+def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
+    rows = "".join(f"<tr><td>{g.replace('_', ' ')}</td><td>{_fmt(b['commanded'])}</td><td>{_fmt(b['achieved'])}</td>"
+                   f"<td>{_fmt(b['ratio'])}</td></tr>" for g, b in m["mean_speed_mps"].items() if b)
     imgs = "".join(f'<h2>{f}</h2><img src="{f}" style="max-width:100%">' for f in files if f.endswith((".png", ".svg")))
     anim = '<p><a href="animation.html">3-D animation (Meshcat)</a></p>' if "animation.html" in files else ""
     fell = f"yes, at {m['fall_time']:.3f} s ({m['fall_reason']})" if m["fell"] else "no"
@@ -309,10 +310,10 @@ def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
 <body style="font-family:sans-serif;max-width:1300px;margin:auto">
 <h1>{m['scenario']}: {m['description']}</h1>
 <p>profile <code>{m['profile']}</code>, {m['simulated_s']:.2f} of {m['duration_s']:.2f} s simulated,
-generator {m['generator']}, {m['base']} base, {fmt(m['realtime_factor'])}x real time.</p>
+generator {m['generator']}, {m['base']} base, {_fmt(m['realtime_factor'])}x real time.</p>
 <p>Fell: {fell}. Criterion: {m['fall_criterion']}.</p>
-<p>Distance {fmt(m['distance_m'])} m; joint RMS error {fmt(m['joint_rms_error_rad']['overall'])} rad;
-contact agreement {fmt(m['contact_agreement']['overall'])}; peak torque {fmt(m['peak_torque_nm']['overall'])} N m.</p>
+<p>Distance {_fmt(m['distance_m'])} m; joint RMS error {_fmt(m['joint_rms_error_rad']['overall'])} rad;
+contact agreement {_fmt(m['contact_agreement']['overall'])}; peak torque {_fmt(m['peak_torque_nm']['overall'])} N m.</p>
 <table border="1" cellpadding="4"><tr><th>band</th><th>commanded (m/s)</th><th>achieved (m/s)</th>
 <th>ratio</th></tr>{rows}</table>
 {anim}<p><a href="metrics.json">metrics.json</a> · <a href="logs.npz">logs.npz</a></p>{imgs}
@@ -366,28 +367,25 @@ def comparison(metrics_by_name: dict[str, dict]) -> dict:
 
 
 def _comparison_html(table: dict, links: dict[str, str]) -> str:
-    def fmt(v):
-        return "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
-
     names = list(table)
     head = "".join(f'<th><a href="{links[n]}">{n}</a></th>' for n in names)
 
     def row(label, cells):
         return f"<tr><td>{label}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
 
-    rows = [row("fell", [f"at {fmt(table[n]['fall_time'])} s" if table[n]["fell"] else "no" for n in names]),
-            row("distance (m)", [fmt(table[n]["distance_m"]) for n in names]),
-            row("contact agreement", [fmt(table[n]["contact_agreement"]) for n in names]),
+    rows = [row("fell", [f"at {_fmt(table[n]['fall_time'])} s" if table[n]["fell"] else "no" for n in names]),
+            row("distance (m)", [_fmt(table[n]["distance_m"]) for n in names]),
+            row("contact agreement", [_fmt(table[n]["contact_agreement"]) for n in names]),
             row("per foot (" + " ".join(leg.upper() for leg in LEGS) + ")",
-                [" ".join(fmt(table[n]["contact_agreement_per_foot"][leg]) for leg in LEGS) for n in names]),
-            row("real-time factor", [fmt(table[n]["realtime_factor"]) for n in names])]
+                [" ".join(_fmt(table[n]["contact_agreement_per_foot"][leg]) for leg in LEGS) for n in names]),
+            row("real-time factor", [_fmt(table[n]["realtime_factor"]) for n in names])]
     def cell(n, gait):
         b = table[n]["bands"][gait]
         if b is None:
             return "not reached"
         order = "Table 2" if b["table2_order"] else " ".join("+".join(g).upper() for g in b["footfall_order"]) or "none"
-        return (f"agreement {fmt(b['contact_agreement'])} (lowest foot {fmt(b['lowest_foot'])}), order {order}, "
-                f"speed {fmt(b['speed_ratio'])} of the command")
+        return (f"agreement {_fmt(b['contact_agreement'])} (lowest foot {_fmt(b['lowest_foot'])}), order {order}, "
+                f"speed {_fmt(b['speed_ratio'])} of the command")
 
     rows += [row(gait.replace("_", " "), [cell(n, gait) for n in names]) for gait in GAITS]
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>side by side</title></head>

@@ -187,6 +187,18 @@ def _joint_columns(plant, model) -> tuple[np.ndarray, np.ndarray]:
     return (np.array([j.position_start() for j in joints]), np.array([nq + j.velocity_start() for j in joints]))
 
 
+def posed_simulator(loaded: LoadedScenario, built: Built) -> Simulator:
+    """A Simulator of ``built.diagram`` with the robot posed in the generator's first sample (a peek at
+    the first command), as the generator's initialization event will also output it; not yet
+    initialized."""
+    simulator = Simulator(built.diagram)
+    u0 = float(built.command[0])
+    first = TrajectoryGenerator(loaded.gait_params).peek(u0)
+    initialize(built.loop, simulator.get_mutable_context(),
+               desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0, reference=first)
+    return simulator
+
+
 def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = False,
              record: bool | None = None, generator=None) -> RunResult:
     """Simulate ``loaded`` to its duration or to a fall; ``progress`` prints a line per simulated second
@@ -195,14 +207,8 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
     record = loaded.scenario.meshcat.record if record is None else record
     meshcat = Meshcat() if record else None
     built = build(loaded, meshcat, generator)
-    simulator = Simulator(built.diagram)
+    simulator = posed_simulator(loaded, built)
     ctx = simulator.get_mutable_context()
-    # Pose the robot in the generator's first sample (peek at the first command), as the
-    # generator's initialization event will also output it.
-    u0 = float(built.command[0])
-    first = TrajectoryGenerator(loaded.gait_params).peek(u0)
-    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0,
-               reference=first)
     monitor = add_fall_monitor(simulator, built.loop, loaded.scenario.fall)
     fps = loaded.scenario.meshcat.frames_per_second
     if built.visualizer is not None:

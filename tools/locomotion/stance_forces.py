@@ -13,12 +13,9 @@ import math
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 
-from drake_gait.closed_loop import initialize
-from drake_gait.core.generator import TrajectoryGenerator
 from drake_gait.model import LEGS, foot_link_names
-from drake_gait.run import build
+from drake_gait.run import build, posed_simulator
 from drake_gait.scenario import load_scenario
 
 
@@ -33,12 +30,8 @@ def main() -> None:
     built = build(loaded, None)
     if built.loop.stance_layer is None:
         raise SystemExit(f"{args.scenario}: no stance layer (PlantConfig.stance_layer is false): no asked forces")
-    sim = Simulator(built.diagram)
+    sim = posed_simulator(loaded, built)
     ctx = sim.get_mutable_context()
-    u0 = float(built.command[0])
-    first = TrajectoryGenerator(loaded.gait_params).peek(u0)
-    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0,
-               reference=first)
     sim.Initialize()
     plant, layer = built.loop.plant, built.loop.stance_layer
     pctx, lctx = plant.GetMyContextFromRoot(ctx), layer.GetMyContextFromRoot(ctx)
