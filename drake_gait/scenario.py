@@ -12,6 +12,7 @@ folder. Every error names the offending key (``plant.time_step``) or path.
 which must be real types, not strings.)
 """
 
+import copy
 import dataclasses
 import math
 import types
@@ -190,8 +191,51 @@ def _profile(spec: str, duration: float | None, base: Path, params: GaitParams) 
         raise ScenarioError(f"key 'profile': {exc}") from None
 
 
-def parse_scenario(text: str, path: Path) -> LoadedScenario:
-    """Validate and resolve scenario YAML ``text`` (``path`` names it and anchors relative paths)."""
+def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], where: str = "override") -> dict:
+    """``raw`` (a scenario file's mapping) with each dotted scenario path of ``overrides`` set.
+
+    Keys are paths into :class:`Scenario`: ``profile``, ``duration``, ``plant.friction``,
+    ``params.max_speed`` (below a field that is no dataclass, such as the inline ``params`` mapping,
+    sub-keys are set as given and checked by that field's own validation; a params *file* is
+    replaced only whole, by ``params``). Values are taken as given (YAML scalars from the command line are parsed by the
+    caller). The result is validated like the file itself by :func:`parse_scenario`; a path that names
+    no scenario field fails here with the path and the known keys, ``where`` naming the source.
+    """
+    out = copy.deepcopy(dict(raw))
+    for dotted, value in overrides.items():
+        parts = str(dotted).split(".")
+        if not all(parts):
+            raise ScenarioError(f"{where} '{dotted}': empty key in the path")
+        schema: Any = Scenario
+        node = out
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            if schema is not None:
+                names = [f.name for f in dataclasses.fields(schema)]
+                if part not in names:
+                    prefix = ".".join(parts[:i])
+                    raise ScenarioError(f"{where} '{dotted}': unknown key '{part}' "
+                                        f"(known{' in ' + prefix if prefix else ''}: {', '.join(names)})")
+                hint = typing.get_type_hints(schema)[part]
+                schema = hint if dataclasses.is_dataclass(hint) else None
+            if last:
+                node[part] = value
+            else:
+                child = node.get(part)
+                if child is None:
+                    child = {}
+                elif not isinstance(child, Mapping):
+                    raise ScenarioError(f"{where} '{dotted}': '{'.'.join(parts[:i + 1])}' is {child!r}, not a mapping "
+                                        "(set it whole instead)")
+                node[part] = dict(child)
+                node = node[part]
+    return out
+
+
+def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = None,
+                   where: str = "override") -> LoadedScenario:
+    """Validate and resolve scenario YAML ``text`` (``path`` names it and anchors relative paths), with
+    ``overrides`` (dotted scenario paths, :func:`apply_overrides`) applied before validation."""
     path = Path(path)
     base = path.resolve().parent
     try:
@@ -200,6 +244,10 @@ def parse_scenario(text: str, path: Path) -> LoadedScenario:
         raise ScenarioError(f"scenario '{path}' is not valid YAML: {exc}") from None
     raw = {} if raw is None else raw
     try:
+        if overrides:
+            if not isinstance(raw, Mapping):
+                raise ScenarioError(f"the scenario must be a mapping of keys to values, not {raw!r}")
+            raw = apply_overrides(raw, overrides, where)
         _check_mapping("", raw, Scenario)
         params_raw = raw.pop("params", None)
         scenario = yaml_load_typed(schema=Scenario, data=yaml.safe_dump(raw))
@@ -247,9 +295,11 @@ def _fmu_path(spec: str, base: Path) -> Path:
     return path
 
 
-def load_scenario(path: str | Path) -> LoadedScenario:
-    """Read, validate and resolve a scenario file."""
+def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None,
+                  where: str = "override") -> LoadedScenario:
+    """Read, validate and resolve a scenario file, with ``overrides`` (dotted scenario paths such as
+    ``plant.friction``; :func:`apply_overrides`) applied before validation."""
     path = Path(path)
     if not path.is_file():
         raise ScenarioError(f"scenario file '{path}' does not exist")
-    return parse_scenario(path.read_text(), path)
+    return parse_scenario(path.read_text(), path, overrides, where)
