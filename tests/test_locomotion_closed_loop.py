@@ -60,7 +60,7 @@ def test_walk_moves_forward_upright(walk):
     agree = M.contact_agreement(walk.contact[sel], walk.desired_stance[sel])
     assert agree["overall"] >= 0.5  # measured 0.58
     assert min(agree["per_foot"].values()) >= 0.4  # measured LF 0.48
-    assert walk.realtime_factor > 0.5
+    # no wall-clock bound here: speed depends on the machine's load (benchmarks/bench_drake.py measures it)
 
 
 def test_trot_moves_forward_upright(trot):
