@@ -28,6 +28,7 @@ from pydrake.trajectories import PiecewisePolynomial
 from .closed_loop import ClosedLoop, FallMonitor, add_fall_monitor, build_closed_loop, initialize
 from .core.generator import TrajectoryGenerator
 from .core.params import JOINT_NAMES
+from .disturbance import TrunkPush
 from .joint_map import JointMap
 from .model import QUADRUPED_JOINT_MAP
 from .scenario import LoadedScenario
@@ -128,6 +129,10 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
         # generator uses unless its speed smoother is on; the layer only uses it for eq 9's s_H)
         builder.Connect(source.get_output_port(), loop.stance_layer.GetInputPort("speed"))
     plant = loop.plant
+    if loaded.scenario.push.active:
+        push = builder.AddSystem(TrunkPush(plant.GetBodyByName("trunk", loop.model), loaded.scenario.push))
+        push.set_name("trunk_push")
+        builder.Connect(push.get_output_port(), plant.get_applied_spatial_force_input_port())
     ports = {
         "command": source.get_output_port(),
         "desired_state": (loop.stance_layer.GetOutputPort("desired_state") if loop.stance_layer is not None

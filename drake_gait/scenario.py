@@ -28,6 +28,7 @@ from pydrake.common.yaml import yaml_load_typed
 from .closed_loop import FallCriterion, PlantConfig
 from .core.params import GaitParams, ParameterError
 from .core.profiles import ProfileError, SpeedProfile, parse_profile
+from .disturbance import PushConfig
 from .systems.gait_generator import UPDATE_KINDS
 
 GENERATORS = ("python", "fmu")
@@ -74,6 +75,8 @@ class Scenario:
     #: period of the logs behind the plots and metrics, s
     log_period: float = 0.002
     meshcat: MeshcatConfig = field(default_factory=MeshcatConfig)
+    #: a horizontal push on the trunk (world frame; start null: none)
+    push: PushConfig = field(default_factory=PushConfig)
 
 
 @dataclass(frozen=True)
@@ -269,6 +272,10 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
             scenario.plant.validate()
         except ValueError as exc:
             raise ScenarioError(f"key 'plant': {exc}") from None
+        try:
+            scenario.push.validate()
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
         gait_params = _gait_params(params_raw, base)
         profile = _profile(scenario.profile, scenario.duration, base, gait_params)
         fmu_path = None
