@@ -1,25 +1,36 @@
 # `make report`: set up (venv + package + graphviz) and run the paper's ramp through the
 # closed-loop diagram, writing report/, beside the same ramp with the whole-body stance layer
-# (report/compare/, report/comparison.html).  `make test`: set up and run the whole test suite.
+# (report/compare/, report/comparison.html).  `make test`: set up and run the whole test suite (what
+# CI runs).  `make test-fast`: the unit tests only (no test marked `slow`: no long closed-loop runs).
+# bash: the pip step reads PIPESTATUS (pip's own exit status behind the filter of its output)
+SHELL := /bin/bash
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup report test lint bench fmu
+.PHONY: setup report test test-fast lint bench fmu
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml scripts/install-system-deps.sh
+	@echo "setup: creating $(VENV) ..."
 	python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
-	$(PY) -m pip install -q -e ".[test,bench]"
+	@echo "setup: pip install of the pinned dependencies (drake, numpy, matplotlib, ...; ~1-2 min on a fresh machine) ..."
+	$(PY) -m pip install --progress-bar off -e ".[test,bench]" | grep -E '^(Collecting|Successfully|ERROR)'; \
+	  test $${PIPESTATUS[0]} -eq 0
+	@echo "setup: system packages ..."
 	bash scripts/install-system-deps.sh
 	touch $(STAMP)
+	@echo "setup: done"
 
 report: setup
 	$(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_whole_body.yaml --out report
 
 test: setup
 	$(PY) -m pytest -q
+
+test-fast: setup
+	$(PY) -m pytest -q -m "not slow"
 
 lint: setup
 	$(VENV)/bin/ruff check .
