@@ -14,7 +14,9 @@ which must be real types, not strings.)
 
 import copy
 import dataclasses
+import difflib
 import math
+import re
 import types
 import typing
 from collections.abc import Mapping
@@ -26,8 +28,8 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from .closed_loop import FallCriterion, PlantConfig
-from .core.params import GaitParams, ParameterError
-from .core.profiles import ProfileError, SpeedProfile, parse_profile
+from .core.params import GaitParams, ParameterError, yaml_load
+from .core.profiles import ProfileError, SpeedProfile, check_length, parse_profile
 from .disturbance import PushConfig
 from .systems.gait_generator import UPDATE_KINDS
 
@@ -143,6 +145,40 @@ def _check_value(key: str, value: Any, tp) -> None:
         raise ScenarioError(f"key '{key}' = {value!r} must be finite")
 
 
+#: schemas with more keys than this name the closest matches instead of listing every key
+_LIST_KEYS_UP_TO = 12
+
+
+def unknown_key(full: str, key: str, prefix: str, names: list[str]) -> str:
+    """The one-line message for an unknown ``key`` (at dotted path ``full``) among the ``names`` of the
+    schema at ``prefix``: every known key when there are few, else the closest matches and where to
+    see them all."""
+    where = f" in {prefix}" if prefix else ""
+    if len(names) <= _LIST_KEYS_UP_TO:
+        return f"unknown key '{full}' (known{where}: {', '.join(names)})"
+    close = difflib.get_close_matches(str(key), names, n=3, cutoff=0.6)
+    hint = f"did you mean {' or '.join(close)}? " if close else ""
+    return (f"unknown key '{full}' ({hint}{len(names)} keys{where}; `drake-gait run --help-keys` lists every "
+            "scenario key)")
+
+
+def scenario_keys(schema=None, prefix: str = "") -> list[tuple[str, str, Any]]:
+    """Every dotted scenario key below ``schema`` (default :class:`Scenario`) with its type and default,
+    as ``(key, type, default)``: what ``drake-gait run --help-keys`` prints."""
+    schema = schema or Scenario
+    hints = typing.get_type_hints(schema)
+    out = []
+    default = schema()
+    for f in dataclasses.fields(schema):
+        key = f"{prefix}{f.name}"
+        tp = hints[f.name]
+        if dataclasses.is_dataclass(tp):
+            out += scenario_keys(tp, key + ".")
+        else:
+            out.append((key, _type_name(tp), getattr(default, f.name)))
+    return out
+
+
 def _check_mapping(prefix: str, data: Any, schema) -> None:
     where = f"key '{prefix}'" if prefix else "the scenario"
     if not isinstance(data, Mapping):
@@ -152,8 +188,28 @@ def _check_mapping(prefix: str, data: Any, schema) -> None:
     for key, value in data.items():
         full = f"{prefix}.{key}" if prefix else str(key)
         if key not in hints:
-            raise ScenarioError(f"unknown key '{full}' (known{' in ' + prefix if prefix else ''}: {', '.join(names)})")
+            raise ScenarioError(unknown_key(full, key, prefix, names))
         _check_value(full, value, hints[key])
+
+
+#: PlantConfig's physical fields that PlantConfig.validate leaves to Drake (it checks the stance_* ones
+#: and time_step): name -> (lower bound, whether the bound itself is allowed)
+_PHYSICS_BOUNDS = {
+    "kp": (0.0, True), "kd": (0.0, True), "explicit_kp": (0.0, True), "explicit_kd": (0.0, True),
+    "effort_scale": (0.0, False), "friction": (0.0, True), "contact_stiffness": (0.0, False),
+    "contact_dissipation": (0.0, True), "contact_relaxation_time": (0.0, True),
+    "sap_near_rigid_threshold": (0.0, True), "contact_force_threshold": (0.0, True),
+}
+
+
+def _check_physics(plant: PlantConfig) -> None:
+    # Drake would refuse these deep inside the diagram's build (a negative friction), or run nonsense
+    for name, (low, inclusive) in _PHYSICS_BOUNDS.items():
+        value = getattr(plant, name, None)
+        if value is None:
+            continue
+        if not (value >= low if inclusive else value > low):
+            raise ScenarioError(f"key 'plant.{name}' = {value!r} must be {'>=' if inclusive else '>'} {low:g}")
 
 
 def _resolve(base: Path, path: str) -> Path:
@@ -189,12 +245,18 @@ def _profile(spec: str, duration: float | None, base: Path, params: GaitParams) 
             raise ScenarioError(f"key 'profile': speed profile CSV '{path}' does not exist")
         spec = f"csv:{path}"
     try:
-        return parse_profile(spec, duration, params.body_length)
+        return parse_profile(spec, duration, params.body_length, max_speed=params.max_speed,
+                             sample_period=params.sample_period)
     except ProfileError as exc:
         raise ScenarioError(f"key 'profile': {exc}") from None
 
 
-def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], where: str = "override") -> dict:
+def _source(where: "str | Mapping[str, str]", dotted: str) -> str:
+    return where.get(dotted, "override") if isinstance(where, Mapping) else where
+
+
+def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any],
+                    where: "str | Mapping[str, str]" = "override") -> dict:
     """``raw`` (a scenario file's mapping) with each dotted scenario path of ``overrides`` set.
 
     Keys are paths into :class:`Scenario`: ``profile``, ``duration``, ``plant.friction``,
@@ -202,13 +264,15 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], where:
     sub-keys are set as given and checked by that field's own validation; a params *file* is
     replaced only whole, by ``params``). Values are taken as given (YAML scalars from the command line are parsed by the
     caller). The result is validated like the file itself by :func:`parse_scenario`; a path that names
-    no scenario field fails here with the path and the known keys, ``where`` naming the source.
+    no scenario field fails here with the path and the known keys, ``where`` naming the source (one
+    name for all, or per dotted path: ``{"profile": "--profile", "plant.friction": "--set"}``).
     """
     out = copy.deepcopy(dict(raw))
     for dotted, value in overrides.items():
+        where_from = _source(where, dotted)
         parts = str(dotted).split(".")
         if not all(parts):
-            raise ScenarioError(f"{where} '{dotted}': empty key in the path")
+            raise ScenarioError(f"{where_from} '{dotted}': empty key in the path")
         schema: Any = Scenario
         node = out
         for i, part in enumerate(parts):
@@ -217,8 +281,7 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], where:
                 names = [f.name for f in dataclasses.fields(schema)]
                 if part not in names:
                     prefix = ".".join(parts[:i])
-                    raise ScenarioError(f"{where} '{dotted}': unknown key '{part}' "
-                                        f"(known{' in ' + prefix if prefix else ''}: {', '.join(names)})")
+                    raise ScenarioError(f"{where_from} '{dotted}': " + unknown_key(".".join(parts[:i + 1]), part, prefix, names))
                 hint = typing.get_type_hints(schema)[part]
                 schema = hint if dataclasses.is_dataclass(hint) else None
             if last:
@@ -228,7 +291,7 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], where:
                 if child is None:
                     child = {}
                 elif not isinstance(child, Mapping):
-                    raise ScenarioError(f"{where} '{dotted}': '{'.'.join(parts[:i + 1])}' is {child!r}, not a mapping "
+                    raise ScenarioError(f"{where_from} '{dotted}': '{'.'.join(parts[:i + 1])}' is {child!r}, not a mapping "
                                         "(set it whole instead)")
                 node[part] = dict(child)
                 node = node[part]
@@ -236,13 +299,13 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any], where:
 
 
 def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = None,
-                   where: str = "override") -> LoadedScenario:
+                   where: "str | Mapping[str, str]" = "override") -> LoadedScenario:
     """Validate and resolve scenario YAML ``text`` (``path`` names it and anchors relative paths), with
     ``overrides`` (dotted scenario paths, :func:`apply_overrides`) applied before validation."""
     path = Path(path)
     base = path.resolve().parent
     try:
-        raw = yaml.safe_load(text)
+        raw = yaml_load(text)  # 1e9 is a number, as people write it
     except yaml.YAMLError as exc:
         raise ScenarioError(f"scenario '{path}' is not valid YAML: {exc}") from None
     raw = {} if raw is None else raw
@@ -271,12 +334,20 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
         try:
             scenario.plant.validate()
         except ValueError as exc:
-            raise ScenarioError(f"key 'plant': {exc}") from None
+            # "PlantConfig.friction = ..." -> "key 'plant.friction' = ...": the key as the file writes it
+            m = re.match(r"PlantConfig\.(\w+) (.*)", str(exc))
+            raise ScenarioError(f"key 'plant.{m[1]}' {m[2]}" if m else f"key 'plant': {exc}") from None
         try:
             scenario.push.validate()
         except ValueError as exc:
             raise ScenarioError(str(exc)) from None
+        _check_physics(scenario.plant)
         gait_params = _gait_params(params_raw, base)
+        if scenario.duration is not None:
+            try:
+                check_length(scenario.duration, gait_params.sample_period, "key 'duration'")
+            except ProfileError as exc:
+                raise ScenarioError(str(exc)) from None
         profile = _profile(scenario.profile, scenario.duration, base, gait_params)
         fmu_path = None
         if scenario.generator == "fmu":
@@ -284,7 +355,11 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
         elif scenario.fmu:
             raise ScenarioError("key 'fmu' is set but key 'generator' is not 'fmu'")
     except ScenarioError as exc:
-        raise ScenarioError(f"scenario '{path}': {exc}") from None
+        msg = str(exc)
+        for dotted in overrides or ():
+            # a value that came from the command line says so where the message names its key
+            msg = msg.replace(f"key '{dotted}'", f"key '{dotted}' (from {_source(where, dotted)})", 1)
+        raise ScenarioError(f"scenario '{path}': {msg}") from None
     duration = scenario.duration if scenario.duration is not None else profile.duration
     return LoadedScenario(path=path, name=path.stem, scenario=scenario, gait_params=gait_params, profile=profile,
                           duration=float(duration), fmu_path=fmu_path)
@@ -303,7 +378,7 @@ def _fmu_path(spec: str, base: Path) -> Path:
 
 
 def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None,
-                  where: str = "override") -> LoadedScenario:
+                  where: "str | Mapping[str, str]" = "override") -> LoadedScenario:
     """Read, validate and resolve a scenario file, with ``overrides`` (dotted scenario paths such as
     ``plant.friction``; :func:`apply_overrides`) applied before validation."""
     path = Path(path)

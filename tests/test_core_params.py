@@ -184,3 +184,55 @@ def test_core_imports_no_drake():
 def test_lint_is_clean():
     res = subprocess.run([sys.executable, "-m", "ruff", "check", str(ROOT)], capture_output=True, text=True, cwd=ROOT)
     assert res.returncode == 0, res.stdout + res.stderr
+
+
+def test_params_file_reads_1e9_as_a_number_and_names_text(tmp_path):
+    path = tmp_path / "p.yaml"
+    path.write_text("max_speed: 1e9\nswing_time: 3.4E-1\n")
+    p = GaitParams.load(path)
+    assert p.max_speed == 1e9 and p.swing_time == 0.34
+    # a quoted number stays text, and the message says so
+    with pytest.raises(ParameterError, match=r"'max_speed' = '1e9' is invalid: must be a number, not text \(it was read as text"):
+        GaitParams.from_dict({"max_speed": "1e9"})
+
+
+@pytest.mark.parametrize("data, name, rule", [
+    ({"footfall_offsets": {"walk": [0.0, 0.75, 0.5, 1.25]}}, "footfall_offsets.walk[3]", r"\[0, 1\)"),
+    ({"characteristic_speeds_bl": [1.98, 4.48, 4.0, 6.31, 7.23]}, "characteristic_speeds_bl[2]",
+     r"greater than characteristic_speeds_bl\[1\] = 4.48"),
+    ({"circular_blend": True, "footfall_offsets": {"trot": [0.0, 0.5, 0.5, 0.74]}}, "footfall_offsets.trot[3]",
+     r"from footfall_offsets.walk\[3\] = 0.25"),
+])
+def test_mapping_errors_name_values_as_the_file_writes_them(tmp_path, data, name, rule):
+    path = tmp_path / "p.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ParameterError, match=rule) as exc:
+        GaitParams.load(path)
+    assert exc.value.name == name and f"'{name}'" in str(exc.value)
+    # the flat names (the FMU's) keep their own: from_flat reports footfall_offset_walk_rh
+    with pytest.raises(ParameterError) as flat:
+        from_flat({"footfall_offset_walk_rh": 1.25})
+    assert flat.value.name == "footfall_offset_walk_rh"
+
+
+def test_profiles_out_of_range_are_errors(tmp_path):
+    for spec, needle in [("constant:-1", r"speed V = -1 m/s must be >= 0"),
+                         ("constant:100", r"speed V = 100 m/s must be <= max_speed = 6 m/s"),
+                         ("step:1:2:-1", r"step time T = -1 s must be >= 0"),
+                         ("ramp:0:7:2", r"speed V1 = 7 m/s must be <= max_speed")]:
+        with pytest.raises(ProfileError, match=needle):
+            parse_profile(spec, max_speed=6.0)
+    with pytest.raises(ProfileError, match=r"1e\+12 samples at the 0.001 s sample period: at most 2,000,000"):
+        parse_profile("constant:1", 1e9, max_speed=6.0, sample_period=0.001)
+    with pytest.raises(ProfileError, match=r"at most 2,000,000"):  # the guard of every sampling
+        parse_profile("constant:1", 1e9).sample(0.001)
+    path = tmp_path / "v.csv"
+    path.write_text("t,speed\n0,0\n1,-2\n")
+    with pytest.raises(ProfileError, match=r"v.csv' line 3: speed = -2 m/s must be >= 0"):
+        parse_profile(f"csv:{path}", max_speed=6.0)
+    path.write_text("t,speed\n0,0\n1,7\n")
+    with pytest.raises(ProfileError, match=r"line 3: speed = 7 m/s must be <= max_speed = 6"):
+        parse_profile(f"csv:{path}", max_speed=6.0)
+    path.write_text("t,speed\n-1,0\n1,1\n")
+    with pytest.raises(ProfileError, match=r"line 2: t = -1.0 s must be >= 0"):
+        parse_profile(f"csv:{path}")

@@ -67,7 +67,9 @@ def test_csv_profile_relative_to_the_scenario(tmp_path):
 
 @pytest.mark.parametrize("text, message", [
     ("profil: paper-ramp\n", r"unknown key 'profil' \(known: description, profile"),
-    ("plant: {base: planar, tim_step: 0.001}\n", r"unknown key 'plant.tim_step' \(known in plant: base, time_step"),
+    # plant has some fifty keys: the closest matches and where to see them all, on one short line
+    ("plant: {base: planar, tim_step: 0.001}\n",
+     r"unknown key 'plant.tim_step' \(did you mean time_step\? \d+ keys in plant; `drake-gait run --help-keys` lists"),
     ("meshcat: {recrd: true}\n", r"unknown key 'meshcat.recrd'"),
     ("fall: {max_pitch: 1}\n", r"unknown key 'fall.max_pitch'"),
     ("params: {q_hnd: 0.2}\n", r"key 'params.q_hnd'.*unknown parameter"),
@@ -85,7 +87,7 @@ def test_unknown_keys_are_named(tmp_path, text, message):
     ("profile: 3\n", r"key 'profile' = 3 must be a str"),
     ("plant: {time_step: fast}\n", r"key 'plant.time_step' = 'fast' must be a number"),
     ("plant: [1, 2]\n", r"key 'plant' must be a mapping"),
-    ("plant: {base: flying}\n", r"key 'plant'.*base = 'flying' must be 'planar' or 'free'"),
+    ("plant: {base: flying}\n", r"key 'plant.base' = 'flying' must be 'planar' or 'free'"),
     ("meshcat: {record: 1}\n", r"key 'meshcat.record' = 1 must be a bool"),
     ("plant: {stance_layer: true, gallop: {stance_kz: fast}}\n", r"key 'plant.gallop.stance_kz' = 'fast' must be a number"),
     ("plant: {stance_layer: true, gallop: [1]}\n", r"key 'plant.gallop' must be a mapping"),
@@ -100,7 +102,13 @@ def test_unknown_keys_are_named(tmp_path, text, message):
     ("params: 7\n", r"key 'params' = 7 must be a mapping of GaitParams fields or a params file path"),
     ("params: {transition_ratio: 0.7}\n", r"key 'params.transition_ratio'"),
     ("profile: constant:fast\n", r"key 'profile':.*not all numbers"),
-    ("profile: warp:9\n", r"key 'profile': unknown profile 'warp:9'"),
+    ("profile: warp:9\n", r"key 'profile': profile 'warp:9': unknown profile"),
+    ("profile: constant:-1\n", r"key 'profile': profile 'constant:-1': speed V = -1 m/s must be >= 0"),
+    ("profile: constant:100\n", r"key 'profile': profile 'constant:100': speed V = 100 m/s must be <= max_speed = 6"),
+    ("profile: step:1:2:-1\n", r"step time T = -1 s must be >= 0"),
+    ("duration: 1.0e+9\n", r"key 'duration' = 1e\+09 s is 1e\+12 samples .* at most 2,000,000"),
+    ("plant: {friction: -0.5}\n", r"key 'plant.friction' = -0.5 must be >= 0"),
+    ("plant: {time_step: 0}\n", r"key 'plant.time_step' = 0.0 must be > 0 s"),
     ("- a\n- b\n", r"the scenario must be a mapping"),
     ("duration: [\n", r"is not valid YAML"),
 ])
@@ -131,3 +139,17 @@ def test_fmu_key_without_fmu_generator(tmp_path):
     (tmp_path / "g.fmu").write_text("")
     with pytest.raises(ScenarioError, match="key 'fmu' is set but key 'generator' is not 'fmu'"):
         load_scenario(_write(tmp_path, "fmu: g.fmu\n"))
+
+
+def test_numbers_written_as_people_write_them(tmp_path):
+    # YAML 1.1 (PyYAML) reads 1e9 as the text '1e9'; the scenario reader takes it as the number
+    s = load_scenario(_write(tmp_path, "params: {max_speed: 1e9}\nplant: {time_step: 5e-4}\n"))
+    assert s.gait_params.max_speed == 1e9 and s.scenario.plant.time_step == 5e-4
+
+
+def test_help_keys_lists_every_dotted_key():
+    from drake_gait.scenario import scenario_keys
+
+    keys = {k: (tp, default) for k, tp, default in scenario_keys()}
+    assert keys["plant.friction"] == ("float", 1.0) and keys["profile"] == ("str", "paper-ramp")
+    assert "meshcat.record" in keys and "fall.max_pitch" not in keys

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +36,26 @@ def leg_joints(leg: str) -> tuple[str, ...]:
 
 #: The 12 joint names ``<leg>_<joint>``, ordered leg by leg (LF, LH, RF, RH).
 JOINT_NAMES: tuple[str, ...] = tuple(f"{leg}_{j}" for leg in LEGS for j in leg_joints(leg))
+
+
+class YamlLoader(yaml.SafeLoader):
+    """PyYAML's safe loader with YAML 1.2's floats: ``1e9``, ``1.0e9``, ``-2E-3`` are numbers (YAML 1.1,
+    which PyYAML follows, wants a dot and a sign in the exponent, ``1.0e+9``, and reads ``1e9`` as text)."""
+
+
+YamlLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+                   |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+                   |\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+                   |[-+]?\.(?:inf|Inf|INF)
+                   |\.(?:nan|NaN|NAN))$""", re.X),
+    list("-+0123456789."))
+
+
+def yaml_load(text: str) -> Any:
+    """``yaml.safe_load`` that reads ``1e9`` as the number people mean (:class:`YamlLoader`)."""
+    return yaml.load(text, Loader=YamlLoader)  # a SafeLoader subclass: no arbitrary objects
 
 
 class ParameterError(ValueError):
@@ -146,8 +167,9 @@ class GaitParams:
         return out
 
     @classmethod
-    def from_dict(cls, data: Mapping[str, Any]) -> GaitParams:
-        """Build from a (possibly partial) mapping; missing fields keep their defaults."""
+    def from_dict(cls, data: Mapping[str, Any], _structured: bool = True) -> GaitParams:
+        """Build from a (possibly partial) mapping; missing fields keep their defaults. Errors name values
+        by their place in the mapping (``footfall_offsets.walk[3]``, ``basis.hip.a1``)."""
         if not isinstance(data, Mapping):
             raise ParameterError("<root>", data, "must be a mapping of parameter names to values")
         known = {f.name for f in dataclasses.fields(cls)}
@@ -167,7 +189,15 @@ class GaitParams:
                 kwargs[key] = val
             else:
                 kwargs[key] = _float(key, val)
-        return cls(**kwargs)
+        try:
+            return cls(**kwargs)
+        except ParameterError as exc:
+            if not _structured:
+                raise
+            # validate() names values as the FMU does (footfall_offset_walk_rh); a file or a mapping
+            # wrote them as footfall_offsets.walk[3]: name them that way
+            raise ParameterError(_mapping_name(exc.name), exc.value, _FLAT_NAME.sub(
+                lambda m: _mapping_name(m.group(0)), exc.rule)) from None
 
     def to_yaml(self) -> str:
         return yaml.safe_dump(self.to_dict(), sort_keys=False)
@@ -184,11 +214,40 @@ class GaitParams:
     def load(cls, path: str | Path) -> GaitParams:
         path = Path(path)
         text = path.read_text()
-        data = json.loads(text) if path.suffix.lower() == ".json" else yaml.safe_load(text)
+        data = json.loads(text) if path.suffix.lower() == ".json" else yaml_load(text)
         return cls.from_dict(data or {})
 
 
+_FLAT_NAME = re.compile(r"\b(?:footfall_offset_[a-z_]+_(?:lf|lh|rf|rh)|characteristic_speed_[a-z_]+|basis_[a-z]+_[a-z0-9_]+)\b")
+
+
+def _mapping_name(flat: str) -> str:
+    """A flat parameter name (the FMU's) as its place in the mapping: ``footfall_offset_walk_rh`` ->
+    ``footfall_offsets.walk[3]``, ``characteristic_speed_trot`` -> ``characteristic_speeds_bl[1]``,
+    ``basis_hip_a1`` -> ``basis.hip.a1``; other names unchanged."""
+    if flat.startswith("footfall_offset_"):
+        gait, _, leg = flat[len("footfall_offset_"):].rpartition("_")
+        if gait in GAITS and leg in LEGS:
+            return f"footfall_offsets.{gait}[{LEGS.index(leg)}]"
+    elif flat.startswith("characteristic_speed_") and flat[len("characteristic_speed_"):] in GAITS:
+        return f"characteristic_speeds_bl[{GAITS.index(flat[len('characteristic_speed_'):])}]"
+    elif flat.startswith("basis_"):
+        for joint in BASIS_JOINTS:
+            fld = flat[len(f"basis_{joint}_"):]
+            if flat.startswith(f"basis_{joint}_") and fld in BASIS_FIELDS:
+                return f"basis.{joint}.{fld}"
+    return flat
+
+
 def _float(name: str, val: Any) -> float:
+    if isinstance(val, str):
+        try:
+            float(val)
+        except ValueError:
+            pass
+        else:
+            raise ParameterError(name, val, "must be a number, not text (it was read as text: quoted, or a YAML 1.1 "
+                                            "reader's '1e9' without a dot; write it unquoted, e.g. 1.0e+9)")
     if isinstance(val, bool) or not isinstance(val, (int, float)):
         raise ParameterError(name, val, "must be a number")
     return float(val)
@@ -364,4 +423,4 @@ def from_flat(values: Mapping[str, float | bool], base: GaitParams | None = None
             d["characteristic_speeds_bl"][GAITS.index(name[len("characteristic_speed_"):])] = val
         else:
             d[name] = val
-    return GaitParams.from_dict(d)
+    return GaitParams.from_dict(d, _structured=False)  # the FMU's names in its errors
