@@ -11,6 +11,7 @@ returns the logs (:class:`RunResult`); ``drake_gait.report`` turns them into met
 
 from __future__ import annotations
 
+import logging
 import math
 import sys
 import time
@@ -33,6 +34,27 @@ from .joint_map import JointMap
 from .model import QUADRUPED_JOINT_MAP
 from .scenario import LoadedScenario
 from .systems import GaitGenerator
+
+
+class _DrakeNoise(logging.Filter):
+    """Drops pydrake's log lines that say nothing about this model: the ground is a HalfSpace, which no
+    deformable body touches and Meshcat does not draw (the report draws ground tiles instead, see
+    _add_ground_tile), and the Meshcat server's address (it listens while any Meshcat lives, also when it
+    only records; ``drake-gait run --meshcat`` prints the address itself)."""
+
+    NOISE = ("half spaces are not currently supported for deformable contact",
+             "Meshcat does not display HalfSpace geometry",
+             "Meshcat listening for connections at")
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        msg = record.getMessage()
+        return not any(n in msg for n in self.NOISE)
+
+
+# pydrake forwards Drake's spdlog messages to the Python logger "drake": filter them there, once
+if not any(isinstance(f, _DrakeNoise) for f in logging.getLogger("drake").filters):
+    logging.getLogger("drake").addFilter(_DrakeNoise())
+
 
 #: (logger name, what it logs)
 LOGS = {
@@ -205,14 +227,26 @@ def posed_simulator(loaded: LoadedScenario, built: Built) -> Simulator:
 
 
 def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = False,
-             record: bool | None = None, generator=None) -> RunResult:
-    """Simulate ``loaded`` to its duration or to a fall; ``progress`` prints a line per simulated second
-    (to stderr when True, or to the given callable)."""
+             record: bool | None = None, generator=None, live: bool = False) -> RunResult:
+    """Simulate ``loaded`` to its duration or to a fall; ``progress`` reports once per simulated second:
+    True shows a progress bar on stderr when it is a terminal (a line per second when it is a log), a
+    callable gets the line. ``live``: watch in a browser (Meshcat's address on stderr; paced at real
+    time), recording too."""
+    bar = None
+    if progress is True and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=round(loaded.duration, 3), desc=f"[{loaded.name}] simulating", unit="s", file=sys.stderr,
+                   bar_format="{desc} {bar} {n:.2f}/{total:.2f} s [{elapsed}<{remaining}] {postfix}")
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress is True else (progress or None)
     record = loaded.scenario.meshcat.record if record is None else record
-    meshcat = Meshcat() if record else None
+    meshcat = Meshcat() if record or live else None
+    if live:
+        print(f"[{loaded.name}] Meshcat: watch the run at {meshcat.web_url()}", file=sys.stderr, flush=True)
     built = build(loaded, meshcat, generator)
     simulator = posed_simulator(loaded, built)
+    if live:
+        simulator.set_target_realtime_rate(1.0)
     ctx = simulator.get_mutable_context()
     monitor = add_fall_monitor(simulator, built.loop, loaded.scenario.fall)
     fps = loaded.scenario.meshcat.frames_per_second
@@ -231,9 +265,17 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         if say:
             trunk = built.loop.trunk_state.get_output_port().Eval(built.loop.trunk_state.GetMyContextFromRoot(ctx))
             cmd = float(built.source.get_output_port().Eval(built.source.GetMyContextFromRoot(ctx))[0])
-            say(f"[{loaded.name}] t = {ctx.get_time():6.2f} / {duration:.2f} s   command {cmd:5.2f} m/s   "
-                f"trunk x = {trunk[0]:6.2f} m  vx = {trunk[6]:5.2f} m/s   (wall {wall:6.1f} s, "
-                f"{ctx.get_time() / wall if wall > 0 else math.inf:.2f}x real time)")
+            rate = ctx.get_time() / wall if wall > 0 else math.inf
+            if bar is not None:
+                bar.set_postfix_str(f"command {cmd:4.2f} m/s, trunk x {trunk[0]:5.2f} m, vx {trunk[6]:4.2f} m/s, "
+                                    f"{rate:.2f}x real time", refresh=False)
+                bar.update(round(ctx.get_time(), 3) - bar.n)
+            else:
+                say(f"[{loaded.name}] t = {ctx.get_time():6.2f} / {duration:.2f} s   command {cmd:5.2f} m/s   "
+                    f"trunk x = {trunk[0]:6.2f} m  vx = {trunk[6]:5.2f} m/s   (wall {wall:6.1f} s, "
+                    f"{rate:.2f}x real time)")
+    if bar is not None:
+        bar.close()
     if monitor.fallen and say:
         say(f"[{loaded.name}] fell at t = {monitor.time:.3f} s: {monitor.reason}")
     logs = {name: sink.FindLog(ctx) for name, sink in built.loggers.items()}

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import math
 
 import numpy as np
@@ -12,6 +13,8 @@ from pydrake.systems.scalar_conversion import TemplateSystem
 from ..core.generator import GeneratorState, SpeedInputError, TrajectoryGenerator
 from ..core.params import GAITS, JOINT_NAMES, LEGS, GaitParams
 from ..joint_map import IDENTITY, JointMap
+
+_log = logging.getLogger(__name__)
 
 #: Output ports in the order their discrete state groups are declared (group 0 is the memory).
 OUTPUT_PORTS: tuple[tuple[str, int], ...] = (
@@ -83,6 +86,21 @@ class GeneratorPorts:
         u = float(self._speed_port.Eval(context)[0])
         if not math.isfinite(u):
             raise GaitSpeedInputError(u, index, context.get_time(), self.get_name())
+        # The live port is fed by another system at run time: out of range it is clamped (as the core
+        # would), said once per system and bound through logging, so a caller can route or silence it.
+        high = self._params.max_speed
+        if u < 0.0 or u > high:
+            bound = "low" if u < 0.0 else "high"
+            warned = getattr(self, "_warned_bounds", None)
+            if warned is None:
+                warned = self._warned_bounds = set()
+            if bound not in warned:
+                warned.add(bound)
+                _log.warning("%s: speed input %r m/s at t = %.6g s %s; clamped to %g m/s (further values beyond "
+                             "this bound are clamped silently)", self.get_name() or "GaitGenerator", u,
+                             context.get_time(), "is negative" if u < 0.0 else f"is above max_speed = {high:g} m/s",
+                             0.0 if u < 0.0 else high)
+            u = 0.0 if u < 0.0 else high
         return u
 
     def _write_outputs(self, values, groups) -> None:
@@ -114,7 +132,7 @@ def GaitGenerator_(T):
         ``GAITS`` order):
 
         * ``speed`` (1): commanded forward speed, m/s. NaN or infinity raises :class:`GaitSpeedInputError`
-          out of the simulation; values outside [0, max_speed] are clamped by the core (with a warning).
+          out of the simulation; values outside [0, max_speed] are clamped (said once per bound through ``logging``).
         * ``desired_state`` (24): ``joint_map.desired_state(q, qdot)`` -- the model's joint angles then
           rates, laid out for a MultibodyPlant's desired-state input (actuators in ``JOINT_NAMES`` order).
         * ``q_desired`` / ``qdot_desired`` (12): the core's ``q`` and ``qdot``, paper convention, rad, rad/s.
