@@ -29,7 +29,9 @@ def test_parameters_are_generated_from_parameter_specs(fmus):
     for fmu in fmus:
         md = read_model_description(str(fmu))
         params = [v for v in md.modelVariables if v.causality == "parameter"]
-        assert [v.name for v in params] == [s.name for s in specs]
+        # the core's parameters, then the FMU-only switch output_delay (fmu_build.output_delay_variable)
+        assert [v.name for v in params] == [s.name for s in specs] + ["output_delay"]
+        params = params[:-1]
         for v, s in zip(params, specs, strict=True):
             assert v.variability == s.variability, s.name
             assert v.description == s.description, s.name

@@ -215,5 +215,5 @@ def test_null_arguments_are_errors_not_crashes(raw):
 
 def test_percent_signs_in_messages_are_escaped_for_the_hosts_printf(raw):
     cats = (ctypes.c_char_p * 1)(b"%s%n%s")
-    assert raw.fmi2SetDebugLogging(1, ctypes.c_size_t(1), cats) == ERROR
-    assert "unknown log category '%%s%%n%%s'" in raw.last_error()
+    assert raw.fmi2SetDebugLogging(1, ctypes.c_size_t(1), cats) == 1  # fmi2Warning: the category is ignored
+    assert any("unknown log category '%%s%%n%%s'" in m for s, m in raw.log if s == 1)

@@ -82,7 +82,8 @@ def good_state(fmu2, unzipped2) -> bytes:
 
 def test_checksum_layout_is_what_the_tests_assume(good_state):
     assert good_state[:8] == b"QGaitFMU"
-    assert struct.unpack("<I", good_state[8:12])[0] == 1 and struct.unpack("<I", good_state[12:16])[0] == len(good_state)
+    # version 2: output_delay and the sample clock appended after the stance flags
+    assert struct.unpack("<I", good_state[8:12])[0] == 2 and struct.unpack("<I", good_state[12:16])[0] == len(good_state)
     assert _with_checksum(good_state[:-8]) == good_state
 
 

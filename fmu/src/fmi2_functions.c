@@ -1,11 +1,18 @@
-/* FMI 2.0 Co-Simulation glue over gait_model.c: argument checks and type mapping only. Only the
- * fmi2* functions are exported (FMI2_Export = default visibility; everything else is compiled
- * with -fvisibility=hidden). */
+/* FMI 2.0 Co-Simulation glue over gait_model.c: argument checks and type mapping only. The fmi2*
+ * functions are the only global symbols (FMI2_Export = default visibility unless
+ * FMI2_FUNCTION_PREFIX is defined; the model below is static). */
 #include <stdlib.h>
 #include <string.h>
 
 #include "fmi2Functions.h"
-#include "gait_model.h"
+
+/* The model is part of this translation unit, so that its functions and tables are static: the
+ * only global symbols are the fmi2* functions (prefixed under FMI2_FUNCTION_PREFIX), and the
+ * FMI 2 and FMI 3 glue link into one binary, each with its own copy (docs/fmu.md). */
+#define GAIT_AMALGAMATION
+#include "gait_params.c"
+#include "gait_core.c"
+#include "gait_model.c"
 
 typedef struct {
     GaitModel m;
@@ -59,17 +66,8 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean loggingOn, size_t nCategories,
                                const fmi2String categories[]) {
-    size_t i;
     INST("fmi2SetDebugLogging");
-    if (nCategories > 0) NEED(categories, "fmi2SetDebugLogging", "categories");
-    for (i = 0; i < nCategories; i++) {
-        if (!categories[i] || (strcmp(categories[i], "logEvents") && strcmp(categories[i], "logStatusWarning") &&
-                               strcmp(categories[i], "logStatusError")))
-            return (fmi2Status)gm_fail(m, "fmi2SetDebugLogging: unknown log category '%s'",
-                                       categories[i] ? categories[i] : "(NULL)");
-    }
-    m->debug_logging = loggingOn ? 1 : 0;
-    return fmi2OK;
+    return (fmi2Status)gm_set_debug_logging(m, "fmi2SetDebugLogging", loggingOn ? 1 : 0, nCategories, categories);
 }
 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String fmuGUID,
@@ -163,7 +161,7 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     size_t i;
-    int b;
+    int b = 0;
     INST("fmi2GetBoolean");
     if (nvr == 0) return fmi2OK;
     NEED(vr, "fmi2GetBoolean", "vr");

@@ -6,7 +6,14 @@
 #include <string.h>
 
 #include "fmi3Functions.h"
-#include "gait_model.h"
+
+/* The model is part of this translation unit, so that its functions and tables are static: the
+ * only global symbols are the fmi3* functions (prefixed under FMI3_FUNCTION_PREFIX), and the
+ * FMI 2 and FMI 3 glue link into one binary, each with its own copy (docs/fmu.md). */
+#define GAIT_AMALGAMATION
+#include "gait_params.c"
+#include "gait_core.c"
+#include "gait_model.c"
 
 typedef struct {
     GaitModel m;
@@ -35,17 +42,8 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance instance, fmi3Boolean loggingOn, size_t nCategories,
                                const fmi3String categories[]) {
-    size_t i;
     INST();
-    if (nCategories > 0) NEED(categories, "fmi3SetDebugLogging", "categories");
-    for (i = 0; i < nCategories; i++) {
-        if (!categories[i] || (strcmp(categories[i], "logEvents") && strcmp(categories[i], "logStatusWarning") &&
-                               strcmp(categories[i], "logStatusError")))
-            return (fmi3Status)gm_fail(m, "fmi3SetDebugLogging: unknown log category '%s'",
-                                       categories[i] ? categories[i] : "(NULL)");
-    }
-    m->debug_logging = loggingOn ? 1 : 0;
-    return fmi3OK;
+    return (fmi3Status)gm_set_debug_logging(m, "fmi3SetDebugLogging", loggingOn ? 1 : 0, nCategories, categories);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String instantiationToken,
@@ -207,7 +205,7 @@ fmi3Status fmi3GetBoolean(fmi3Instance instance, const fmi3ValueReference valueR
                           fmi3Boolean values[], size_t nValues) {
     const char *fn = "fmi3GetBoolean";
     size_t i;
-    int b;
+    int b = 0;
     INST();
     if (nValueReferences == 0) return fmi3OK;
     NEED(valueReferences, fn, "valueReferences");

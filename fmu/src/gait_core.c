@@ -1,5 +1,10 @@
 /* The paper's equations in C99; see gait_core.h. Operation order follows drake_gait/core
- * literally (left to right as Python evaluates), which is what makes the phase bit-exact. */
+ * literally (left to right as Python evaluates), which is what makes the phase bit-exact.
+ *
+ * Part of the translation unit of fmi2_functions.c / fmi3_functions.c, which #include it (every
+ * internal symbol static); a tool that compiles each .c file of sources/ on its own gets an empty
+ * object from this file instead of a second copy. */
+#ifdef GAIT_AMALGAMATION
 #include "gait_core.h"
 
 #include <math.h>
@@ -28,7 +33,7 @@ static double wrap01(double x) {
     return r >= 1.0 ? 0.0 : r;
 }
 
-void gait_format_float(double x, char *buf, size_t len) {
+static void gait_format_float(double x, char *buf, size_t len) {
     char tmp[40], digits[24];
     int prec, exp10, nd, pos = 0, i;
     char *e;
@@ -88,7 +93,7 @@ static int fail(char *msg, size_t len, const char *name, double value, const cha
 }
 
 /* params.validate, same rules in the same order (so the same first failure and message). */
-int gait_validate(const double p[GAIT_N_PARAMS], char *msg, size_t len) {
+static int gait_validate(const double p[GAIT_N_PARAMS], char *msg, size_t len) {
     char rule[256], num[40], name[64];
     int i, g, l;
     for (i = 0; i < GAIT_N_PARAMS; i++) {
@@ -196,7 +201,7 @@ static void membership_lines(GaitCompiled *c, const double v_bl[GAIT_N_GAITS], d
     }
 }
 
-void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c) {
+static void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c) {
     int j, g, l;
     memset(c, 0, sizeof *c);
     for (j = 0; j < GAIT_N_JOINTS; j++) {
@@ -242,7 +247,7 @@ void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c) {
     }
 }
 
-void gait_state_init(GaitState *s) {
+static void gait_state_init(GaitState *s) {
     s->phase = 0.0;
     s->last_speed = NAN;
     s->filter_speed = NAN;
@@ -279,7 +284,7 @@ static void phase_kernel(double x, double duty, double swing, int smooth, double
     *stance = st;
 }
 
-void gait_evaluate(const GaitCompiled *c, double master, double v, double vdot, GaitSample *o) {
+static void gait_evaluate(const GaitCompiled *c, double master, double v, double vdot, GaitSample *o) {
     double v_bl = v / c->body_length;
     double vdot_bl = vdot / c->body_length;
     double m[GAIT_N_GAITS], dm[GAIT_N_GAITS], d_big_m[GAIT_N_GAITS];
@@ -355,7 +360,7 @@ void gait_evaluate(const GaitCompiled *c, double master, double v, double vdot, 
 }
 
 /* generator._advance_filter + TrajectoryGenerator._sample (eq 25's phase update). */
-void gait_sample(const GaitCompiled *c, const GaitState *s, double u, GaitSample *out, GaitState *next) {
+static void gait_sample(const GaitCompiled *c, const GaitState *s, double u, GaitSample *out, GaitState *next) {
     double v, vdot, nfv, nfa;
     if (c->tau > 0.0) {
         int fresh = isnan(s->filter_speed); /* the smoother starts at rest at the first command */
@@ -383,3 +388,6 @@ void gait_sample(const GaitCompiled *c, const GaitState *s, double u, GaitSample
         next->filter_accel = nfa;
     }
 }
+#else
+typedef int gait_core_c_is_compiled_by_the_fmi_glue; /* ISO C forbids an empty translation unit */
+#endif

@@ -10,6 +10,12 @@
 
 #include <stddef.h>
 
+/* Every function of the model is internal to the translation unit of its FMI glue:
+ * fmi2_functions.c and fmi3_functions.c #include gait_params.c, gait_core.c and gait_model.c,
+ * so a library (or a static link of several FMUs, or both FMI versions in one binary) holds no
+ * global symbol but the fmi2* / fmi3* functions (docs/fmu.md, "One translation unit"). */
+#define GAIT_INTERNAL static
+
 #include "gait_params.h" /* generated from parameter_specs(): indices, defaults, names */
 
 #define GAIT_N_JOINTS 12
@@ -50,22 +56,22 @@ typedef struct {
 } GaitSample;
 
 /* params.validate: 0 if p is valid, else 1 with the Python ParameterError text in msg. */
-int gait_validate(const double p[GAIT_N_PARAMS], char *msg, size_t msg_len);
+GAIT_INTERNAL int gait_validate(const double p[GAIT_N_PARAMS], char *msg, size_t msg_len);
 
 /* CompiledParams.build (p must be valid). */
-void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c);
+GAIT_INTERNAL void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c);
 
 /* GeneratorState() */
-void gait_state_init(GaitState *s);
+GAIT_INTERNAL void gait_state_init(GaitState *s);
 
 /* equations.evaluate for one sample. */
-void gait_evaluate(const GaitCompiled *c, double master, double v, double vdot, GaitSample *out);
+GAIT_INTERNAL void gait_evaluate(const GaitCompiled *c, double master, double v, double vdot, GaitSample *out);
 
 /* TrajectoryGenerator._sample: sample k from state s and the clamped command u; writes the state
  * of k + 1 to next unless next is NULL (a peek). */
-void gait_sample(const GaitCompiled *c, const GaitState *s, double u, GaitSample *out, GaitState *next);
+GAIT_INTERNAL void gait_sample(const GaitCompiled *c, const GaitState *s, double u, GaitSample *out, GaitState *next);
 
 /* Python's repr(float), so error messages read exactly as the core's. */
-void gait_format_float(double x, char *buf, size_t len);
+GAIT_INTERNAL void gait_format_float(double x, char *buf, size_t len);
 
 #endif

@@ -1,6 +1,10 @@
 /* See gait_model.h. The FMU is a sampled system with period T = sample_period: a communication
  * point that is a sample instant shows sample k computed from the committed state and the
- * current input; between instants it shows the latest committed sample (docs/fmu.md). */
+ * current input; between instants it shows the latest committed sample (docs/fmu.md).
+ *
+ * Part of the translation unit of fmi2_functions.c / fmi3_functions.c, which #include it (every
+ * internal symbol static); compiled on its own it yields an empty object. */
+#ifdef GAIT_AMALGAMATION
 #include "gait_model.h"
 
 #include <math.h>
@@ -8,15 +12,18 @@
 #include <stdio.h>
 #include <string.h>
 
-/* A communication point within this many sample periods of t_start + k T is sample instant k. */
-#define GM_INSTANT_TOL 1e-9
+/* A point of the sample clock within this many sample periods of k T is sample instant k. The
+ * compensated clock stays within a few ulp of the exact sum of the step sizes, ~1e-9 T after 2^32
+ * samples, so round-off cannot reach this; and a host would have to step by less than 1e-6 T to
+ * place a communication point this close to an instant on purpose (docs/fmu.md). */
+#define GM_INSTANT_TOL 1e-6
 /* doStep's currentCommunicationPoint may differ from the FMU's time by this many periods: hosts
  * that accumulate t += h drift by round-off, and the drift must not count as a lost step. */
 #define GM_SYNC_TOL 1e-6
 /* beyond 2^52 samples the tick counter no longer converts exactly to a double */
 #define GM_MAX_SAMPLES 4503599627370496.0
 
-void gm_log(GaitModel *m, GmStatus status, const char *category, const char *fmt, ...) {
+static void gm_log(GaitModel *m, GmStatus status, const char *category, const char *fmt, ...) {
     char buf[768];
     va_list ap;
     if (!m || !m->log) return;
@@ -26,7 +33,7 @@ void gm_log(GaitModel *m, GmStatus status, const char *category, const char *fmt
     m->log(m->glue, status, category, buf);
 }
 
-GmStatus gm_fail(GaitModel *m, const char *fmt, ...) {
+static GmStatus gm_fail(GaitModel *m, const char *fmt, ...) {
     char buf[768];
     va_list ap;
     va_start(ap, fmt);
@@ -37,7 +44,7 @@ GmStatus gm_fail(GaitModel *m, const char *fmt, ...) {
     return GM_ERROR;
 }
 
-const char *gm_mode_name(uint32_t mode) {
+static const char *gm_mode_name(uint32_t mode) {
     switch (mode) {
     case GM_INSTANTIATED: return "instantiated";
     case GM_INIT: return "initialization mode";
@@ -48,24 +55,25 @@ const char *gm_mode_name(uint32_t mode) {
     }
 }
 
-GmStatus gm_check(GaitModel *m, const char *fn, unsigned allowed) {
+static GmStatus gm_check(GaitModel *m, const char *fn, unsigned allowed) {
     if (m->d.mode & allowed) return GM_OK;
     return gm_fail(m, "%s: illegal call sequence: not allowed in state %s", fn, gm_mode_name(m->d.mode));
 }
 
-void gm_reset(GaitModel *m) {
+static void gm_reset(GaitModel *m) {
     int i;
     memset(&m->d, 0, sizeof m->d);
     m->d.mode = GM_INSTANTIATED;
     for (i = 0; i < GAIT_N_PARAMS; i++) m->d.params[i] = GAIT_PARAM_INFO[i].start;
     m->d.speed = GAIT_SPEED_START;
+    m->d.output_delay = GAIT_OUTPUT_DELAY_LOCKED;
     gait_state_init(&m->d.st);
     m->d.at_instant = 1;
     m->compiled = 0;
     m->cur_valid = 0;
 }
 
-void gm_init(GaitModel *m, GmLogFn log, void *glue, int debug_logging) {
+static void gm_init(GaitModel *m, GmLogFn log, void *glue, int debug_logging) {
     memset(m, 0, sizeof *m);
     m->log = log;
     m->glue = glue;
@@ -82,7 +90,26 @@ static GmStatus ensure_compiled(GaitModel *m, const char *fn) {
     return GM_OK;
 }
 
-GmStatus gm_setup(GaitModel *m, const char *fn, double start, int has_stop, double stop) {
+static GmStatus gm_set_debug_logging(GaitModel *m, const char *fn, int on, size_t n, const char *const cats[]) {
+    static const char *const known[] = {"logEvents", "logStatusWarning", "logStatusError"};
+    GmStatus st = GM_OK;
+    size_t i, k;
+    if (n > 0 && !cats) return gm_fail(m, "%s: argument categories is NULL", fn);
+    for (i = 0; i < n; i++) {
+        int found = 0;
+        for (k = 0; k < sizeof known / sizeof known[0] && cats[i]; k++) found |= strcmp(cats[i], known[k]) == 0;
+        if (!found) { /* a misspelt category costs the host its log settings, not the simulation */
+            gm_log(m, GM_WARNING, "logStatusWarning",
+                   "%s: unknown log category '%s' ignored (this FMU's categories: logEvents, logStatusWarning, "
+                   "logStatusError)", fn, cats[i] ? cats[i] : "(NULL)");
+            st = GM_WARNING;
+        }
+    }
+    m->debug_logging = on ? 1 : 0;
+    return st;
+}
+
+static GmStatus gm_setup(GaitModel *m, const char *fn, double start, int has_stop, double stop) {
     char a[40], b[40];
     if (gm_check(m, fn, GM_INSTANTIATED)) return GM_ERROR;
     gait_format_float(start, a, sizeof a);
@@ -93,30 +120,34 @@ GmStatus gm_setup(GaitModel *m, const char *fn, double start, int has_stop, doub
     }
     m->d.t_start = start;
     m->d.time = start;
+    m->d.clock_hi = 0.0;
+    m->d.clock_lo = 0.0;
     m->d.has_stop = has_stop ? 1 : 0;
     m->d.t_stop = has_stop ? stop : 0.0;
     return GM_OK;
 }
 
-GmStatus gm_enter_init(GaitModel *m, const char *fn) {
+static GmStatus gm_enter_init(GaitModel *m, const char *fn) {
     if (gm_check(m, fn, GM_INSTANTIATED)) return GM_ERROR;
     m->d.mode = GM_INIT;
     return GM_OK;
 }
 
-GmStatus gm_exit_init(GaitModel *m, const char *fn) {
+static GmStatus gm_exit_init(GaitModel *m, const char *fn) {
     if (gm_check(m, fn, GM_INIT)) return GM_ERROR;
     m->compiled = 0; /* parameters are validated as a set only now: hosts set them one by one */
     if (ensure_compiled(m, fn)) return GM_ERROR;
     m->d.mode = GM_STEP;
     m->d.n = 0;
     m->d.time = m->d.t_start;
+    m->d.clock_hi = 0.0;
+    m->d.clock_lo = 0.0;
     m->d.at_instant = 1;
     m->cur_valid = 0;
     return GM_OK;
 }
 
-GmStatus gm_terminate(GaitModel *m, const char *fn) {
+static GmStatus gm_terminate(GaitModel *m, const char *fn) {
     if (gm_check(m, fn, GM_STEP)) return GM_ERROR;
     m->d.mode = GM_TERMINATED;
     return GM_OK;
@@ -127,8 +158,23 @@ static double clamped_speed(GaitModel *m) {
     return u < 0.0 ? 0.0 : (u > vmax ? vmax : u);
 }
 
-GmStatus gm_outputs(GaitModel *m, const char *fn, const GaitSample **out) {
+static GmStatus gm_outputs(GaitModel *m, const char *fn, const GaitSample **out) {
     if (gm_check(m, fn, GM_INIT | GM_STEP | GM_TERMINATED | GM_FAILED)) return GM_ERROR;
+    if (m->d.output_delay) { /* no feedthrough: the latest sample strictly before now */
+        if (m->d.n > 0) {
+            *out = &m->d.last;
+            return GM_OK;
+        }
+        /* before sample 0 there is none: the standstill pose (speed at its start value) shows, so
+         * the outputs at t_start depend on parameters only */
+        if (ensure_compiled(m, fn)) return GM_ERROR;
+        if (!m->cur_valid) {
+            gait_sample(&m->c, &m->d.st, GAIT_SPEED_START, &m->cur, NULL);
+            m->cur_valid = 1;
+        }
+        *out = &m->cur;
+        return GM_OK;
+    }
     if (!m->d.at_instant) { /* between instants: the latest committed sample */
         *out = &m->d.last;
         return GM_OK;
@@ -151,7 +197,7 @@ static int param_index(uint32_t vr) {
     return -1;
 }
 
-GmStatus gm_get_real(GaitModel *m, const char *fn, uint32_t vr, double *value) {
+static GmStatus gm_get_real(GaitModel *m, const char *fn, uint32_t vr, double *value) {
     const GaitSample *o;
     int pi = param_index(vr);
     if (gm_check(m, fn, GM_INIT | GM_STEP | GM_TERMINATED | GM_FAILED)) return GM_ERROR;
@@ -173,7 +219,7 @@ GmStatus gm_get_real(GaitModel *m, const char *fn, uint32_t vr, double *value) {
     return GM_OK;
 }
 
-GmStatus gm_set_real(GaitModel *m, const char *fn, uint32_t vr, double value) {
+static GmStatus gm_set_real(GaitModel *m, const char *fn, uint32_t vr, double value) {
     char v[40], w[40], msg[512];
     int pi = param_index(vr);
     v[0] = '\0';
@@ -207,9 +253,9 @@ GmStatus gm_set_real(GaitModel *m, const char *fn, uint32_t vr, double value) {
             return gm_fail(m, "%s: value reference %u is an output and cannot be set", fn, (unsigned)vr);
         return bad_vr(m, fn, vr, "settable Real");
     }
-    if (GAIT_PARAM_INFO[pi].is_tunable) {
-        if (gm_check(m, fn, GM_INSTANTIATED | GM_INIT | GM_STEP)) return GM_ERROR;
-    } else if (!(m->d.mode & (GM_INSTANTIATED | GM_INIT))) {
+    /* the state first: in the error state "illegal call sequence", not "fixed parameter" */
+    if (gm_check(m, fn, GM_INSTANTIATED | GM_INIT | GM_STEP)) return GM_ERROR;
+    if (!GAIT_PARAM_INFO[pi].is_tunable && !(m->d.mode & (GM_INSTANTIATED | GM_INIT))) {
         return gm_fail(m, "%s: parameter '%s' is fixed and cannot be set in state %s (only before or during "
                           "initialization)", fn, GAIT_PARAM_INFO[pi].name, gm_mode_name(m->d.mode));
     }
@@ -228,12 +274,16 @@ GmStatus gm_set_real(GaitModel *m, const char *fn, uint32_t vr, double value) {
     return GM_OK;
 }
 
-GmStatus gm_get_bool(GaitModel *m, const char *fn, uint32_t vr, int *value) {
+static GmStatus gm_get_bool(GaitModel *m, const char *fn, uint32_t vr, int *value) {
     const GaitSample *o;
     int pi = param_index(vr);
     if (gm_check(m, fn, GM_INIT | GM_STEP | GM_TERMINATED | GM_FAILED)) return GM_ERROR;
     if (pi >= 0 && GAIT_PARAM_INFO[pi].is_boolean) {
         *value = m->d.params[pi] != 0.0;
+        return GM_OK;
+    }
+    if (vr == GAIT_VR_OUTPUT_DELAY) {
+        *value = m->d.output_delay;
         return GM_OK;
     }
     if (vr < GAIT_VR_STANCE || vr >= GAIT_VR_STANCE + GAIT_N_LEGS) return bad_vr(m, fn, vr, "Boolean");
@@ -242,9 +292,21 @@ GmStatus gm_get_bool(GaitModel *m, const char *fn, uint32_t vr, int *value) {
     return GM_OK;
 }
 
-GmStatus gm_set_bool(GaitModel *m, const char *fn, uint32_t vr, int value) {
+static GmStatus gm_set_bool(GaitModel *m, const char *fn, uint32_t vr, int value) {
     int pi = param_index(vr);
     if (gm_check(m, fn, GM_INSTANTIATED | GM_INIT | GM_STEP)) return GM_ERROR;
+    if (vr == GAIT_VR_OUTPUT_DELAY) {
+        if (!(m->d.mode & (GM_INSTANTIATED | GM_INIT)))
+            return gm_fail(m, "%s: parameter 'output_delay' is fixed and cannot be set in state %s (only before or "
+                              "during initialization)", fn, gm_mode_name(m->d.mode));
+        if (GAIT_OUTPUT_DELAY_LOCKED && !value) /* the model description promises no feedthrough */
+            return gm_fail(m, "%s: parameter 'output_delay' = false is invalid: this FMU's ModelStructure declares no "
+                              "direct feedthrough, so it must stay true (build the FMU without output delay for "
+                              "feedthrough)", fn);
+        m->d.output_delay = value ? 1 : 0;
+        m->cur_valid = 0;
+        return GM_OK;
+    }
     if (pi < 0 || !GAIT_PARAM_INFO[pi].is_boolean) {
         if (vr >= GAIT_VR_STANCE && vr < GAIT_VR_STANCE + GAIT_N_LEGS)
             return gm_fail(m, "%s: value reference %u is an output and cannot be set", fn, (unsigned)vr);
@@ -259,9 +321,9 @@ GmStatus gm_set_bool(GaitModel *m, const char *fn, uint32_t vr, int value) {
     return GM_OK;
 }
 
-GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
+static GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
     char a[40], b[40];
-    double T, end, idx;
+    double T, end, idx, hi, lo;
     int64_t target;
     if (gm_check(m, fn, GM_STEP)) return GM_ERROR;
     if (ensure_compiled(m, fn)) return GM_ERROR;
@@ -280,12 +342,20 @@ GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
         return gm_fail(m, "%s: currentCommunicationPoint = %s s does not match the FMU's time %s s", fn, a, b);
     }
     end = t + h;
+    lo = m->d.clock_lo;
     if (m->d.has_stop && end > m->d.t_stop + GM_SYNC_TOL * T) {
         gait_format_float(end, a, sizeof a);
         gait_format_float(m->d.t_stop, b, sizeof b);
         return gm_fail(m, "%s: step to %s s goes beyond stopTime = %s s", fn, a, b);
     }
-    idx = (end - m->d.t_start) / T;
+    /* the sample clock advances by h exactly as summed, whatever the host's t + h rounds to */
+    {
+        double s_ = m->d.clock_hi + h;
+        if (fabs(m->d.clock_hi) >= h) lo += (m->d.clock_hi - s_) + h; /* Neumaier's compensation */
+        else lo += (h - s_) + m->d.clock_hi;
+        hi = s_;
+    }
+    idx = (hi + lo) / T;
     if (!(idx < GM_MAX_SAMPLES)) {
         gait_format_float(end, a, sizeof a);
         return gm_fail(m, "%s: step to %s s is more than 2^52 sample periods after startTime", fn, a);
@@ -294,7 +364,7 @@ GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
     target = (int64_t)ceil(idx - GM_INSTANT_TOL);
     {
         double u = clamped_speed(m);
-        if (m->cur_valid && m->d.at_instant && m->d.n < target) { /* the outputs read at t are sample n */
+        if (m->cur_valid && m->d.at_instant && !m->d.output_delay && m->d.n < target) { /* the outputs read at t are sample n */
             m->d.last = m->cur;
             m->d.st = m->cur_next;
             m->d.n++;
@@ -307,19 +377,21 @@ GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
         }
     }
     m->d.time = end;
+    m->d.clock_hi = hi;
+    m->d.clock_lo = lo;
     m->d.at_instant = fabs(idx - (double)m->d.n) <= GM_INSTANT_TOL;
     m->cur_valid = 0;
     return GM_OK;
 }
 
-GmStatus gm_store(GaitModel *m, const char *fn, GmSnapshot *s) {
+static GmStatus gm_store(GaitModel *m, const char *fn, GmSnapshot *s) {
     if (gm_check(m, fn, GM_INSTANTIATED | GM_INIT | GM_STEP | GM_TERMINATED)) return GM_ERROR;
     s->magic = GM_SNAPSHOT_MAGIC;
     s->d = m->d;
     return GM_OK;
 }
 
-GmStatus gm_restore(GaitModel *m, const char *fn, const GmSnapshot *s) {
+static GmStatus gm_restore(GaitModel *m, const char *fn, const GmSnapshot *s) {
     if (!s || s->magic != GM_SNAPSHOT_MAGIC) return gm_fail(m, "%s: the FMU state is not one of this FMU's", fn);
     m->d = s->d;
     m->compiled = 0;
@@ -332,13 +404,15 @@ GmStatus gm_restore(GaitModel *m, const char *fn, const GmSnapshot *s) {
  * u32 mode, has_stop, at_instant, warned_neg, warned_max | i64 n |
  * f64 params[GAIT_N_PARAMS], speed, t_start, t_stop, time, phase, last_speed, filter_speed, filter_accel |
  * f64 last.q[12], qdot[12], likelihoods[5], offsets[4], phases[4], t_cycle, duty, rate, speed |
- * u8 last.stance[4] | u64 FNV-1a 64 of every byte before it. All integers little-endian. */
-#define GM_SER_VERSION 1u
+ * u8 last.stance[4] | u32 output_delay | f64 clock_hi, clock_lo |
+ * u64 FNV-1a 64 of every byte before it. All integers little-endian. Version 2 appended
+ * output_delay and the sample clock; version 1 states are refused (their clock is unknown). */
+#define GM_SER_VERSION 2u
 #define GM_SER_DOUBLES (GAIT_N_PARAMS + 8 + 12 + 12 + 5 + 4 + 4 + 4)
-#define GM_SER_SIZE (8 + 4 * 4 + 5 * 4 + 8 + 8 * GM_SER_DOUBLES + 4 + 8)
+#define GM_SER_SIZE (8 + 4 * 4 + 5 * 4 + 8 + 8 * GM_SER_DOUBLES + 4 + 4 + 16 + 8)
 static const unsigned char GM_SER_MAGIC[8] = {'Q', 'G', 'a', 'i', 't', 'F', 'M', 'U'};
 
-size_t gm_serialized_size(void) { return GM_SER_SIZE; }
+static size_t gm_serialized_size(void) { return GM_SER_SIZE; }
 
 static uint64_t fnv1a(const unsigned char *p, size_t n) {
     uint64_t h = 14695981039346656037ULL;
@@ -411,7 +485,7 @@ static void data_doubles(GmData *d, double **out) {
     out[k++] = &d->last.speed;
 }
 
-GmStatus gm_serialize(GaitModel *m, const char *fn, const GmSnapshot *s, unsigned char *buf, size_t size) {
+static GmStatus gm_serialize(GaitModel *m, const char *fn, const GmSnapshot *s, unsigned char *buf, size_t size) {
     double *dp[GM_SER_DOUBLES];
     GmData d;
     Cursor c;
@@ -439,13 +513,16 @@ GmStatus gm_serialize(GaitModel *m, const char *fn, const GmSnapshot *s, unsigne
     data_doubles(&d, dp);
     for (i = 0; i < GM_SER_DOUBLES; i++) put_f64(&c, *dp[i]);
     for (i = 0; i < 4; i++) c.p[c.pos++] = (unsigned char)(d.last.stance[i] ? 1 : 0);
+    put_u32(&c, (uint32_t)d.output_delay);
+    put_f64(&c, d.clock_hi);
+    put_f64(&c, d.clock_lo);
     put_u64(&c, fnv1a(buf, c.pos));
     return GM_OK;
 }
 
 static int flag_ok(uint32_t v) { return v == 0u || v == 1u; }
 
-GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char *buf, size_t size, GmSnapshot *s) {
+static GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char *buf, size_t size, GmSnapshot *s) {
     double *dp[GM_SER_DOUBLES];
     char msg[512];
     GmData d;
@@ -480,8 +557,15 @@ GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char *buf, 
     data_doubles(&d, dp);
     for (i = 0; i < GM_SER_DOUBLES; i++) *dp[i] = get_f64(&c);
     for (i = 0; i < 4; i++) d.last.stance[i] = c.q[c.pos++];
+    d.output_delay = (int32_t)get_u32(&c);
+    d.clock_hi = get_f64(&c);
+    d.clock_lo = get_f64(&c);
     /* value ranges: a state with a valid checksum may still not be one this FMU can produce */
-    if (!(d.mode == GM_INSTANTIATED || d.mode == GM_INIT || d.mode == GM_STEP || d.mode == GM_TERMINATED))
+    if (!flag_ok((uint32_t)d.output_delay) || (GAIT_OUTPUT_DELAY_LOCKED && !d.output_delay)) why = "output_delay";
+    else if (!isfinite(d.clock_hi) || !isfinite(d.clock_lo) || d.clock_hi < 0.0 ||
+             fabs(d.clock_lo) > 1e-6 * (1.0 + d.clock_hi)) /* lo holds the summed round-off */
+        why = "sample clock";
+    else if (!(d.mode == GM_INSTANTIATED || d.mode == GM_INIT || d.mode == GM_STEP || d.mode == GM_TERMINATED))
         why = "mode";
     else if (!flag_ok(u[1]) || !flag_ok(u[2]) || !flag_ok(u[3]) || !flag_ok(u[4])) why = "flags";
     else if (d.n < 0 || (double)d.n >= GM_MAX_SAMPLES) why = "sample counter";
@@ -506,7 +590,7 @@ GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char *buf, 
         double T, idx;
         if (gait_validate(d.params, msg, sizeof msg)) return gm_fail(m, "%s: serialized state rejected: %s", fn, msg);
         T = d.params[GP_sample_period];
-        idx = (d.time - d.t_start) / T;
+        idx = (d.clock_hi + d.clock_lo) / T;
         if ((double)d.n != ceil(idx - GM_INSTANT_TOL) || d.at_instant != (fabs(idx - (double)d.n) <= GM_INSTANT_TOL))
             return gm_fail(m, "%s: serialized state rejected: sample counter does not match its time", fn);
     } else if (d.n != 0 || !d.at_instant) {
@@ -516,3 +600,6 @@ GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char *buf, 
     s->d = d;
     return GM_OK;
 }
+#else
+typedef int gait_model_c_is_compiled_by_the_fmi_glue; /* ISO C forbids an empty translation unit */
+#endif
