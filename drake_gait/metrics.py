@@ -212,3 +212,51 @@ def band_summary(t, speed, x, measured, desired, params: GaitParams | None = Non
             "phase_errors": [float(v) for v in phase_errors(ph, g, params)],
         }
     return out
+
+
+def joint_rms(measured, desired, mask=None) -> dict:
+    """RMS of measured minus desired joint angle (rad) over the samples in ``mask`` (all by default):
+    ``{"overall": over every joint and sample, "per_joint": (12,) array}``; NaN when ``mask`` selects none."""
+    err = np.asarray(measured, dtype=float) - np.asarray(desired, dtype=float)
+    if mask is not None:
+        err = err[np.asarray(mask, bool)]
+    if not len(err):
+        return {"overall": float("nan"), "per_joint": np.full(err.shape[1], np.nan)}
+    return {"overall": float(np.sqrt(np.mean(err * err))), "per_joint": np.sqrt(np.mean(err * err, axis=0))}
+
+
+#: a joint counts as saturated at or above this fraction of its effort limit (the limiter clips exactly at
+#: the limit; the margin absorbs the logged value's rounding)
+SATURATION_FRACTION = 0.995
+
+
+def torque_saturation(torque, limit, mask=None, fraction: float = SATURATION_FRACTION) -> dict:
+    """Fraction of samples at which each joint's |torque| (N m, (n, 12)) reaches ``fraction`` of its
+    effort ``limit`` (N m, (12,)): ``{"per_joint": (12,), "overall": over every joint and sample,
+    "samples": n}``; NaN when ``mask`` selects none."""
+    tau = np.abs(np.asarray(torque, dtype=float))
+    lim = np.asarray(limit, dtype=float)
+    if lim.shape != (tau.shape[1],):
+        raise ValueError(f"limit {lim.shape} must have one entry per torque column ({tau.shape[1]})")
+    if mask is not None:
+        tau = tau[np.asarray(mask, bool)]
+    at = tau >= fraction * lim
+    n = len(tau)
+    return {"per_joint": at.mean(axis=0) if n else np.full(lim.shape, np.nan),
+            "overall": float(at.mean()) if n else float("nan"), "samples": n}
+
+
+def debounce(contact, t, min_off: float = 0.03) -> np.ndarray:
+    """``contact`` (n, 4) with the gaps shorter than ``min_off`` s filled (the chatter of a landing foot):
+    the contact that :func:`touchdowns` counts, for drawing."""
+    c = np.asarray(contact) > 0.5
+    t = np.asarray(t, dtype=float)
+    out = c.copy()
+    for i in range(c.shape[1]):
+        off_start = np.flatnonzero(~c[1:, i] & c[:-1, i]) + 1
+        on_again = np.flatnonzero(c[1:, i] & ~c[:-1, i]) + 1
+        for a in off_start:
+            later = on_again[on_again > a]
+            if later.size and t[later[0]] - t[a] < min_off:
+                out[a:later[0], i] = True
+    return out.astype(float)

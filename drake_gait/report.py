@@ -6,7 +6,10 @@ The folder holds:
 * ``diagram.svg`` / ``diagram.dot`` -- the block diagram (Graphviz);
 * ``speed.png``, ``joints.png``, ``footfalls.png`` -- commanded vs achieved forward speed, desired vs
   measured joint angles, desired stance vs measured foot contact (the paper's Figure 19);
-* ``metrics.json`` -- the numbers (see :func:`compute_metrics`), ``logs.npz`` -- the logged signals;
+* ``torque.png``, ``trunk.png`` -- joint torques against their effort limits, trunk pitch (the fall
+  criterion) and height;
+* ``metrics.json`` -- the numbers (see :func:`compute_metrics`; its ``units`` map gives every key's unit),
+  ``logs.npz`` / ``logs.csv`` -- the logged signals;
 * ``index.html`` -- one page linking all of the above.
 """
 
@@ -33,7 +36,7 @@ from .run import RunResult, simulate  # noqa: E402
 from .scenario import load_scenario  # noqa: E402
 
 ARTEFACTS = ("animation.html", "diagram.svg", "diagram.dot", "speed.png", "joints.png", "footfalls.png",
-             "metrics.json", "logs.npz", "index.html")
+             "torque.png", "trunk.png", "metrics.json", "logs.npz", "logs.csv", "index.html")
 _GAIT_COLOURS = ("#1f77b4", "#2ca02c", "#ff7f0e", "#d62728", "#9467bd")
 
 
@@ -71,8 +74,14 @@ def compute_metrics(run: RunResult) -> dict:
       a contact onset after at least 30 ms off the ground in which the foot rose at least
       ``metrics.MIN_LIFT`` (a foot that loses its load in place has not stepped); ``footfall_criterion``;
       ``contact_onset_order``: the order of every contact onset after 30 ms off, lifted or not.
+    * ``joint_rms_error_rad.per_band``: the overall RMS inside each gait band (its samples, as the
+      per-band contact agreement).
     * ``peak_torque_nm``: max |net actuation|, per joint and overall.
+    * ``torque_saturation``: fraction of samples at the effort limit (|torque| >= 99.5 % of it), per
+      joint and overall, with the limits (``effort_limit_nm``); a peak torque equal to the limit means the
+      joint saturated, this says how often.
     * ``realtime_factor``: simulated seconds per wall-clock second spent in ``AdvanceTo``.
+    * ``units``: the unit of every key (dotted paths, ``<gait>``/``<joint>``/``<leg>`` for the names).
     """
     loaded = run.loaded
     params = loaded.gait_params
@@ -96,9 +105,13 @@ def compute_metrics(run: RunResult) -> dict:
                            "measured_phases": b["footfall_phases"], "phase_errors": b["phase_errors"],
                            # every contact onset after 30 ms off, lifted or not (a contact lost in place too)
                            "contact_onset_order": metrics.footfall_order(run.contact, t, b["window"])}
-    err = run.q_measured - run.q_desired
-    rms = np.sqrt(np.mean(err * err, axis=0))
-    peak = np.abs(run.torque).max(axis=0)
+    rms_all = metrics.joint_rms(run.q_measured, run.q_desired)
+    masks = metrics.band_mask(cmd, params)
+    rms_bands = {g: (metrics.joint_rms(run.q_measured, run.q_desired, masks[g])["overall"]
+                     if bands.get(g) is not None else None) for g in GAITS}
+    peak = np.abs(run.torque).max(axis=0) if len(run.torque) else np.full(len(JOINT_NAMES), np.nan)
+    limit = effort_limits(run)
+    sat = metrics.torque_saturation(run.torque, limit)
     agreement = metrics.contact_agreement(run.contact, run.stance)
     scenario = loaded.scenario
     return _finite({
@@ -118,8 +131,9 @@ def compute_metrics(run: RunResult) -> dict:
         "mean_speed_mps": {"overall": {"commanded": overall_cmd, "achieved": overall_ach,
                                        "ratio": overall_ach / overall_cmd if overall_cmd > 0 else math.nan},
                            **speed_bands},
-        "joint_rms_error_rad": {"overall": float(np.sqrt(np.mean(err * err))),
-                                "per_joint": dict(zip(JOINT_NAMES, map(float, rms), strict=True))},
+        "joint_rms_error_rad": {"overall": rms_all["overall"],
+                                "per_joint": dict(zip(JOINT_NAMES, map(float, rms_all["per_joint"]), strict=True)),
+                                "per_band": rms_bands},
         "contact_agreement": {"overall": agreement["overall"], "per_foot": agreement["per_foot"],
                               "per_band": agreement_bands},
         "footfalls": footfalls,
@@ -127,9 +141,49 @@ def compute_metrics(run: RunResult) -> dict:
                                f"{metrics.MIN_LIFT * 1000:g} mm above the ground (FootHeightSensor)"),
         "peak_torque_nm": {"overall": float(peak.max()), "per_joint": dict(zip(JOINT_NAMES, map(float, peak),
                                                                                strict=True))},
+        "torque_saturation": {"overall": sat["overall"],
+                              "per_joint": dict(zip(JOINT_NAMES, map(float, sat["per_joint"]), strict=True)),
+                              "effort_limit_nm": dict(zip(JOINT_NAMES, map(float, limit), strict=True)),
+                              "criterion": f"|net actuation| >= {metrics.SATURATION_FRACTION:.1%} of the joint's "
+                                           "effort limit"},
         "realtime_factor": run.realtime_factor,
         "wall_time_s": run.wall_time,
+        "units": UNITS,
     })
+
+
+#: the unit of every metrics.json key ("" for a count or a fraction, "text" for words)
+UNITS = {
+    "scenario": "text", "description": "text", "profile": "text (speeds m/s, times s)", "generator": "text",
+    "base": "text", "duration_s": "s", "simulated_s": "s", "log_samples": "count", "fell": "true/false",
+    "fall_time": "s", "fall_reason": "text", "fall_criterion": "text", "distance_m": "m",
+    "mean_speed_mps.<overall|gait>.commanded": "m/s", "mean_speed_mps.<overall|gait>.achieved": "m/s",
+    "mean_speed_mps.<overall|gait>.ratio": "achieved / commanded (1)", "mean_speed_mps.<gait>.window_s": "s",
+    "joint_rms_error_rad.overall": "rad", "joint_rms_error_rad.per_joint.<joint>": "rad",
+    "joint_rms_error_rad.per_band.<gait>": "rad",
+    "contact_agreement.<overall|per_foot.<leg>>": "fraction of samples (0-1)",
+    "contact_agreement.per_band.<gait>.<overall|per_foot.<leg>>": "fraction of the band's samples (0-1)",
+    "contact_agreement.per_band.<gait>.samples": "count",
+    "footfalls.<gait>.measured_order": "legs, first to last after LF",
+    "footfalls.<gait>.expected_order": "legs, Table 2", "footfalls.<gait>.contact_onset_order": "legs",
+    "footfalls.<gait>.measured_phases": "fraction of LF's stride (0-1), per leg LF LH RF RH",
+    "footfalls.<gait>.phase_errors": "fraction of a stride (0-0.5, circular distance to Table 2)",
+    "footfall_criterion": "text", "peak_torque_nm.<overall|per_joint.<joint>>": "N m",
+    "torque_saturation.<overall|per_joint.<joint>>": "fraction of samples (0-1)",
+    "torque_saturation.effort_limit_nm.<joint>": "N m", "torque_saturation.criterion": "text",
+    "realtime_factor": "simulated s per wall-clock s", "wall_time_s": "s",
+}
+
+
+def effort_limits(run: RunResult) -> np.ndarray:
+    """The joints' effort limits, N m (12): the plant's, or for logs without them the model's table
+    scaled by the scenario's ``plant.effort_scale`` (what closed_loop.build_closed_loop sets)."""
+    if run.effort_limit is not None:
+        return np.asarray(run.effort_limit, dtype=float)
+    from .model import EFFORT_LIMITS
+
+    scale = run.loaded.scenario.plant.effort_scale
+    return np.array([EFFORT_LIMITS[name.split("_", 1)[1]] * scale for name in JOINT_NAMES])
 
 
 # ---------------------------------------------------------------------------------------------
@@ -147,7 +201,16 @@ def _shade_bands(ax, run: RunResult, legend: bool = False) -> None:
 
 def _mark_fall(ax, run: RunResult) -> None:
     if run.fall.fallen:
-        ax.axvline(run.fall.time, color="k", ls=":", lw=1.2, label=f"fall ({run.fall.time:.2f} s)")
+        ax.axvline(run.fall.time, color="#b00000", ls="--", lw=1.4, label=f"fall ({run.fall.time:.2f} s)")
+
+
+def _time_axis(ax, run: RunResult) -> None:
+    """x limits over the run, with room after a fall: the run ends at the fall, whose line would
+    otherwise sit on the axis edge."""
+    end = max(run.t[-1], run.t[0] + 1e-3) if len(run.t) else 1e-3
+    span = end - (run.t[0] if len(run.t) else 0.0)
+    pad = 0.04 * span if run.fall.fallen else 0.0
+    ax.set_xlim(run.t[0] if len(run.t) else 0.0, end + pad)
 
 
 def _moving_average(y: np.ndarray, n: int) -> np.ndarray:
@@ -172,7 +235,7 @@ def plot_speed(run: RunResult, path: Path) -> Path:
     ax.set_xlabel("time (s)")
     ax.set_ylabel("forward speed (m/s)")
     ax.set_title(f"{run.loaded.name}: commanded vs achieved forward speed (shading: gait plateaus)")
-    ax.set_xlim(run.t[0], max(run.t[-1], run.t[0] + 1e-3))
+    _time_axis(ax, run)
     # the raw trunk speed spikes at every touchdown: scale to the command, not to the spikes
     top = 1.25 * max(float(np.max(run.command)), float(np.nanmax(_moving_average(vx, n))), 0.1)
     ax.set_ylim(min(0.0, float(np.nanmin(_moving_average(vx, n)))) - 0.05, top)
@@ -223,22 +286,31 @@ def _zoom_windows(run: RunResult, n_max: int = 5) -> list[tuple[float, float, st
     return out[:n_max]
 
 
-def _footfall_rows(ax, run: RunResult, sel: slice | np.ndarray) -> None:
+def _footfall_rows(ax, run: RunResult, sel: slice | np.ndarray, overview: bool = False) -> None:
     t = run.t[sel]
     # the footfalls metrics.json orders (metrics.touchdowns on the measured contact and foot heights)
     falls = metrics.touchdowns(run.contact, run.t, height=run.foot_height)
+    # the overview spans the whole run, where a landing's chatter would draw as a solid block: it shows
+    # contact with gaps under 30 ms filled (the footfall criterion's), the zooms the raw contact
+    contact = metrics.debounce(run.contact, run.t) if overview else run.contact
     for i in range(len(LEGS)):
         y0 = (len(LEGS) - 1 - i) * 1.5
-        ax.fill_between(t, y0, y0 + run.stance[sel, i], step="post", color="0.75", lw=0,
+        # desired stance in the lower half of the row, measured contact in the upper: they never overlap
+        ax.fill_between(t, y0, y0 + 0.5 * run.stance[sel, i], step="post", color="0.72", lw=0,
                         label="desired stance" if i == 0 else None)
-        ax.step(t, y0 + 0.15 + 0.7 * run.contact[sel, i], where="post", color=f"C{i}", lw=1.0,
-                label="measured contact" if i == 0 else None)
+        ax.fill_between(t, y0 + 0.55, y0 + 0.55 + 0.45 * contact[sel, i], step="post", color=f"C{i}", lw=0,
+                        alpha=0.85, label=("measured contact (gaps < 30 ms filled)" if overview else "measured contact")
+                        if i == 0 else None)
         if len(t):
             td = falls[i][(falls[i] >= t[0]) & (falls[i] <= t[-1])]
             ax.plot(td, np.full(len(td), y0 + 0.95), "v", color=f"C{i}", ms=4,
                     label="measured footfall" if i == 0 else None)
     ax.set_yticks([(len(LEGS) - 1 - i) * 1.5 + 0.5 for i in range(len(LEGS))], [leg.upper() for leg in LEGS])
     ax.set_ylim(-0.2, 1.5 * len(LEGS) - 0.3)
+    # a short run's footfalls need no thinning; a long one's would hide the bars
+    if overview and len(t) and t[-1] - t[0] > 8.0:
+        for line in ax.lines:
+            line.set_markersize(2.5)
 
 
 def plot_footfalls(run: RunResult, path: Path) -> Path:
@@ -246,24 +318,93 @@ def plot_footfalls(run: RunResult, path: Path) -> Path:
     fig = plt.figure(figsize=(13, 7.8), layout="constrained")
     grid = fig.add_gridspec(2, max(1, len(windows)), height_ratios=(1.0, 1.1))
     top = fig.add_subplot(grid[0, :])
-    _footfall_rows(top, run, slice(None))
+    _footfall_rows(top, run, slice(None), overview=True)
     _mark_fall(top, run)
-    for a, b, _ in windows:
-        top.axvspan(a, b, color="k", alpha=0.08, lw=0)
+    for j, (a, b, _) in enumerate(windows):
+        # outlined and numbered like the zoom below it (a grey box would vanish in the grey stance bars)
+        top.axvspan(a, b, facecolor="none", edgecolor=_GAIT_COLOURS[j % len(_GAIT_COLOURS)], lw=1.6)
+        top.text(0.5 * (a + b), 1.5 * len(LEGS) - 0.35, str(j + 1), ha="center", va="top", fontsize=9,
+                 fontweight="bold", color=_GAIT_COLOURS[j % len(_GAIT_COLOURS)])
     agreement = metrics.contact_agreement(run.contact, run.stance)
-    top.set_title(f"{run.loaded.name}: desired stance vs measured foot contact, agreement {agreement['overall']:.0%} "
-                  "(cf. the paper's Figure 19; shaded: the windows zoomed below)")
+    top.set_title(f"{run.loaded.name}: desired stance (grey, lower half) vs measured foot contact (colour, upper half), "
+                  f"agreement {agreement['overall']:.0%} (cf. the paper's Figure 19; "
+                  f"{'box 1' if len(windows) == 1 else f'boxes 1-{len(windows)}'}: zoomed below)"
+                  if windows else f"{run.loaded.name}: desired stance vs measured foot contact, agreement "
+                  f"{agreement['overall']:.0%}", fontsize=10)
     top.set_xlabel("time (s)")
-    top.set_xlim(run.t[0], max(run.t[-1], run.t[0] + 1e-3))
-    fig.legend(*top.get_legend_handles_labels(), loc="outside lower center", fontsize=8, ncol=3, frameon=False)
+    _time_axis(top, run)
+    fig.legend(*top.get_legend_handles_labels(), loc="outside lower center", fontsize=8, ncol=4, frameon=False)
     for j, (a, b, label) in enumerate(windows):
         ax = fig.add_subplot(grid[1, j])
         sel = (run.t >= a) & (run.t <= b)
         _footfall_rows(ax, run, sel)
-        ax.set_title(label, fontsize=9)
+        ax.set_title(f"{j + 1}: {label}", fontsize=9, color=_GAIT_COLOURS[j % len(_GAIT_COLOURS)])
+        for side in ax.spines.values():
+            side.set_edgecolor(_GAIT_COLOURS[j % len(_GAIT_COLOURS)])
         ax.set_xlabel("time (s)")
         if sel.any():
             ax.set_xlim(run.t[sel][0], run.t[sel][-1])
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_torque(run: RunResult, path: Path) -> Path:
+    """Each joint's net actuation against its effort limit (dashed), its saturation in the title."""
+    limit = effort_limits(run)
+    sat = metrics.torque_saturation(run.torque, limit)["per_joint"]
+    fig, axes = plt.subplots(4, 3, figsize=(13, 9.5), sharex=True, constrained_layout=True)
+    for k, name in enumerate(JOINT_NAMES):
+        ax = axes[k // 3, k % 3]
+        ax.plot(run.t, run.torque[:, k], color="C0", lw=0.6)
+        for sign in (1.0, -1.0):
+            ax.axhline(sign * limit[k], color="C3", ls="--", lw=0.9, label="effort limit" if sign > 0 else None)
+        ax.set_ylim(-1.15 * limit[k], 1.15 * limit[k])
+        ax.set_title(f"{name}  (at the limit {_pct(sat[k])} of samples)", fontsize=9)
+        ax.grid(alpha=0.3)
+        _mark_fall(ax, run)
+        _time_axis(ax, run)
+        if k % 3 == 0:
+            ax.set_ylabel("torque (N m)")
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"{run.loaded.name}: joint torques (net actuation) and their effort limits")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def _pct(v) -> str:
+    return "n/a" if v is None or not np.isfinite(v) else f"{100.0 * v:.1f} %"
+
+
+def plot_trunk(run: RunResult, path: Path) -> Path:
+    """Trunk pitch with the fall criterion's bound (the run counts as a fall beyond it) and trunk height
+    with its lower bound."""
+    crit = run.loaded.scenario.fall
+    fig, (ax_p, ax_z) = plt.subplots(2, 1, figsize=(10, 6.4), sharex=True, constrained_layout=True)
+    _shade_bands(ax_p, run, legend=True)
+    _shade_bands(ax_z, run)
+    ax_p.plot(run.t, np.degrees(_col(run, "pitch")), color="C0", lw=0.9, label="trunk pitch")
+    for sign in (1.0, -1.0):
+        ax_p.axhline(sign * np.degrees(crit.max_abs_pitch), color="C3", ls="--", lw=1.0,
+                     label=f"fall bound +-{np.degrees(crit.max_abs_pitch):.0f} deg" if sign > 0 else None)
+    ax_p.set_ylabel("pitch (deg, nose down +)")
+    reach = max(1.15 * np.degrees(crit.max_abs_pitch), 1.05 * float(np.nanmax(np.abs(np.degrees(_col(run, "pitch")))))
+                if len(run.t) else 0.0)
+    ax_p.set_ylim(-reach, reach)
+    ax_z.plot(run.t, _col(run, "z"), color="C2", lw=0.9, label="trunk height")
+    ax_z.axhline(crit.min_trunk_height, color="C3", ls="--", lw=1.0, label=f"fall bound {crit.min_trunk_height} m")
+    ax_z.set_ylabel("height (m)")
+    ax_z.set_xlabel("time (s)")
+    for ax in (ax_p, ax_z):
+        _mark_fall(ax, run)
+        _time_axis(ax, run)
+        ax.grid(alpha=0.3)
+    ax_z.legend(fontsize=8, loc="lower left")
+    ax_p.set_title(f"{run.loaded.name}: trunk pitch (the fall criterion) and height (shading: gait plateaus)")
+    fig.legend(*ax_p.get_legend_handles_labels(), loc="outside lower center", fontsize=8, ncol=4, frameon=False)
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
@@ -296,14 +437,44 @@ def write_logs(run: RunResult, path: Path) -> Path:
     return path
 
 
+def write_logs_csv(run: RunResult, path: Path) -> Path:
+    """The logs of ``logs.npz`` as one CSV table: a row per log sample, a named column per signal (units
+    in the header: s, m/s, rad, N m, m; stance/contact 1/0; the trunk as closed_loop.TRUNK_STATE_NAMES)."""
+    cols: list[tuple[str, np.ndarray]] = [("t_s", run.t), ("command_mps", run.command)]
+    cols += [(f"q_desired_{n}_rad", run.q_desired[:, k]) for k, n in enumerate(JOINT_NAMES)]
+    cols += [(f"q_measured_{n}_rad", run.q_measured[:, k]) for k, n in enumerate(JOINT_NAMES)]
+    cols += [(f"torque_{n}_nm", run.torque[:, k]) for k, n in enumerate(JOINT_NAMES)]
+    cols += [(f"stance_desired_{leg}", run.stance[:, i]) for i, leg in enumerate(LEGS)]
+    cols += [(f"contact_measured_{leg}", run.contact[:, i]) for i, leg in enumerate(LEGS)]
+    if run.foot_height is not None:
+        cols += [(f"foot_height_{leg}_m", run.foot_height[:, i]) for i, leg in enumerate(LEGS)]
+    trunk_units = {"x": "m", "y": "m", "z": "m", "roll": "rad", "pitch": "rad", "yaw": "rad", "vx": "mps", "vy": "mps",
+                   "vz": "mps", "wx": "radps", "wy": "radps", "wz": "radps"}
+    cols += [(f"trunk_{n}_{trunk_units.get(n, '')}".rstrip("_"), run.trunk[:, k]) for k, n in enumerate(TRUNK_STATE_NAMES)]
+    cols += [(f"likelihood_{g}", run.likelihoods[:, i]) for i, g in enumerate(GAITS)]
+    cols += [(f"desired_state_{k}", run.desired_state[:, k]) for k in range(run.desired_state.shape[1])]
+    table = np.column_stack([c for _, c in cols]) if len(run.t) else np.zeros((0, len(cols)))
+    np.savetxt(path, table, delimiter=",", header=",".join(n for n, _ in cols), comments="", fmt="%.9g")
+    return path
+
+
 def _fmt(v) -> str:
     return "n/a" if v is None else (f"{v:.3f}" if isinstance(v, float) else str(v))
 
 
 def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
     rows = "".join(f"<tr><td>{g.replace('_', ' ')}</td><td>{_fmt(b['commanded'])}</td><td>{_fmt(b['achieved'])}</td>"
-                   f"<td>{_fmt(b['ratio'])}</td></tr>" for g, b in m["mean_speed_mps"].items() if b)
-    imgs = "".join(f'<h2>{f}</h2><img src="{f}" style="max-width:100%">' for f in files if f.endswith((".png", ".svg")))
+                   f"<td>{_fmt(b['ratio'])}</td><td>{_fmt(m['joint_rms_error_rad']['per_band'].get(g))}</td></tr>"
+                   for g, b in m["mean_speed_mps"].items() if b)
+    sat = m["torque_saturation"]
+    worst = max(sat["per_joint"], key=lambda j: sat["per_joint"][j] or 0.0)
+    imgs = "".join(f'<h2>{f}</h2><img src="{f}" style="max-width:100%">' for f in files
+                   if f.endswith(".png"))
+    # the block diagram is far wider than the page: shown scrollable at full size, and linked
+    diagram = ('<h2>diagram.svg</h2><p><a href="diagram.svg">open the block diagram at full size</a> '
+               '(<a href="diagram.dot">Graphviz source</a>)</p><div style="overflow:auto;max-height:600px;'
+               'border:1px solid #ccc"><img src="diagram.svg"></div>') if "diagram.svg" in files else (
+               '<p><a href="diagram.dot">block diagram (Graphviz source; install Graphviz for the drawing)</a></p>')
     anim = '<p><a href="animation.html">3-D animation (Meshcat)</a></p>' if "animation.html" in files else ""
     fell = f"yes, at {m['fall_time']:.3f} s ({m['fall_reason']})" if m["fell"] else "no"
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>{m['scenario']}</title></head>
@@ -313,44 +484,80 @@ def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
 generator {m['generator']}, {m['base']} base, {_fmt(m['realtime_factor'])}x real time.</p>
 <p>Fell: {fell}. Criterion: {m['fall_criterion']}.</p>
 <p>Distance {_fmt(m['distance_m'])} m; joint RMS error {_fmt(m['joint_rms_error_rad']['overall'])} rad;
-contact agreement {_fmt(m['contact_agreement']['overall'])}; peak torque {_fmt(m['peak_torque_nm']['overall'])} N m.</p>
+contact agreement {_fmt(m['contact_agreement']['overall'])}; speed achieved / commanded
+{_fmt(m['mean_speed_mps']['overall']['ratio'])}; peak torque {_fmt(m['peak_torque_nm']['overall'])} N m;
+at the effort limit {_pct(sat['overall'])} of joint samples (most: {worst} {_pct(sat['per_joint'][worst])}; torque.png).</p>
 <table border="1" cellpadding="4"><tr><th>band</th><th>commanded (m/s)</th><th>achieved (m/s)</th>
-<th>ratio</th></tr>{rows}</table>
-{anim}<p><a href="metrics.json">metrics.json</a> · <a href="logs.npz">logs.npz</a></p>{imgs}
+<th>ratio</th><th>joint RMS error (rad)</th></tr>{rows}</table>
+{anim}<p><a href="metrics.json">metrics.json</a> (units: its <code>units</code> map) · <a href="logs.npz">logs.npz</a>
+· <a href="logs.csv">logs.csv</a></p>{imgs}{diagram}
 </body></html>
 """
 
 
-def write_report(run: RunResult, out_dir: Path) -> dict[str, Path]:
-    """Write every artefact of ``run`` into ``out_dir``; returns them by file name."""
+def write_report(run: RunResult, out_dir: Path, progress: bool = False) -> dict[str, Path]:
+    """Write every artefact of ``run`` into ``out_dir``; returns them by file name. ``progress``: a bar on
+    stderr when it is a terminal, else one line."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
-    if run.meshcat_html is not None:
-        p = out_dir / "animation.html"
-        p.write_text(run.meshcat_html)
-        written.append(p)
-    written += write_diagram(run, out_dir)
-    written += [plot_speed(run, out_dir / "speed.png"), plot_joints(run, out_dir / "joints.png"),
-                plot_footfalls(run, out_dir / "footfalls.png")]
     m = compute_metrics(run)
-    p = out_dir / "metrics.json"
-    p.write_text(json.dumps(m, indent=2, allow_nan=False) + "\n")
-    written += [p, write_logs(run, out_dir / "logs.npz")]
+
+    def animation():
+        if run.meshcat_html is not None:
+            p = out_dir / "animation.html"
+            p.write_text(run.meshcat_html)
+            written.append(p)
+
+    def metrics_file():
+        p = out_dir / "metrics.json"
+        p.write_text(json.dumps(m, indent=2, allow_nan=False) + "\n")
+        written.append(p)
+
+    steps = [("animation.html", animation),
+             ("diagram.svg", lambda: written.extend(write_diagram(run, out_dir))),
+             ("speed.png", lambda: written.append(plot_speed(run, out_dir / "speed.png"))),
+             ("joints.png", lambda: written.append(plot_joints(run, out_dir / "joints.png"))),
+             ("footfalls.png", lambda: written.append(plot_footfalls(run, out_dir / "footfalls.png"))),
+             ("torque.png", lambda: written.append(plot_torque(run, out_dir / "torque.png"))),
+             ("trunk.png", lambda: written.append(plot_trunk(run, out_dir / "trunk.png"))),
+             ("metrics.json", metrics_file),
+             ("logs.npz", lambda: written.append(write_logs(run, out_dir / "logs.npz"))),
+             ("logs.csv", lambda: written.append(write_logs_csv(run, out_dir / "logs.csv")))]
+    bar = None
+    if progress and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(steps) + 1, desc=f"[{run.loaded.name}] writing the report", unit="file", file=sys.stderr)
+    elif progress:
+        print(f"[{run.loaded.name}] writing the report to {out_dir} ...", file=sys.stderr,
+              flush=True)
+    for name, step in steps:
+        if bar is not None:
+            bar.set_postfix_str(name)
+        step()
+        if bar is not None:
+            bar.update()
     names = [w.name for w in written]
     p = out_dir / "index.html"
     p.write_text(_index_html(run, m, names))
     written.append(p)
+    if bar is not None:
+        bar.update()
+        bar.close()
     return {w.name: w for w in written}
 
 
 def comparison(metrics_by_name: dict[str, dict]) -> dict:
     """Side by side, from each run's ``metrics.json`` content (its :func:`compute_metrics`): the fall,
-    distance, contact agreement (overall and per foot), real-time factor, and per gait band the contact
-    agreement, whether the measured footfall order is Table 2's, and achieved / commanded speed."""
+    distance, contact agreement (overall and per foot), joint RMS error, achieved / commanded speed, torque
+    saturation (overall and the most saturated joint), real-time factor, and per gait band the contact
+    agreement, whether the measured footfall order is Table 2's, achieved / commanded speed and joint RMS
+    error."""
     out: dict = {}
     for name, m in metrics_by_name.items():
         bands = {}
+        rms_bands = m["joint_rms_error_rad"].get("per_band", {})
         for gait in GAITS:
             f = m["footfalls"].get(gait)
             agree = m["contact_agreement"]["per_band"].get(gait)
@@ -358,10 +565,17 @@ def comparison(metrics_by_name: dict[str, dict]) -> dict:
             bands[gait] = None if f is None else {
                 "contact_agreement": agree["overall"], "lowest_foot": min(agree["per_foot"].values()),
                 "footfall_order": f["measured_order"], "table2_order": f["measured_order"] == f["expected_order"],
-                "speed_ratio": speed["ratio"]}
+                "speed_ratio": speed["ratio"], "joint_rms_error_rad": rms_bands.get(gait)}
+        sat = m.get("torque_saturation") or {"overall": None, "per_joint": {}}
+        worst = max(sat["per_joint"], key=lambda j: sat["per_joint"][j] or 0.0) if sat["per_joint"] else None
         out[name] = {"description": m["description"], "fell": m["fell"], "fall_time": m["fall_time"],
                      "distance_m": m["distance_m"], "contact_agreement": m["contact_agreement"]["overall"],
                      "contact_agreement_per_foot": m["contact_agreement"]["per_foot"],
+                     "joint_rms_error_rad": m["joint_rms_error_rad"]["overall"],
+                     "speed_ratio": m["mean_speed_mps"]["overall"]["ratio"],
+                     "torque_saturation": sat["overall"],
+                     "most_saturated_joint": None if worst is None else {"joint": worst,
+                                                                          "fraction": sat["per_joint"][worst]},
                      "realtime_factor": m["realtime_factor"], "bands": bands}
     return out
 
@@ -370,56 +584,85 @@ def _comparison_html(table: dict, links: dict[str, str]) -> str:
     names = list(table)
     head = "".join(f'<th><a href="{links[n]}">{n}</a></th>' for n in names)
 
-    def row(label, cells):
-        return f"<tr><td>{label}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+    def row(label, cells, cls=""):
+        return f"<tr{cls}><td>{label}</td>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>"
+
+    def worst(n):
+        w = table[n]["most_saturated_joint"]
+        return "n/a" if w is None else f"{w['joint']} {_pct(w['fraction'])}"
 
     rows = [row("fell", [f"at {_fmt(table[n]['fall_time'])} s" if table[n]["fell"] else "no" for n in names]),
             row("distance (m)", [_fmt(table[n]["distance_m"]) for n in names]),
+            row("speed achieved / commanded", [_fmt(table[n]["speed_ratio"]) for n in names]),
+            row("joint RMS error (rad)", [_fmt(table[n]["joint_rms_error_rad"]) for n in names]),
             row("contact agreement", [_fmt(table[n]["contact_agreement"]) for n in names]),
             row("per foot (" + " ".join(leg.upper() for leg in LEGS) + ")",
                 [" ".join(_fmt(table[n]["contact_agreement_per_foot"][leg]) for leg in LEGS) for n in names]),
+            row("torque at the effort limit (fraction of joint samples)", [_pct(table[n]["torque_saturation"])
+                                                                           for n in names]),
+            row("most saturated joint (its samples at the limit)", [worst(n) for n in names]),
             row("real-time factor", [_fmt(table[n]["realtime_factor"]) for n in names])]
-    def cell(n, gait):
-        b = table[n]["bands"][gait]
-        if b is None:
-            return "not reached"
-        order = "Table 2" if b["table2_order"] else " ".join("+".join(g).upper() for g in b["footfall_order"]) or "none"
-        return (f"agreement {_fmt(b['contact_agreement'])} (lowest foot {_fmt(b['lowest_foot'])}), order {order}, "
-                f"speed {_fmt(b['speed_ratio'])} of the command")
 
-    rows += [row(gait.replace("_", " "), [cell(n, gait) for n in names]) for gait in GAITS]
+    def cells(gait, what):
+        out = []
+        for n in names:
+            b = table[n]["bands"][gait]
+            if b is None:
+                out.append("not reached")
+            elif what == "order":
+                out.append("Table 2" if b["table2_order"] else
+                           " ".join("+".join(g).upper() for g in b["footfall_order"]) or "none")
+            elif what == "agreement":
+                out.append(f"{_fmt(b['contact_agreement'])} (lowest foot {_fmt(b['lowest_foot'])})")
+            else:
+                out.append(_fmt(b[what]))
+        return out
+
+    for gait in GAITS:
+        label = gait.replace("_", " ")
+        rows.append(f'<tr style="background:#eee"><th colspan="{len(names) + 1}" align="left">{label} band</th></tr>')
+        rows += [row(f"{label}: contact agreement", cells(gait, "agreement")),
+                 row(f"{label}: footfall order", cells(gait, "order")),
+                 row(f"{label}: speed achieved / commanded", cells(gait, "speed_ratio")),
+                 row(f"{label}: joint RMS error (rad)", cells(gait, "joint_rms_error_rad"))]
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>side by side</title></head>
 <body style="font-family:sans-serif;max-width:1300px;margin:auto">
 <h1>Side by side</h1>
 <p>Each column is one scenario's run (its report behind the link); every number comes from the plant's
-contact results and trunk pose (metrics.json of each report).</p>
+contact results, joint angles and torques and trunk pose (metrics.json of each report). A joint is at its
+effort limit when |torque| >= 99.5 % of it: the peak torque then only repeats the limit, the fraction says how
+often it binds.</p>
 <table border="1" cellpadding="4"><tr><th></th>{head}</tr>{''.join(rows)}</table>
 <p><a href="comparison.json">comparison.json</a></p>
 </body></html>
 """
 
 
-def run_scenario_file(path: Path, out_dir: Path, progress: bool = True, compare=()) -> dict[str, Path]:
-    """The ``drake-gait run`` command: load ``path``, simulate it (a progress line per simulated second on
-    stderr when ``progress``), write the report into ``out_dir``. Each scenario in ``compare`` is run
-    too, its report written into ``out_dir/compare/<name>/``, and ``out_dir`` gets ``comparison.json``
-    and ``comparison.html`` (:func:`comparison`: the runs side by side), linked from its index.html."""
+def run_scenario_file(path: Path, out_dir: Path, progress: bool = True, compare=(), overrides=None,
+                      where="override", live: bool = False) -> dict[str, Path]:
+    """The ``drake-gait run`` command: load ``path``, simulate it (progress on stderr when ``progress``),
+    write the report into ``out_dir``. Each scenario in ``compare`` is run too, its report written into
+    ``out_dir/compare/<name>/``, and ``out_dir`` gets ``comparison.json`` and ``comparison.html``
+    (:func:`comparison`: the runs side by side), linked from its index.html. ``overrides`` (dotted scenario
+    keys, ``where`` naming their source: :func:`drake_gait.scenario.load_scenario`) apply to every run.
+    ``live``: watch the runs in Meshcat (:func:`drake_gait.run.simulate`). Every file is loaded and checked
+    before the first simulation."""
     compare = [Path(c) for c in compare]
     names = [Path(path).stem] + [c.stem for c in compare]
     if len(set(names)) < len(names):
         raise ValueError(f"--compare: scenario names {names} repeat (each run's report is named after its file)")
-    for c in compare:
-        load_scenario(c)  # a bad file fails before the first simulation, not after it
-    files = _run_one(Path(path), Path(out_dir), progress)
+    # a bad file fails before the first simulation, not after it
+    loaded = [load_scenario(p, overrides, where) for p in [Path(path), *compare]]
+    files = _run_one(loaded[0], Path(out_dir), progress, live)
     if not compare:
         return files
     out_dir = Path(out_dir)
     main_metrics = json.loads(files["metrics.json"].read_text())
     table = {main_metrics["scenario"]: main_metrics}
     links = {main_metrics["scenario"]: "index.html"}
-    for c in compare:
+    for c, one in zip(compare, loaded[1:], strict=True):
         sub = out_dir / "compare" / c.stem
-        m = json.loads(_run_one(c, sub, progress)["metrics.json"].read_text())
+        m = json.loads(_run_one(one, sub, progress, live)["metrics.json"].read_text())
         table[m["scenario"]] = m
         links[m["scenario"]] = f"compare/{c.stem}/index.html"
     side = comparison(table)
@@ -433,15 +676,14 @@ def run_scenario_file(path: Path, out_dir: Path, progress: bool = True, compare=
     return files
 
 
-def _run_one(path: Path, out_dir: Path, progress: bool) -> dict[str, Path]:
-    """Simulate one scenario file and write its report into ``out_dir``."""
-    loaded = load_scenario(path)
+def _run_one(loaded, out_dir: Path, progress: bool, live: bool = False) -> dict[str, Path]:
+    """Simulate one loaded scenario and write its report into ``out_dir``."""
     if progress:
         print(f"[{loaded.name}] {loaded.scenario.description or loaded.scenario.profile}: simulating "
               f"{loaded.duration:.2f} s ({loaded.scenario.generator} generator, {loaded.scenario.plant.base} base)",
               file=sys.stderr, flush=True)
-    run = simulate(loaded, progress=progress)
-    files = write_report(run, out_dir)
+    run = simulate(loaded, progress=progress, live=live)
+    files = write_report(run, out_dir, progress=progress)
     if progress:
         m = json.loads(files["metrics.json"].read_text())
         print(f"[{loaded.name}] fell: {m['fell']}  distance {m['distance_m']:.2f} m  contact agreement "

@@ -108,6 +108,7 @@ class RunResult:
     meshcat_html: str | None = None
     extras: dict = field(default_factory=dict)
     foot_height: np.ndarray | None = None  # (n, 4) measured, m (closed_loop.FootHeightSensor)
+    effort_limit: np.ndarray | None = None  # (12,) the plant's actuator effort limits, N m, JOINT_NAMES order
 
     @property
     def realtime_factor(self) -> float:
@@ -297,6 +298,8 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         desired_state=ds, likelihoods=data["likelihoods"], stance=data["stance"], contact=data["contact"],
         torque=data["torque"], trunk=data["trunk"], fall=monitor, sim_time=ctx.get_time(), wall_time=wall,
         diagram=built.diagram, meshcat_html=html, foot_height=data["foot_height"],
+        effort_limit=np.array([built.loop.plant.GetJointActuatorByName(n, built.loop.model).effort_limit()
+                               for n in JOINT_NAMES]),
         extras={"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
             built.loop.plant.GetMyContextFromRoot(ctx),
             built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])},

@@ -15,6 +15,7 @@ which must be real types, not strings.)
 import copy
 import dataclasses
 import difflib
+import json
 import math
 import re
 import types
@@ -28,7 +29,7 @@ import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from .closed_loop import FallCriterion, PlantConfig
-from .core.params import GaitParams, ParameterError, yaml_load
+from .core.params import GaitParams, ParameterError, yaml_error_line, yaml_load
 from .core.profiles import ProfileError, SpeedProfile, check_length, parse_profile
 from .disturbance import PushConfig
 from .systems.gait_generator import UPDATE_KINDS
@@ -228,8 +229,11 @@ def _gait_params(raw: Any, base: Path) -> GaitParams:
             return GaitParams.load(path)
         except ParameterError as exc:
             raise ScenarioError(f"key 'params' (file '{path}'): {exc}") from None
-        except yaml.YAMLError as exc:
-            raise ScenarioError(f"key 'params': parameter file '{path}' is not valid YAML/JSON: {exc}") from None
+        except (yaml.YAMLError, json.JSONDecodeError) as exc:
+            raise ScenarioError(f"key 'params': parameter file '{path}' is not valid YAML/JSON "
+                                f"({yaml_error_line(exc)})") from None
+        except UnicodeDecodeError:
+            raise ScenarioError(f"key 'params': parameter file '{path}' is not a text file") from None
     if isinstance(raw, Mapping):
         try:
             return GaitParams.from_dict(raw)
@@ -307,7 +311,7 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
     try:
         raw = yaml_load(text)  # 1e9 is a number, as people write it
     except yaml.YAMLError as exc:
-        raise ScenarioError(f"scenario '{path}' is not valid YAML: {exc}") from None
+        raise ScenarioError(f"scenario '{path}' is not valid YAML ({yaml_error_line(exc)})") from None
     raw = {} if raw is None else raw
     try:
         if overrides:

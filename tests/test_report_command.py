@@ -39,7 +39,7 @@ def test_run_command_writes_every_artefact(tmp_path, capsys):
     # a progress line per simulated second, on stderr
     err = capsys.readouterr().err
     assert "t =   1.00 / 1.20 s" in err and "t =   1.20 / 1.20 s" in err
-    assert "wrote 9 files" in err
+    assert f"wrote {len(ARTEFACTS)} files" in err
 
 
 def test_a_fall_stops_the_run_and_is_reported(tmp_path):

@@ -58,6 +58,15 @@ def yaml_load(text: str) -> Any:
     return yaml.load(text, Loader=YamlLoader)  # a SafeLoader subclass: no arbitrary objects
 
 
+def yaml_error_line(exc: Exception) -> str:
+    """A YAML or JSON parse error as one line: what and where (PyYAML's own text spans several)."""
+    if isinstance(exc, json.JSONDecodeError):
+        return f"{exc.msg} at line {exc.lineno}, column {exc.colno}"
+    problem = getattr(exc, "problem", None) or (str(exc).splitlines() or [type(exc).__name__])[0]
+    mark = getattr(exc, "problem_mark", None)
+    return f"{problem} at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else problem
+
+
 class ParameterError(ValueError):
     """An invalid parameter: names the field, its value and the rule it breaks."""
 

@@ -32,7 +32,7 @@ def check_length(duration: float, dt: float, where: str = "duration") -> None:
     """Refuse a ``duration`` (s) that cut at ``dt`` (s) makes more than :data:`MAX_SAMPLES` samples."""
     n = duration / dt
     if not n <= MAX_SAMPLES:
-        raise ProfileError(f"{where} = {duration:g} s at a {dt:g} s sample period is {n:.3g} samples: at most "
+        raise ProfileError(f"{where} = {duration:g} s is {n:.3g} samples at the {dt:g} s sample period: at most "
                            f"{MAX_SAMPLES:,} are allowed ({MAX_SAMPLES * dt:g} s; the samples would not fit in memory)")
 
 
