@@ -35,6 +35,19 @@ def fmus(tmp_path_factory) -> tuple[Path, Path]:
 
 
 @pytest.fixture(scope="session")
+def delayed_fmus(tmp_path_factory) -> tuple[Path, Path]:
+    """``(FMI 2, FMI 3)`` of the output-delay build (no direct feedthrough), built once per test session."""
+    if "delayed" not in _BUILT:
+        out = tmp_path_factory.mktemp("fmus_delayed")
+        _BUILT["delayed"] = tuple(build_fmus(out, progress=lambda msg: None, output_delay=True))
+    return _BUILT["delayed"]
+
+
+def unzip(fmu: Path, dest: Path) -> Path:
+    return Path(extract(str(fmu), unzipdir=str(dest)))
+
+
+@pytest.fixture(scope="session")
 def fmu2(fmus) -> Path:
     return fmus[0]
 
