@@ -335,7 +335,10 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help, --version, or a bad option (its one line is already on stderr)
+        return exc.code if isinstance(exc.code, int) else USAGE
     debug = getattr(args, "debug", False)
     # scenario.ScenarioError is a ValueError (importing it here would load Drake for `params`)
     user_errors = (CliError, ParameterError, ProfileError, SpeedInputError, OSError, ValueError)
