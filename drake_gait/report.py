@@ -416,6 +416,8 @@ def plot_trunk(run: RunResult, path: Path) -> Path:
 
 
 def write_diagram(run: RunResult, out_dir: Path) -> list[Path]:
+    if run.diagram is None:  # logs without their diagram (a run rebuilt from logs.npz)
+        return []
     dot_path = out_dir / "diagram.dot"
     dot_path.write_text(run.diagram.GetGraphvizString(max_depth=1))
     dot = shutil.which("dot")

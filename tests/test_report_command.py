@@ -21,7 +21,7 @@ def test_run_command_writes_every_artefact(tmp_path, capsys):
     assert sorted(p.name for p in out.iterdir()) == sorted(ARTEFACTS)
     for name in ARTEFACTS:
         assert (out / name).stat().st_size > 0, name
-    for name in ("speed.png", "joints.png", "footfalls.png"):
+    for name in ("speed.png", "joints.png", "footfalls.png", "torque.png", "trunk.png"):
         assert (out / name).read_bytes()[:8] == PNG, name
     svg = (out / "diagram.svg").read_text()
     assert "<svg" in svg and "gait_generator" in svg and "plant" in svg
@@ -34,6 +34,14 @@ def test_run_command_writes_every_artefact(tmp_path, capsys):
                 "contact_agreement", "peak_torque_nm", "realtime_factor"):
         assert key in m, key
     assert m["simulated_s"] == pytest.approx(1.2) and m["fell"] is False
+    sat = m["torque_saturation"]
+    assert 0.0 <= sat["overall"] <= 1.0 and set(sat["per_joint"]) == set(m["peak_torque_nm"]["per_joint"])
+    assert sat["effort_limit_nm"]["lf_shoulder"] == 250.0 and "units" in m
+    # a constant walk command: every sample is in the walk band
+    assert m["joint_rms_error_rad"]["per_band"]["walk"] == pytest.approx(m["joint_rms_error_rad"]["overall"])
+    header = (out / "logs.csv").read_text().splitlines()[0].split(",")
+    assert header[:2] == ["t_s", "command_mps"] and "torque_lf_shoulder_nm" in header
+    assert len((out / "logs.csv").read_text().splitlines()) == m["log_samples"] + 1
     assert set(m["contact_agreement"]["per_foot"]) == {"lf", "lh", "rf", "rh"}
     assert "metrics.json" in (out / "index.html").read_text()
     # a progress line per simulated second, on stderr
@@ -74,6 +82,13 @@ def test_run_command_compares_scenarios_side_by_side(tmp_path, capsys):
         assert side[name]["bands"]["rotary_gallop"] is None  # a walk never reaches it
     html = (out / "comparison.html").read_text()
     assert "compare/walk_layer/index.html" in html and "not reached" in html
+    for row in ("joint RMS error (rad)", "speed achieved / commanded", "torque at the effort limit",
+                "walk: joint RMS error (rad)"):
+        assert row in html, row
+    for name, sub in (("walk", out), ("walk_layer", out / "compare" / "walk_layer")):
+        m = json.loads((sub / "metrics.json").read_text())
+        assert side[name]["joint_rms_error_rad"] == pytest.approx(m["joint_rms_error_rad"]["overall"])
+        assert side[name]["torque_saturation"] == pytest.approx(m["torque_saturation"]["overall"])
     assert "comparison.html" in (out / "index.html").read_text()
     # a bad comparison file is refused before anything runs
     bad = tmp_path / "bad.yaml"

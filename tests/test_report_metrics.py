@@ -151,3 +151,158 @@ def test_footfall_zooms_sit_in_each_gait_the_generator_ran():
     p = run.loaded.gait_params
     for (a, b, _), v in ((windows[0], 1.19), (windows[1], 2.69)):
         assert b - a == pytest.approx(3 * (p.stance_stride / v + p.swing_time))  # three cycles, eq 18
+
+
+def _two_band_run(effort_limit=None):
+    """4 s: a walk command for 2 s, then a trot command, with known joint errors and torques per band."""
+    t = np.arange(2001) * DT
+    n = len(t)
+    walk = t < 2.0
+    command = np.where(walk, 1.19, 2.69)
+    q_des = np.zeros((n, 12))
+    signs = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+    q_meas = np.zeros((n, 12))
+    q_meas[walk] = 0.02 * signs[walk, None]  # |error| 0.02 rad in the walk band, 0.1 rad in the trot band
+    q_meas[~walk] = 0.1 * signs[~walk, None]
+    torque = np.zeros((n, 12))
+    torque[:100, 0] = 250.0  # lf_shoulder at its 250 N m limit in 100 of 2001 samples
+    torque[100:200, 0] = 240.0  # near it, below 99.5 %: not saturated
+    torque[:400, 5] = -120.0  # lh_hock at -120 N m (its limit) in 400 samples
+    ones = np.ones((n, 4))
+    run = _synthetic(t, command, 0.5 * t, ones, ones, q_des, q_meas, torque)
+    run.effort_limit = effort_limit
+    return run, walk
+
+
+def test_joint_rms_per_band_and_torque_saturation_have_known_answers():
+    run, walk = _two_band_run()
+    m = compute_metrics(run)
+    rms = m["joint_rms_error_rad"]
+    assert rms["per_band"]["walk"] == pytest.approx(0.02) and rms["per_band"]["trot"] == pytest.approx(0.1)
+    assert all(rms["per_band"][g] is None for g in GAITS[2:])  # bands not reached
+    # the overall RMS mixes both bands by their sample counts
+    k = walk.sum()
+    assert rms["overall"] == pytest.approx(math.sqrt((k * 0.02 ** 2 + (len(walk) - k) * 0.1 ** 2) / len(walk)))
+    sat = m["torque_saturation"]
+    assert sat["effort_limit_nm"]["lf_shoulder"] == 250.0 and sat["effort_limit_nm"]["lh_hock"] == 120.0
+    assert sat["per_joint"]["lf_shoulder"] == pytest.approx(100 / 2001)
+    assert sat["per_joint"]["lh_hock"] == pytest.approx(400 / 2001)
+    assert sat["per_joint"]["rf_elbow"] == 0.0
+    assert sat["overall"] == pytest.approx(500 / (12 * 2001))
+    assert "99.5" in sat["criterion"]
+    # the plant's own limits win over the model's table (a scaled robot, another controller)
+    run2, _ = _two_band_run(effort_limit=np.full(12, 245.0))
+    sat2 = compute_metrics(run2)["torque_saturation"]
+    assert sat2["per_joint"]["lf_shoulder"] == pytest.approx(100 / 2001) and sat2["per_joint"]["lh_hock"] == 0.0
+
+
+def _flat(d, prefix=""):
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and k != "units":
+            yield from _flat(v, key + ".")
+        else:
+            yield key, v
+
+
+def test_every_metrics_key_has_a_unit():
+    import re
+
+    from drake_gait.report import UNITS
+
+    run, _ = _two_band_run()
+    m = compute_metrics(run)
+    names = "|".join(GAITS + JOINT_NAMES + LEGS + ("overall",))
+
+    def pattern(unit_key):
+        # <gait>, <joint>, <leg>, <overall|gait> and nested alternatives stand for the names
+        out, i = "", 0
+        while i < len(unit_key):
+            if unit_key[i] == "<":
+                depth, j = 0, i
+                while True:
+                    depth += {"<": 1, ">": -1}.get(unit_key[j], 0)
+                    if depth == 0:
+                        break
+                    j += 1
+                out += r"[\w.]+"
+                i = j + 1
+            else:
+                out += re.escape(unit_key[i])
+                i += 1
+        return re.compile(out + "$")
+
+    patterns = [pattern(k) for k in UNITS]
+    # a band not reached is null: its unit is that of the fields it would hold
+    def parent(unit_key):  # the key without its last part (a dot outside <...>)
+        depth, cut = 0, -1
+        for i, ch in enumerate(unit_key):
+            depth += {"<": 1, ">": -1}.get(ch, 0)
+            if ch == "." and depth == 0:
+                cut = i
+        return unit_key[:cut] if cut > 0 else None
+
+    prefixes = [pattern(parent(k)) for k in UNITS if parent(k)]
+    assert m["units"] == UNITS
+    flat = dict(_flat(m))
+    for key, value in flat.items():
+        if key == "units":
+            continue
+        ok = any(p.match(key) for p in patterns) or (value is None and any(p.match(key) for p in prefixes))
+        assert ok, f"metrics.json key {key} has no unit"
+    assert set(names.split("|")) >= {"walk", "lf_shoulder", "lf"}
+
+
+def test_report_files_of_a_known_run(tmp_path):
+    import csv
+
+    from drake_gait.report import ARTEFACTS, comparison, write_report
+
+    run, _ = _two_band_run()
+    run.fall = FallMonitor(FallCriterion(), fallen=True, time=float(run.t[-1]), reason="trunk pitch")
+    files = write_report(run, tmp_path)
+    for name in ("torque.png", "trunk.png", "speed.png", "footfalls.png", "logs.csv"):
+        assert files[name].stat().st_size > 0, name
+    with files["logs.csv"].open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == len(run.t)
+    assert float(rows[50]["torque_lf_shoulder_nm"]) == 250.0 and float(rows[150]["torque_lf_shoulder_nm"]) == 240.0
+    assert float(rows[-1]["t_s"]) == pytest.approx(4.0) and float(rows[-1]["command_mps"]) == pytest.approx(2.69)
+    assert float(rows[1]["q_measured_rh_hock_rad"]) == pytest.approx(-0.02)
+    assert {"trunk_pitch_rad", "contact_measured_lf", "stance_desired_rh", "likelihood_walk"} <= set(rows[0])
+    index = files["index.html"].read_text()
+    assert 'href="diagram.svg"' in index or "diagram.dot" in index
+    assert "logs.csv" in index and "torque.png" in index and "trunk.png" in index
+    assert set(files) <= set(ARTEFACTS) - {"animation.html"}
+    # the comparison's new rows, from two runs with known numbers
+    m = json.loads(files["metrics.json"].read_text())
+    side = comparison({"a": m, "b": m})
+    assert side["a"]["joint_rms_error_rad"] == pytest.approx(m["joint_rms_error_rad"]["overall"])
+    assert side["a"]["speed_ratio"] == pytest.approx(0.5 / m["mean_speed_mps"]["overall"]["commanded"])
+    assert side["a"]["torque_saturation"] == pytest.approx(500 / (12 * 2001))
+    assert side["a"]["most_saturated_joint"] == {"joint": "lh_hock", "fraction": pytest.approx(400 / 2001)}
+    assert side["a"]["bands"]["walk"]["joint_rms_error_rad"] == pytest.approx(0.02)
+    assert side["a"]["bands"]["trot"]["joint_rms_error_rad"] == pytest.approx(0.1)
+    from drake_gait.report import _comparison_html
+
+    html = _comparison_html(side, {"a": "index.html", "b": "b/index.html"})
+    for row in ("speed achieved / commanded", "joint RMS error (rad)", "torque at the effort limit",
+                "most saturated joint", "walk: joint RMS error (rad)", "trot: footfall order",
+                "rotary gallop: contact agreement"):
+        assert row in html, row
+    assert "lh_hock 20.0 %" in html and "0.020" in html and "0.100" in html
+
+
+def test_the_fall_line_is_inside_the_time_axis():
+    import matplotlib.pyplot as plt
+
+    from drake_gait.report import _mark_fall, _time_axis
+
+    run, _ = _two_band_run()
+    run.fall = FallMonitor(FallCriterion(), fallen=True, time=float(run.t[-1]), reason="trunk pitch")
+    fig, ax = plt.subplots()
+    _mark_fall(ax, run)
+    _time_axis(ax, run)
+    lo, hi = ax.get_xlim()
+    assert lo == 0.0 and hi > run.fall.time + 0.1  # room after the run's last sample, where it fell
+    plt.close(fig)
