@@ -238,7 +238,7 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         from tqdm import tqdm
 
         bar = tqdm(total=round(loaded.duration, 3), desc=f"[{loaded.name}] simulating", unit="s", file=sys.stderr,
-                   bar_format="{desc} {bar} {n:.2f}/{total:.2f} s [{elapsed}<{remaining}] {postfix}")
+                   bar_format="{desc} {bar} {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]{postfix}")
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress is True else (progress or None)
     record = loaded.scenario.meshcat.record if record is None else record
     meshcat = Meshcat() if record or live else None
