@@ -68,7 +68,7 @@ def bench_c_core(tmp: Path, steps: int) -> float:
     write_sources(src, 2)
     exe = tmp / "bench_core"
     cmd = [compiler(), *[f for f in CFLAGS if f not in ("-fPIC", "-fvisibility=hidden")], f"-I{src}", "-o", str(exe),
-           str(FMU_DIR / "harness" / "bench_core.c"), str(src / "gait_core.c"), str(src / "gait_params.c"), "-lm"]
+           str(FMU_DIR / "harness" / "bench_core.c")]  # it #includes the model (all static), no libm
     subprocess.run(cmd, check=True)
     out = subprocess.run([str(exe), str(steps)], check=True, capture_output=True, text=True).stdout.split()
     return float(out[1])

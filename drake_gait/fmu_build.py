@@ -35,7 +35,7 @@ MODEL_IDENTIFIER_3 = "QuadrupedGait3"
 #: can be loaded beside the default FMUs and no tool mistakes one binary for the other
 DELAYED_SUFFIX = "Delayed"
 
-CORE_SOURCES = ("gait_core.c", "gait_model.c", "gait_params.c")
+CORE_SOURCES = ("gait_math.c", "gait_core.c", "gait_model.c", "gait_params.c")  # gait_params.c is generated
 CORE_HEADERS = ("gait_core.h", "gait_model.h", "gait_params.h")
 #: the glue file is the one translation unit: it #includes CORE_SOURCES (docs/fmu.md, "One translation unit")
 GLUE = {2: "fmi2_functions.c", 3: "fmi3_functions.c"}
@@ -276,7 +276,7 @@ def _description(fmi3: bool, output_delay: bool) -> str:
     feed = ("Outputs at t_k are sample k-1: no direct feedthrough from speed. " if output_delay else
             "Outputs at a sample instant feed through from speed (set output_delay or use the Delayed build in loops). ")
     src = ("C sources: compile " + GLUE[3 if fmi3 else 2] + " alone (it includes the rest) as C99 with "
-           "-ffp-contract=off and link the math library (-lm on Unix).")
+           "-ffp-contract=off; no library beyond libc is needed.")
     return base + feed + src
 
 
@@ -410,14 +410,13 @@ def model_description_3(token: str, output_delay: bool = False) -> str:
 
 
 def build_description_3(output_delay: bool = False) -> str:
-    """One source file (the glue includes the rest) and the math library, which FMI 3 can declare."""
+    """One source file (the glue includes the rest); no library to link (gait_math.c replaces libm)."""
     return f"""<?xml version="1.0" encoding="UTF-8"?>
 <fmiBuildDescription fmiVersion="3.0">
-  <BuildConfiguration modelIdentifier="{_identifier(3, output_delay)}" description="C99 and libm only">
+  <BuildConfiguration modelIdentifier="{_identifier(3, output_delay)}" description="C99, libc only (no libm)">
     <SourceFileSet language="C99" compilerOptions="-ffp-contract=off">
       <SourceFile name="{GLUE[3]}"/>
     </SourceFileSet>
-    <Library name="m"/>
   </BuildConfiguration>
 </fmiBuildDescription>
 """
@@ -457,7 +456,7 @@ def write_sources(dest: Path, fmi_version: int | None = None, output_delay: bool
         (dest / name).write_text(text)
         written.append(dest / name)
     glue = {2: (GLUE[2],), 3: (GLUE[3],), None: (GLUE[2], GLUE[3])}
-    for name in CORE_SOURCES[:2] + CORE_HEADERS[:2] + glue[fmi_version]:
+    for name in CORE_SOURCES[:3] + CORE_HEADERS[:2] + glue[fmi_version]:
         shutil.copy2(SRC_DIR / name, dest / name)
         written.append(dest / name)
     headers = {2: FMI2_HEADERS, 3: FMI3_HEADERS, None: FMI2_HEADERS + FMI3_HEADERS}[fmi_version]
@@ -474,8 +473,9 @@ def _run(cmd: list[str]) -> None:
 
 
 def compile_shared(src: Path, sources: tuple[str, ...], out: Path, extra: tuple[str, ...] = ()) -> Path:
-    cmd = [compiler(), *CFLAGS, *extra, "-shared", f"-I{src}", "-o", str(out), *(str(src / s) for s in sources),
-           "-lm"]
+    # no -lm: gait_math.c replaces libm, so the library needs libc only, as does one an importer builds
+    cmd = [compiler(), *CFLAGS, *extra, "-shared", "-Wl,--no-undefined", f"-I{src}", "-o", str(out),
+           *(str(src / s) for s in sources)]
     _run(cmd)
     return out
 

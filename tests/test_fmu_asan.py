@@ -23,7 +23,7 @@ def fuzzer(tmp_path_factory):
     cmd = [cc, "-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
            "-fno-omit-frame-pointer", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter",
            f"-I{src}", "-o", str(exe), str(FMU_DIR / "harness" / "fuzz_fmi2.c"),
-           *(str(src / f) for f in ("gait_core.c", "gait_model.c", "gait_params.c", "fmi2_functions.c")), "-lm"]
+           str(src / "fmi2_functions.c")]  # the glue #includes the model; no libm (gait_math.c)
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0 and "asan" in proc.stderr.lower() and "cannot find" in proc.stderr.lower():
         pytest.skip(f"this compiler has no sanitizer runtime: {proc.stderr.strip()}")

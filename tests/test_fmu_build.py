@@ -122,8 +122,9 @@ def test_sources_compile_elsewhere(fmus, tmp_path):
         else:
             files, options = sorted(src.glob("*.c")), []
         out = root / "lib.so"
-        subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", *options, "-o", str(out),
-                        *map(str, files), "-lm"], check=True, cwd=src)
+        # no -lm and --no-undefined: the sources need libc only (gait_math.c replaces libm)
+        subprocess.run(["cc", "-shared", "-fPIC", "-fvisibility=hidden", "-O1", "-Wl,--no-undefined", *options, "-o",
+                        str(out), *map(str, files)], check=True, cwd=src)
         syms = exported_symbols(out)
         assert f"{prefix}DoStep" in syms and all(s.startswith(prefix) for s in syms)
 

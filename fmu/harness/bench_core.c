@@ -6,7 +6,11 @@
 #include <stdlib.h>
 #include <time.h>
 
-#include "gait_core.h"
+/* the model's functions are static (gait_core.h): this harness is their translation unit */
+#define GAIT_AMALGAMATION
+#include "gait_params.c"
+#include "gait_math.c"
+#include "gait_core.c"
 
 static double now(void) {
     struct timespec ts;

@@ -11,6 +11,7 @@
  * FMI 2 and FMI 3 glue link into one binary, each with its own copy (docs/fmu.md). */
 #define GAIT_AMALGAMATION
 #include "gait_params.c"
+#include "gait_math.c"
 #include "gait_core.c"
 #include "gait_model.c"
 

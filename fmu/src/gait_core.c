@@ -7,7 +7,7 @@
 #ifdef GAIT_AMALGAMATION
 #include "gait_core.h"
 
-#include <math.h>
+#include <math.h> /* macros only: the functions are gait_math.c's */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -24,7 +24,7 @@ GAIT_STATIC_ASSERT(GP_characteristic_speed_rotary_gallop == GP_characteristic_sp
 
 /* equations.wrap01: x mod 1 in [0, 1) with numpy's divmod sign rule. */
 static double wrap01(double x) {
-    double r = fmod(x, 1.0);
+    double r = gait_frac(x);
     if (r != 0.0) {
         if (r < 0.0) r += 1.0;
     } else {
@@ -158,7 +158,7 @@ static int gait_validate(const double p[GAIT_N_PARAMS], char *msg, size_t len) {
             for (l = 0; l < GAIT_N_LEGS; l++) {
                 double a = p[GP_footfall_offset_walk_lf + 4 * g + l];
                 double b = p[GP_footfall_offset_walk_lf + 4 * (g + 1) + l];
-                double gap = fmod(b - a, 1.0);
+                double gap = gait_frac(b - a);
                 if (gap < 0.0) gap += 1.0;
                 if (fabs(gap - 0.5) < 0.05) {
                     gait_format_float(a, num, sizeof num);
@@ -221,8 +221,8 @@ static void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c) {
         for (l = 0; l < GAIT_N_LEGS; l++) {
             double o = p[GP_footfall_offset_walk_lf + 4 * g + l];
             c->offsets[g][l] = o;
-            c->cos_offsets[g][l] = cos(GAIT_TWO_PI * o);
-            c->sin_offsets[g][l] = sin(GAIT_TWO_PI * o);
+            c->cos_offsets[g][l] = gait_cos(GAIT_TWO_PI * o);
+            c->sin_offsets[g][l] = gait_sin(GAIT_TWO_PI * o);
         }
     }
     membership_lines(c, p + GP_characteristic_speed_walk, p[GP_transition_ratio]);
@@ -239,7 +239,7 @@ static void gait_compile(const double p[GAIT_N_PARAMS], GaitCompiled *c) {
     c->smooth_kernel = p[GP_smooth_kernel] != 0.0;
     if (c->tau > 0.0) { /* generator.smoother_matrix: exact ZOH of the critically damped smoother */
         double h = c->sample_period, tau = c->tau;
-        double e = exp(-h / tau);
+        double e = gait_exp(-h / tau);
         c->mat[0] = e * (1.0 + h / tau);
         c->mat[1] = e * h;
         c->mat[2] = -e * h / (tau * tau);
@@ -301,7 +301,7 @@ static void gait_evaluate(const GaitCompiled *c, double master, double v, double
         double mu = lin < 0.0 ? 0.0 : (lin > 1.0 ? 1.0 : lin);
         double dmu = (lin > 0.0 && lin < 1.0) ? (rise < fall ? c->rise_slope[i] : c->fall_slope[i]) : 0.0;
         /* eq (14): tanh smoothing */
-        double th = tanh(c->sensitivity * (mu - 0.5));
+        double th = gait_tanh(c->sensitivity * (mu - 0.5));
         m[i] = 0.5 * (th + 1.0);
         dm[i] = 0.5 * c->sensitivity * (1.0 - th * th) * dmu;
     }
@@ -324,7 +324,7 @@ static void gait_evaluate(const GaitCompiled *c, double master, double v, double
             for (i = 0; i < GAIT_N_GAITS; i++) y += o->likelihoods[i] * c->sin_offsets[i][l];
             for (i = 0; i < GAIT_N_GAITS; i++) dx += d_big_m[i] * c->cos_offsets[i][l];
             for (i = 0; i < GAIT_N_GAITS; i++) dy += d_big_m[i] * c->sin_offsets[i][l];
-            o->offsets[l] = wrap01(atan2(y, x) / GAIT_TWO_PI);
+            o->offsets[l] = wrap01(gait_atan2(y, x) / GAIT_TWO_PI);
             dr_df[l] = (x * dy - y * dx) / (x * x + y * y) / GAIT_TWO_PI;
         }
     }
@@ -352,8 +352,11 @@ static void gait_evaluate(const GaitCompiled *c, double master, double v, double
         double phi = o->phases[leg];
         double arg1 = phi + c->phase1[j];
         double arg2 = 2.0 * phi + c->phase2[j];
-        double shape = c->scaled_offset[j] + c->a1[j] * cos(arg1) + c->a2[j] * cos(arg2);
-        double dq_dphi = -s * (c->a1[j] * sin(arg1) + 2.0 * c->a2[j] * sin(arg2));
+        double s1, c1, s2, c2, shape, dq_dphi;
+        gait_sincos(arg1, &s1, &c1);
+        gait_sincos(arg2, &s2, &c2);
+        shape = c->scaled_offset[j] + c->a1[j] * c1 + c->a2[j] * c2;
+        dq_dphi = -s * (c->a1[j] * s1 + 2.0 * c->a2[j] * s2);
         o->q[j] = c->offset[j] + s * shape;
         o->qdot[j] = dq_dphi * dphi_dt[leg] + shape * ds;
     }

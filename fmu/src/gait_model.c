@@ -361,7 +361,7 @@ static GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
         return gm_fail(m, "%s: step to %s s is more than 2^52 sample periods after startTime", fn, a);
     }
     /* commit every sample instant t_k with t <= t_k < t + h, each from the input held since the last set */
-    target = (int64_t)ceil(idx - GM_INSTANT_TOL);
+    target = (int64_t)gait_ceil(idx - GM_INSTANT_TOL);
     {
         double u = clamped_speed(m);
         if (m->cur_valid && m->d.at_instant && !m->d.output_delay && m->d.n < target) { /* the outputs read at t are sample n */
@@ -591,7 +591,7 @@ static GmStatus gm_deserialize(GaitModel *m, const char *fn, const unsigned char
         if (gait_validate(d.params, msg, sizeof msg)) return gm_fail(m, "%s: serialized state rejected: %s", fn, msg);
         T = d.params[GP_sample_period];
         idx = (d.clock_hi + d.clock_lo) / T;
-        if ((double)d.n != ceil(idx - GM_INSTANT_TOL) || d.at_instant != (fabs(idx - (double)d.n) <= GM_INSTANT_TOL))
+        if ((double)d.n != gait_ceil(idx - GM_INSTANT_TOL) || d.at_instant != (fabs(idx - (double)d.n) <= GM_INSTANT_TOL))
             return gm_fail(m, "%s: serialized state rejected: sample counter does not match its time", fn);
     } else if (d.n != 0 || !d.at_instant) {
         return gm_fail(m, "%s: serialized state rejected: samples committed before initialization", fn);
