@@ -271,6 +271,7 @@ def test_run_overrides_reach_the_simulation(walk, tmp_path, monkeypatch, capsys)
     assert loaded.gait_params.max_speed == 1e9
 
 
+@pytest.mark.slow
 def test_run_with_overrides_end_to_end(walk, tmp_path, capsys):
     out = tmp_path / "report"
     assert main(["run", str(walk), "--out", str(out), "--quiet", "--duration", "0.1",
@@ -312,6 +313,7 @@ def test_a_bug_is_one_line_too(walk, tmp_path, monkeypatch, capsys):
                "rerun with --debug", rc=1)
 
 
+@pytest.mark.slow
 def test_quiet_run_prints_nothing(tmp_path):
     # recording (a Meshcat lives) on the HalfSpace ground: none of Drake's irrelevant lines, no progress
     scenario = tmp_path / "walk.yaml"
