@@ -217,3 +217,68 @@ def test_percent_signs_in_messages_are_escaped_for_the_hosts_printf(raw):
     cats = (ctypes.c_char_p * 1)(b"%s%n%s")
     assert raw.fmi2SetDebugLogging(1, ctypes.c_size_t(1), cats) == 1  # fmi2Warning: the category is ignored
     assert any("unknown log category '%%s%%n%%s'" in m for s, m in raw.log if s == 1)
+
+
+# ---- fmi2SetDebugLogging misuse (issue 14) ----
+
+
+def _cats(*names: bytes):
+    return ctypes.c_size_t(len(names)), (ctypes.c_char_p * len(names))(*names)
+
+
+def test_unknown_log_category_is_a_warning_and_the_instance_stays_usable(raw):
+    """A misspelt category is ignored with fmi2Warning naming it and the known ones; the simulation then runs as
+    a fresh instance's (the old FMU returned fmi2Error and stayed in the error state for good)."""
+    assert raw.fmi2SetDebugLogging(1, *_cats(b"logEvents", b"logStatusWarnings")) == WARNING
+    warn = [m for s, m in raw.log if s == WARNING]
+    assert warn and "unknown log category 'logStatusWarnings' ignored" in warn[-1]
+    assert "logEvents, logStatusWarning, logStatusError" in warn[-1]
+    assert raw.fmi2SetDebugLogging(1, *_cats(b"logEvents", b"logStatusError")) == OK
+    raw.init()
+    core = fx.TrajectoryGenerator()
+    for k, u in enumerate((0.0, 0.5, 1.0, 2.0, 3.5)):
+        assert raw.set_real("speed", u) == OK
+        st, q = raw.get_real("q_lh_knee")
+        assert st == OK and abs(q - core.step(u).q[4]) <= fx.TOL
+        assert raw.do_step(k * 1e-3, 1e-3) == OK
+    assert not [m for s, m in raw.log if s >= ERROR]
+
+
+def test_errors_after_an_unknown_category_still_enter_the_error_state(raw):
+    assert raw.fmi2SetDebugLogging(0, *_cats(b"nonsense")) == WARNING
+    raw.init()
+    _expect_error(raw, raw.do_step(0.5, 1e-3), "fmi2DoStep", "does not match the FMU's time")
+    # in the error state a fixed parameter is refused for the state, not for being fixed
+    msg = _expect_error(raw, raw.set_real("swing_time", 0.3), "fmi2SetReal", "illegal call sequence",
+                        "not allowed in state error")
+    assert "is fixed" not in msg
+    _expect_error(raw, raw.set_bool("smooth_kernel", True), "illegal call sequence", "state error")
+    assert raw.fmi2SetDebugLogging(1, *_cats(b"logEvents")) == OK  # allowed in every state, leaves it as it is
+    _expect_error(raw, raw.do_step(0.0, 1e-3), "illegal call sequence", "state error")
+    assert raw.fmi2Reset() == OK
+    raw.init()
+    assert raw.do_step(0.0, 1e-3) == OK
+
+
+def test_fixed_parameter_after_terminate_names_the_state(raw):
+    raw.init()
+    assert raw.fmi2Terminate() == OK
+    _expect_error(raw, raw.set_real("swing_time", 0.3), "illegal call sequence", "not allowed in state terminated")
+
+
+def test_null_category_array_is_an_error(raw):
+    _expect_error(raw, raw.fmi2SetDebugLogging(1, ctypes.c_size_t(2), None), "argument categories is NULL")
+
+
+def test_fmi3_unknown_log_category_is_a_warning(fmu3, tmp_path):
+    md = read_model_description(str(fmu3))
+    s = FMU3Slave(guid=md.guid, unzipDirectory=extract(str(fmu3), unzipdir=str(tmp_path)),
+                  modelIdentifier=md.coSimulation.modelIdentifier, instanceName="log3")
+    s.instantiate()
+    cats = (ctypes.c_char_p * 1)(b"logEverything")
+    assert s.fmi3SetDebugLogging(s.component, 1, ctypes.c_size_t(1), cats) == WARNING
+    s.enterInitializationMode(startTime=0.0)
+    s.exitInitializationMode()
+    s.doStep(0.0, 1e-3)
+    s.terminate()
+    s.freeInstance()

@@ -216,14 +216,38 @@ def test_fmi2_and_fmi3_sources_link_into_one_library(fmus, tmp_path):
             assert np.array_equal(ref[name], got[name]), name
 
 
+@pytest.fixture(scope="module")
+def bare_dlopen(tmp_path_factory):
+    """A C host that loads a library with dlopen(RTLD_NOW | RTLD_LOCAL) and calls one `const char *f(void)`; it is
+    linked without libm (checked), so a library that needs libm but does not record it fails to load here."""
+    if shutil.which(CC) is None:
+        pytest.skip(f"no C compiler '{CC}'")
+    d = tmp_path_factory.mktemp("bare_dlopen")
+    (d / "load.c").write_text(
+        "#include <dlfcn.h>\n#include <stdio.h>\n"
+        "int main(int argc, char **argv) {\n"
+        "    void *h; const char *(*f)(void);\n"
+        "    if (argc != 3) return 2;\n"
+        "    h = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);\n"
+        "    if (!h) { fprintf(stderr, \"%s\\n\", dlerror()); return 1; }\n"
+        "    *(void **)&f = dlsym(h, argv[2]);\n"
+        "    if (!f) { fprintf(stderr, \"%s\\n\", dlerror()); return 1; }\n"
+        "    printf(\"%s\\n\", f());\n    return 0;\n}\n")
+    exe = d / "load"
+    subprocess.run([CC, "-std=c99", "-O1", "-o", str(exe), str(d / "load.c"), "-ldl"], check=True, capture_output=True)
+    needed = subprocess.run(["readelf", "-d", str(exe)], capture_output=True, text=True, check=True).stdout
+    assert "libm" not in needed
+    return exe
+
+
 @needs_cc
 @pytest.mark.skipif(shutil.which("cmake") is None, reason="fmpy compile needs cmake")
 @pytest.mark.parametrize("version", [2, 3])
-def test_binary_built_by_fmpy_compile_loads_with_rtld_now_and_simulates_identically(fmus, tmp_path, version):
+def test_binary_built_by_fmpy_compile_loads_with_rtld_now_and_simulates_identically(fmus, tmp_path, version, bare_dlopen):
     """`fmpy compile` (fmpy.build.build_platform_binary: CMake over the model description's source list, no
-    link flags): the binary exports only the FMI functions, loads with dlopen(RTLD_NOW) and simulates as the
-    shipped one, bit for bit. It does not record libm (fmpy ignores <Library>; FMI 2 has no place for it):
-    docs/fmu.md says so, and test_binary_without_libm_in_a_host_without_libm records what that costs."""
+    link flags): the binary exports only the FMI functions, needs libc only, loads with dlopen(RTLD_NOW) in
+    Python and in a C host that has no libm loaded (the old sources failed there: "undefined symbol: sincos"),
+    and simulates as the shipped one, bit for bit."""
     from fmpy.build import build_platform_binary
 
     fmu = fmus[version - 2]
@@ -235,6 +259,8 @@ def test_binary_built_by_fmpy_compile_loads_with_rtld_now_and_simulates_identica
     assert set(exported_symbols(lib)) == _fmi_functions(fmu, tmp_path / "x")
     handle = ctypes.CDLL(str(lib), mode=os.RTLD_NOW)
     assert getattr(handle, f"fmi{version}GetVersion")
+    assert subprocess.run([str(bare_dlopen), str(lib), f"fmi{version}GetVersion"], capture_output=True, text=True,
+                          check=True).stdout.strip() == f"{version}.0"
     ramp = paper_ramp(6.0)
     t = np.linspace(0.0, ramp.duration, 61)
     sig = np.array(list(zip(t, ramp(t), strict=True)), dtype=[("time", np.float64), ("speed", np.float64)])
