@@ -26,7 +26,13 @@ int main(int argc, char **argv) {
     GaitSample out;
     long k;
     int i;
+    char msg[512];
+    (void)gait_ceil; /* part of gait_math.c for the model's sample clock, not used by the core */
     for (i = 0; i < GAIT_N_PARAMS; i++) p[i] = GAIT_PARAM_INFO[i].start;
+    if (gait_validate(p, msg, sizeof msg)) { /* gait_compile assumes a valid set */
+        fprintf(stderr, "%s\n", msg);
+        return 1;
+    }
     gait_compile(p, &c);
     gait_state_init(&s);
     t0 = now();
