@@ -184,3 +184,18 @@ def test_fmi3_delayed_build_equals_the_core_delayed_by_one_sample(delayed_fmus, 
         fx.assert_same(reals, stance, core.step(float(v)), f"sample {k}")
     s.terminate()
     s.freeInstance()
+
+
+def test_speed_smoother_removes_the_feedthrough_after_sample_0(fmu2, unzipped2):
+    """With speed_filter_time_constant > 0 the outputs at t_k (k >= 1) are the smoother's state, which holds
+    inputs up to t_(k-1) only; sample 0 starts the smoother at u_0. (The model description still declares the
+    dependency, the time constant being a parameter: loops that need a declared break use output_delay.)"""
+    fmu = fx.make_fmu(fmu2, unzipped2, GaitParams().replace(speed_filter_time_constant=0.1))
+    for k, u in enumerate(_profile(200)):
+        seen = []
+        for probe in (0.3, 6.0, float(u)):
+            fmu.set_speed(probe)
+            seen.append(fmu.outputs()[0])
+        changed = any(not np.array_equal(s, seen[0]) for s in seen[1:])
+        assert changed == (k == 0), k
+        fmu.do_step(k * T, T)
