@@ -13,9 +13,10 @@
 #include <string.h>
 
 /* A point of the sample clock within this many sample periods of k T is sample instant k. The
- * compensated clock stays within a few ulp of the exact sum of the step sizes, ~1e-9 T after 2^32
- * samples, so round-off cannot reach this; and a host would have to step by less than 1e-6 T to
- * place a communication point this close to an instant on purpose (docs/fmu.md). */
+ * compensated clock stays within a few ulp of the exact sum of the step sizes, so c/T is within a
+ * few k 2^-53 of k: below this up to ~1e9 samples (11 days at 1 ms), where a host's t += h has
+ * drifted by 1e-3 T after an hour; and a host would have to step by less than 1e-6 T to place a
+ * communication point this close to an instant on purpose (docs/fmu.md). */
 #define GM_INSTANT_TOL 1e-6
 /* doStep's currentCommunicationPoint may differ from the FMU's time by this many periods: hosts
  * that accumulate t += h drift by round-off, and the drift must not count as a lost step. */
