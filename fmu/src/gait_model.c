@@ -15,7 +15,7 @@
 /* A point of the sample clock within this many sample periods of k T is sample instant k. The
  * compensated clock stays within a few ulp of the exact sum of the step sizes, so c/T is within a
  * few k 2^-53 of k: below this up to ~1e9 samples (11 days at 1 ms), where a host's t += h has
- * drifted by 1e-3 T after an hour; and a host would have to step by less than 1e-6 T to place a
+ * drifted by 2.7e-4 T after an hour; and a host would have to step by less than 1e-6 T to place a
  * communication point this close to an instant on purpose (docs/fmu.md). */
 #define GM_INSTANT_TOL 1e-6
 /* doStep's currentCommunicationPoint may differ from the FMU's time by this many periods: hosts
