@@ -361,11 +361,14 @@ static GmStatus gm_do_step(GaitModel *m, const char *fn, double t, double h) {
         gait_format_float(end, a, sizeof a);
         return gm_fail(m, "%s: step to %s s is more than 2^52 sample periods after startTime", fn, a);
     }
-    /* commit every sample instant t_k with t <= t_k < t + h, each from the input held since the last set */
+    /* commit every sample instant k T in [c, c + h) of the sample clock (snapped), each from the input
+     * held since the last set */
     target = (int64_t)gait_ceil(idx - GM_INSTANT_TOL);
     {
         double u = clamped_speed(m);
-        if (m->cur_valid && m->d.at_instant && !m->d.output_delay && m->d.n < target) { /* the outputs read at t are sample n */
+        /* the outputs read at t were sample n: commit them instead of recomputing (not under output_delay,
+         * where what was read is sample n - 1) */
+        if (m->cur_valid && m->d.at_instant && !m->d.output_delay && m->d.n < target) {
             m->d.last = m->cur;
             m->d.st = m->cur_next;
             m->d.n++;
