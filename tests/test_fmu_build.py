@@ -5,6 +5,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import re
+import shutil
 import subprocess
 import zipfile
 from xml.etree import ElementTree
@@ -242,6 +243,7 @@ def test_math_without_libm_agrees_with_libm(tmp_path):
     assert ulps["frac"] == 0.0 and ulps["ceil"] == 0.0
 
 
+@pytest.mark.skipif(shutil.which("readelf") is None, reason="needs readelf (binutils; ELF platforms)")
 def test_shipped_binaries_need_libc_only(fmus, tmp_path):
     plat2, plat3, suffix = platform_names()
     for fmu in fmus:

@@ -220,8 +220,8 @@ def test_fmi2_and_fmi3_sources_link_into_one_library(fmus, tmp_path):
 def bare_dlopen(tmp_path_factory):
     """A C host that loads a library with dlopen(RTLD_NOW | RTLD_LOCAL) and calls one `const char *f(void)`; it is
     linked without libm (checked), so a library that needs libm but does not record it fails to load here."""
-    if shutil.which(CC) is None:
-        pytest.skip(f"no C compiler '{CC}'")
+    if shutil.which(CC) is None or shutil.which("readelf") is None:
+        pytest.skip(f"needs a C compiler '{CC}' and readelf (ELF platforms)")
     d = tmp_path_factory.mktemp("bare_dlopen")
     (d / "load.c").write_text(
         "#include <dlfcn.h>\n#include <stdio.h>\n"
