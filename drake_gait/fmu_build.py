@@ -473,8 +473,11 @@ def _run(cmd: list[str]) -> None:
 
 
 def compile_shared(src: Path, sources: tuple[str, ...], out: Path, extra: tuple[str, ...] = ()) -> Path:
-    # no -lm: gait_math.c replaces libm, so the library needs libc only, as does one an importer builds
-    cmd = [compiler(), *CFLAGS, *extra, "-shared", "-Wl,--no-undefined", f"-I{src}", "-o", str(out),
+    # no -lm: gait_math.c replaces libm, so the library needs libc only, as does one an importer builds;
+    # GNU ld's --no-undefined makes a forgotten dependency a build error (macOS's ld refuses undefined
+    # symbols by default and does not know the flag)
+    strict = ("-Wl,--no-undefined",) if platform.system() == "Linux" else ()
+    cmd = [compiler(), *CFLAGS, *extra, "-shared", *strict, f"-I{src}", "-o", str(out),
            *(str(src / s) for s in sources)]
     _run(cmd)
     return out
