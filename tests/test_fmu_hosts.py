@@ -94,6 +94,8 @@ def test_an_hour_of_accumulated_time_at_1ms_equals_counted_time_and_the_core(hos
         reals, stance = _core_rows(traj, k[sel] - start)
         worst = max(worst, _compare(rows[sel, 2:2 + N_REAL], rows[sel, 2 + N_REAL:] != 0.0, reals, stance))
     assert worst <= fx.TOL
+    print(f"hour of t += 1 ms: drift {res['drift_T']:.3g} T, |accumulated - counted| = {res['max_abs_diff']:.3g}, "
+          f"max |FMU - core| on {len(k)} samples = {worst:.3g}")
 
 
 def test_60s_at_0_7ms_accumulated_follows_the_hold_rule(host_loop, tmp_path):
@@ -109,7 +111,8 @@ def test_60s_at_0_7ms_accumulated_follows_the_hold_rule(host_loop, tmp_path):
     speeds = rows[(10 * k) // 7, 1]  # point j is at 0.7 j T: the last one at or before k T is floor(10 k / 7)
     traj = generate(speeds)
     reals, stance = _core_rows(traj, (7 * j) // 10)
-    _compare(rows[:, 2:2 + N_REAL], rows[:, 2 + N_REAL:] != 0.0, reals, stance)
+    worst = _compare(rows[:, 2:2 + N_REAL], rows[:, 2 + N_REAL:] != 0.0, reals, stance)
+    print(f"60 s of t += 0.7 ms: drift {res['drift_T']:.3g} T, max |FMU - hold rule core| on {len(j)} points = {worst:.3g}")
 
 
 def test_fmpy_host_accumulating_time_equals_the_core(fmu2, unzipped2):
@@ -128,7 +131,7 @@ def test_fmpy_host_accumulating_time_equals_the_core(fmu2, unzipped2):
         t += 1e-3
     assert abs(t - 12.0) > 1e-9 * T  # accumulated: not the grid value
     reals, stance = _core_rows(generate(u), np.arange(n))
-    _compare(np.array(got_r), np.array(got_s), reals, stance)
+    print(f"fmpy, 12 s of t += 1 ms: max |FMU - core| = {_compare(np.array(got_r), np.array(got_s), reals, stance):.3g}")
 
 
 # ---- binaries built from sources/ by others ---------------------------------------------------------------
