@@ -12,13 +12,14 @@ import pytest
 from drake_gait.fmu_build import FMU_DIR, write_sources
 
 
-@pytest.fixture(scope="module")
-def fuzzer(tmp_path_factory):
+@pytest.fixture(scope="module", params=[False, True], ids=["feedthrough", "output_delay"])
+def fuzzer(tmp_path_factory, request):
+    """The fuzz harness over the default sources and over the Delayed build's (output_delay locked on)."""
     cc = os.environ.get("CC", "cc")
     if shutil.which(cc) is None:
         pytest.skip(f"no C compiler '{cc}'")
     src = tmp_path_factory.mktemp("fuzz")
-    write_sources(src, 2)
+    write_sources(src, 2, output_delay=request.param)
     exe = src / "fuzz_fmi2"
     cmd = [cc, "-std=c99", "-g", "-O1", "-fsanitize=address,undefined", "-fno-sanitize-recover=all",
            "-fno-omit-frame-pointer", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror", "-Wno-unused-parameter",
