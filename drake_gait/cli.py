@@ -237,6 +237,11 @@ def run_overrides(args: argparse.Namespace) -> tuple[dict[str, Any], dict[str, s
     for key, value in _parse_sets(args.set or []).items():
         if key in overrides:
             raise CliError(f"--set '{key}={value}': '{key}' is already given by {where[key]}")
+        # paths on the command line are relative to the working folder, not to the scenario file
+        if key == "profile" and isinstance(value, str):
+            value = _absolute_profile(value)
+        elif key in ("params", "fmu") and isinstance(value, str) and value:
+            value = str(Path(value).expanduser().resolve())
         overrides[key], where[key] = value, "--set"
     return overrides, where
 
