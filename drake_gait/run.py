@@ -19,7 +19,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.geometry import Box, Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, Rgba
+from pydrake.geometry import Box, Meshcat, MeshcatParams, MeshcatVisualizer, MeshcatVisualizerParams, Rgba
 from pydrake.math import RigidTransform
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import Diagram, DiagramBuilder
@@ -241,7 +241,9 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
                    bar_format="{desc} {bar} {n:.2f}/{total:.2f} s [{elapsed}<{remaining}]{postfix}")
     say = (lambda msg: print(msg, file=sys.stderr, flush=True)) if progress is True else (progress or None)
     record = loaded.scenario.meshcat.record if record is None else record
-    meshcat = Meshcat() if record or live else None
+    # recording only needs the Meshcat object, but Drake's always serves: on this machine only, unless
+    # someone is to watch (--meshcat, perhaps from another machine)
+    meshcat = (Meshcat() if live else Meshcat(MeshcatParams(host="localhost"))) if record or live else None
     if live:
         print(f"[{loaded.name}] Meshcat: watch the run at {meshcat.web_url()}", file=sys.stderr, flush=True)
     built = build(loaded, meshcat, generator)
