@@ -79,6 +79,26 @@ def cmd_build_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_fit(args: argparse.Namespace) -> int:
+    from .core.fitting import fit
+
+    result = fit(args.data, _load_params(args.params), joints=args.joints, segment=args.segment)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    result.params.save(out)
+    if out.suffix.lower() != ".json":  # a YAML comment records where the values came from; loaders skip it
+        out.write_text(f"# drake-gait fit {args.data}\n" + "".join(f"# {line}\n" for line in result.summary().splitlines())
+                       + out.read_text())
+    print(result.summary())
+    if args.plot:
+        from .fit_plots import write_fit_figures
+
+        for path in write_fit_figures(result, Path(args.plot)):
+            print(path)
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="drake-gait", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -106,6 +126,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="also run this scenario (repeatable): its report in OUT/compare/<name>/, the runs side by "
                         "side in OUT/comparison.html and comparison.json")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("fit", help="fit the basis functions and speed scalings (eqs 2-9) to joint angles from a CSV")
+    p.add_argument("data", help="CSV: t (s), speed (m/s), q_<leg>_<joint> (rad), optional stance_<leg> (0/1)")
+    p.add_argument("--out", required=True, help="fitted parameter file (YAML or JSON)")
+    p.add_argument("--params", default=None, help="base parameters (timing, offsets, what is not fitted); default: the paper's")
+    p.add_argument("--joints", nargs="+", default=None, metavar="JOINT", help="fit only these basis joints (shoulder ... hock)")
+    p.add_argument("--segment", choices=("auto", "stance", "timing"), default="auto",
+                   help="place samples on the cycle by the stance columns, the generator's timing, or stance where given")
+    p.add_argument("--plot", default=None, metavar="DIR", help="also draw data vs fit per joint into DIR")
+    p.set_defaults(func=cmd_fit)
 
     p = sub.add_parser("build-fmu", help="compile the C generator into FMI 2 and FMI 3 co-simulation FMUs")
     p.add_argument("--out", default="build/fmu", help="output folder")
