@@ -11,3 +11,8 @@ __all__ = [
     "SpeedProfile", "TrajectoryGenerator", "equations", "from_flat", "generate", "paper_ramp",
     "parameter_specs", "parse_profile",
 ]
+
+# fitting the basis to data (issue 17)
+from .fitting import FitData, FitDataError, FitResult, fit, read_fit_csv  # noqa: E402
+
+__all__ += ["FitData", "FitDataError", "FitResult", "fit", "read_fit_csv"]
