@@ -187,6 +187,30 @@ def test_cli_round_trip_output_loads_and_drives_the_generator(tmp_path, round_tr
                  "--csv", str(tmp_path / "re.csv")]) == 0
 
 
+def test_fitted_file_drives_the_drake_system_and_maps_to_the_fmu_parameters(tmp_path, round_trip):
+    pytest.importorskip("pydrake")
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import ConstantVectorSource
+
+    from drake_gait.core import from_flat, parameter_specs
+    from drake_gait.systems import GaitGenerator
+
+    path = tmp_path / "fitted.yaml"
+    round_trip[3].params.save(path)
+    p = GaitParams.load(path)
+    builder = DiagramBuilder()
+    gen = builder.AddSystem(GaitGenerator(params=p))
+    src = builder.AddSystem(ConstantVectorSource([2.0]))
+    builder.Connect(src.get_output_port(), gen.get_speed_input_port())
+    sim = Simulator(builder.Build())
+    sim.AdvanceTo(0.0505)  # the updates at 0, T, ..., 50 T are done
+    q = gen.GetOutputPort("q_desired").Eval(gen.GetMyContextFromRoot(sim.get_context()))
+    assert np.allclose(q, generate(np.full(51, 2.0), p).q[-1])
+    # the FMU's parameters are the flat names of parameter_specs: the fitted values survive them
+    assert from_flat({s.name: s.value for s in parameter_specs(p)}) == p
+
+
 def test_plots_are_written(tmp_path):
     clean = generate(ramp(6.0), GaitParams())
     result = fit(data_of(clean, NOISE), GaitParams(), joints=["elbow"])
