@@ -82,7 +82,7 @@ def cmd_build_fmu(args: argparse.Namespace) -> int:
 def cmd_fit(args: argparse.Namespace) -> int:
     from .core.fitting import fit
 
-    result = fit(args.data, _load_params(args.params), joints=args.joints, segment=args.segment)
+    result = fit(args.data, _load_params(args.params), joints=args.joints, segment=args.segment, footfalls=args.footfalls)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     result.params.save(out)
@@ -132,8 +132,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="fitted parameter file (YAML or JSON)")
     p.add_argument("--params", default=None, help="base parameters (timing, offsets, what is not fitted); default: the paper's")
     p.add_argument("--joints", nargs="+", default=None, metavar="JOINT", help="fit only these basis joints (shoulder ... hock)")
+    p.add_argument("--footfalls", default=None, metavar="CSV", help="footfall times: columns leg, touchdown, liftoff (s)")
     p.add_argument("--segment", choices=("auto", "stance", "timing"), default="auto",
-                   help="place samples on the cycle by the stance columns, the generator's timing, or stance where given")
+                   help="place samples on the cycle by measured events (footfalls, else stance columns), by the "
+                        "generator's timing, or (auto) by events where a leg has them")
     p.add_argument("--plot", default=None, metavar="DIR", help="also draw data vs fit per joint into DIR")
     p.set_defaults(func=cmd_fit)
 

@@ -141,6 +141,56 @@ def test_stance_flags_on_the_20s_ramp_meet_the_targets(round_trip):
     assert max(errs.values()) < BASIS_TOL, max(errs.items(), key=lambda kv: kv[1])
 
 
+def exact_footfalls(p: GaitParams, v: float, duration: float) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """At a constant speed leg phase = rate t - R_df (eqs 17, 24, 25) and stance is its first
+    fraction d (eq 22): the touchdowns are at (n + R_df) / rate, the lift-offs d / rate later."""
+    one = generate(np.array([v]), p)
+    rate, d = 1.0 / one.t_cycle[0], one.duty[0]
+    out = {}
+    for i, leg in enumerate(LEGS):
+        n = np.arange(-1, int(duration * rate) + 2)
+        td = (n + one.offsets[0, i]) / rate
+        out[leg] = (td, td + d / rate)
+    return out
+
+
+def test_footfall_times_place_samples_exactly(tmp_path):
+    # at a constant speed the generator's phase is linear between its events: given the exact
+    # footfall times, the event mapping is the generator's own and the fit returns the paper's values
+    p = GaitParams()
+    traj = generate(np.full(6001, 2.0), p)
+    feet = exact_footfalls(p, 2.0, 6.0)
+    result = fit(data_of(traj), p, footfalls=feet)
+    assert set(result.segmentation.values()) == {"footfalls"}
+    assert max(basis_errors(result.params, p).values()) < 1e-9
+    # the same through a footfall file, and flags turned into events give what the flags give
+    path = tmp_path / "feet.csv"
+    path.write_text("leg,touchdown,liftoff\n" + "".join(f"{leg},{float(a)!r},{float(b)!r}\n" for leg, (tds, los) in feet.items()
+                                                         for a, b in zip(tds, los)))
+    assert fit(data_of(traj), p, footfalls=path).params == result.params
+    from drake_gait.core.fitting import flag_events
+
+    flagged = data_of(traj, stance=True)
+    events = {leg: flag_events(traj.t, flagged.stance[leg]) for leg in LEGS}
+    # a footfall row needs its lift-off: the last touchdown of the flags (the data ends in stance) goes
+    events = {leg: (a[np.isfinite(b)], b[np.isfinite(b)]) for leg, (a, b) in events.items()}
+    by_events, by_flags = fit(data_of(traj), p, footfalls=events), fit(flagged, p)
+    for leg in LEGS:
+        known = np.isfinite(by_events.phases[leg])
+        assert known.sum() > 0.7 * len(traj.t) and np.isfinite(by_flags.phases[leg][known]).all()
+        np.testing.assert_array_equal(by_events.phases[leg][known], by_flags.phases[leg][known])
+
+
+def test_bad_footfall_file_is_refused_with_one_clear_line(tmp_path, good_table):
+    data = write(tmp_path / "good.csv", *good_table)
+    feet = tmp_path / "feet.csv"
+    feet.write_text("leg,touchdown,liftoff\nlf,0.9,1.5\nlf,1.4,2.0\n")
+    res = run_cli("fit", str(data), "--footfalls", str(feet), "--out", str(tmp_path / "p.yaml"))
+    assert res.returncode == 2 and "Traceback" not in res.stderr
+    line, = res.stderr.strip().splitlines()
+    assert f"{feet}, column 'touchdown', row 2: value 1.4 s is invalid" in line and "must not overlap" in line
+
+
 def test_joint_subset_leaves_the_rest_alone():
     true = perturbed_params(3)
     base = GaitParams()

@@ -207,38 +207,100 @@ def _edges(stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.flatnonzero(~s[:-1] & s[1:]) + 1, np.flatnonzero(s[:-1] & ~s[1:]) + 1
 
 
-def stance_phases(t: np.ndarray, speed: np.ndarray, stance: np.ndarray) -> np.ndarray:
-    """eqs (20)-(22) between measured events: phi (n,) of one leg, NaN outside complete cycles.
+def flag_events(t: np.ndarray, stance: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Touchdown times and, for each, the following lift-off (NaN if the data ends first) from 0/1
+    flags. An event sits halfway between the last sample before and the first after it: the
+    unbiased guess when all the flags say is which side of it a sample lies."""
+    on, off = _edges(stance)
+    t_on = 0.5 * (t[on - 1] + t[on])
+    j = np.searchsorted(off, on)
+    t_off = np.full(len(on), np.nan)
+    has = j < len(off)
+    t_off[has] = 0.5 * (t[off[j[has]] - 1] + t[off[j[has]]])
+    return t_on, t_off
 
-    A cycle runs from a touchdown to the next. An event sits halfway between the last sample before
-    and the first after it (the unbiased guess from 0/1 flags). Within stance phi grows with the
+
+def event_phases(t: np.ndarray, speed: np.ndarray, t_on: np.ndarray, t_off: np.ndarray) -> tuple[np.ndarray, int]:
+    """eqs (20)-(22) between measured events: phi (n,) of one leg (NaN outside complete cycles) and
+    the number of complete cycles.
+
+    Cycle i runs from touchdown ``t_on[i]`` through lift-off ``t_off[i]`` to ``t_on[i + 1]``; it is
+    complete if both touchdowns lie within the samples' times. Within stance phi grows with the
     distance travelled (eq 20: omega_st = pi v / (l_leg dtheta_e)), within swing with time (eq 21:
     omega_sw constant), each piece scaled to end exactly at its measured event, as eq (22) does at
     a constant speed.
     """
-    on, off = _edges(stance)
     phi = np.full(len(t), np.nan)
-    if len(on) < 2:
-        return phi
-    t_on = 0.5 * (t[on - 1] + t[on])
-    t_off = 0.5 * (t[off - 1] + t[off])
     dist = np.concatenate(([0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t))))
-    for i in range(len(on) - 1):
-        j = int(np.searchsorted(off, on[i]))  # the lift-off inside this cycle (0/1 flags alternate)
-        k0, k1, k2 = on[i], off[j], on[i + 1]
-        d0, d1 = np.interp([t_on[i], t_off[j]], t, dist)
+    n = 0
+    for i in range(len(t_on) - 1):
+        a, b, c = t_on[i], t_off[i], t_on[i + 1]
+        if not (t[0] <= a and c <= t[-1]):
+            continue
+        n += 1
+        k0, k1, k2 = np.searchsorted(t, [a, b, c])
+        d0, d1 = np.interp([a, b], t, dist)
         ks = np.arange(k0, k1)
         if d1 > d0:
             phi[ks] = np.pi * (dist[ks] - d0) / (d1 - d0)
         else:  # standing still through the stance: distance cannot order it, time can
-            phi[ks] = np.pi * (t[ks] - t_on[i]) / (t_off[j] - t_on[i])
+            phi[ks] = np.pi * (t[ks] - a) / (b - a)
         kw = np.arange(k1, k2)
-        phi[kw] = np.pi + np.pi * (t[kw] - t_off[j]) / (t_on[i + 1] - t_off[j])
-    return phi
+        phi[kw] = np.pi + np.pi * (t[kw] - b) / (c - b)
+    return phi, n
+
+
+def stance_phases(t: np.ndarray, speed: np.ndarray, stance: np.ndarray) -> tuple[np.ndarray, int]:
+    """:func:`event_phases` with the events of 0/1 stance flags (:func:`flag_events`)."""
+    return event_phases(t, speed, *flag_events(t, stance))
 
 
 def _complete_cycles(stance: np.ndarray) -> int:
     return max(0, len(_edges(stance)[0]) - 1)
+
+
+def read_footfalls_csv(path: str | Path) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Footfall times: a CSV with columns ``leg`` (lf, lh, rf, rh), ``touchdown`` and ``liftoff`` (s),
+    one row per stance. Returns leg -> (touchdowns, lift-offs), in time order."""
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise FitDataError(f"{src}: no such file")
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh, skipinitialspace=True))
+    if not rows:
+        raise FitDataError(f"{src}: no footfalls (the file needs a header leg,touchdown,liftoff and one row per stance)")
+    for name in ("leg", "touchdown", "liftoff"):
+        if name not in rows[0]:
+            raise FitDataError(f"{_at(src, name)}: missing (footfall files need columns leg, touchdown, liftoff)")
+    per_leg: dict[str, list[tuple[float, float, int]]] = {}
+    for r, row in enumerate(rows, start=1):
+        leg = (row["leg"] or "").strip().lower()
+        if leg not in LEGS:
+            raise FitDataError(f"{_at(src, 'leg', r)}: value {row['leg']!r} is invalid: must be one of {', '.join(LEGS)}")
+        vals = []
+        for name in ("touchdown", "liftoff"):
+            cell = (row[name] or "").strip()
+            try:
+                x = float(cell)
+            except ValueError:
+                raise FitDataError(f"{_at(src, name, r)}: value {cell!r} is invalid: must be a number (s)") from None
+            if not math.isfinite(x):
+                raise FitDataError(f"{_at(src, name, r)}: value {x!r} s is invalid: must be a finite number")
+            vals.append(x)
+        if not vals[0] < vals[1]:
+            raise FitDataError(f"{_at(src, 'liftoff', r)}: value {vals[1]!r} s is invalid: a lift-off must come after its "
+                               f"touchdown ({vals[0]!r} s)")
+        per_leg.setdefault(leg, []).append((vals[0], vals[1], r))
+    out = {}
+    for leg, events in per_leg.items():
+        events.sort()
+        for (_, lo, r0), (td, _, r1) in zip(events[:-1], events[1:]):
+            if not lo < td:
+                raise FitDataError(f"{_at(src, 'touchdown', r1)}: value {td!r} s is invalid: {leg.upper()}'s stances must "
+                                   f"not overlap (row {r0} lifts off at {lo!r} s)")
+        out[leg] = (np.array([e[0] for e in events]), np.array([e[1] for e in events]))
+    return out
 
 
 # ---------------------------------------------------------------------------------------------
@@ -393,7 +455,8 @@ class FitResult:
     samples: dict[str, int]
     #: per used leg: complete cycles (touchdown to touchdown)
     cycles: dict[str, int]
-    #: per used leg: "stance" (its stance column) or "timing" (the generator's timing on the speeds)
+    #: per used leg: "footfalls" (its footfall times), "stance" (its stance column) or "timing" (the
+    #: generator's timing on the speeds)
     segmentation: dict[str, str]
     #: per pair ("front", "hind"): True if its q was fitted, False if it kept the base value
     q_fitted: dict[str, bool]
@@ -424,15 +487,18 @@ class FitResult:
 
 
 def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequence[str] | None = None,
-        segment: str = "auto") -> FitResult:
+        segment: str = "auto", footfalls: Mapping[str, tuple[Sequence[float], Sequence[float]]] | str | Path | None = None
+        ) -> FitResult:
     """Fit ``basis.<joint>.*`` and ``q_front`` / ``q_hind`` (eqs 2-9) to ``data``.
 
     ``data`` is a :class:`FitData` or a CSV path (:func:`read_fit_csv`). ``base`` supplies the timing
     and footfall parameters used to place samples on the cycle when there are no stance flags (eqs
     13-25), the speed range, and every value the fit leaves alone. ``joints`` restricts the fitted
-    basis joints (default: every joint with a column). ``segment``: ``"auto"`` uses a leg's
-    ``stance_<leg>`` flags where given and the generator's timing otherwise; ``"stance"`` requires the
-    flags; ``"timing"`` ignores them. Raises :class:`FitDataError` for data it cannot use.
+    basis joints (default: every joint with a column). ``footfalls``: measured touchdown and lift-off
+    times per leg (a mapping leg -> (touchdowns, lift-offs) in s, or a CSV for
+    :func:`read_footfalls_csv`). ``segment``: ``"auto"`` takes a leg's footfall times, else its
+    ``stance_<leg>`` flags, else the generator's timing; ``"stance"`` requires footfalls or flags for
+    every leg it fits; ``"timing"`` ignores both. Raises :class:`FitDataError` for data it cannot use.
     """
     base = base or GaitParams()
     if not isinstance(data, FitData):
@@ -441,6 +507,17 @@ def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequ
         raise ValueError(f"segment = {segment!r} is invalid: must be one of {', '.join(SEGMENT_MODES)}")
     check_data(data, base)
     src = data.source
+    foot_src = "footfalls" if footfalls is None or isinstance(footfalls, Mapping) else str(footfalls)
+    if footfalls is not None and not isinstance(footfalls, Mapping):
+        footfalls = read_footfalls_csv(footfalls)
+    events = {leg: (np.asarray(a, dtype=float), np.asarray(b, dtype=float)) for leg, (a, b) in (footfalls or {}).items()}
+    for leg, (a, b) in events.items():
+        if leg not in LEGS:
+            raise FitDataError(f"{foot_src}: leg {leg!r} is unknown (legs: {', '.join(LEGS)})")
+        if a.shape != b.shape or a.ndim != 1 or not (np.isfinite(a).all() and np.isfinite(b).all()):
+            raise FitDataError(f"{foot_src}: leg {leg}: touchdowns and lift-offs must be two equally long lists of finite times")
+        if not ((a < b).all() and (b[:-1] < a[1:]).all()):
+            raise FitDataError(f"{foot_src}: leg {leg}: events must run touchdown < lift-off < next touchdown")
     present = {_known_q_column(name, src): arr for name, arr in data.q.items()}  # (leg, joint) -> samples
     have = [j for j in BASIS_JOINTS if any(jj == j for _, jj in present)]
     if joints is None:
@@ -461,13 +538,15 @@ def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequ
     how: dict[str, str] = {}
     timing = None
     for leg in legs:
-        use_stance = segment != "timing" and leg in data.stance
-        if segment == "stance" and leg not in data.stance:
-            raise FitDataError(f"{_at(src, f'stance_{leg}')}: missing (segment = 'stance' needs the stance flags of every "
-                               "leg it fits)")
-        if use_stance:
-            phases[leg] = stance_phases(data.t, data.speed, data.stance[leg])
-            cycles[leg] = _complete_cycles(data.stance[leg])
+        if segment == "stance" and leg not in data.stance and leg not in events:
+            raise FitDataError(f"{_at(src, f'stance_{leg}')}: missing (segment = 'stance' needs footfall times or the "
+                               "stance flags of every leg it fits)")
+        if segment != "timing" and leg in events:
+            phases[leg], cycles[leg] = event_phases(data.t, data.speed, *events[leg])
+            how[leg] = "footfalls"
+            origin = f"the footfall times of {leg.upper()} in {foot_src}"
+        elif segment != "timing" and leg in data.stance:
+            phases[leg], cycles[leg] = stance_phases(data.t, data.speed, data.stance[leg])
             how[leg] = "stance"
             origin = f"column 'stance_{leg}'"
         else:
