@@ -71,12 +71,12 @@ def _time_panel(ax, result: FitResult, joint: str) -> None:
         phi = result.phases[leg]
         model = basis_value(result.params.basis[joint], _q_scale(result, joint), phi, d.speed)
         step = max(1, len(d.t) // 20000)
-        ax.plot(d.t[::step], d.q[col][::step], color="0.6", lw=0.6, label=f"data {leg.upper()}")
+        ax.plot(d.t[::step], d.q[col][::step], color="0.55", lw=1.6, label=f"data {leg.upper()}")
         ax.plot(d.t[::step], model[::step], color="tab:red", lw=0.8, label=f"fit {leg.upper()}")
         break  # one leg: the other of the pair is the same curve, shifted by its footfall offset
     ax.set_xlabel("t (s)")
     ax.set_ylabel("joint angle (rad)")
-    ax.set_title("time domain (NaN outside complete cycles)", fontsize=10)
+    ax.set_title("time domain (no fit outside complete cycles: their phase is unknown)", fontsize=10)
     ax.legend(fontsize=7, loc="upper left")
     ax.grid(alpha=0.3)
 
