@@ -135,16 +135,20 @@ def read_fit_csv(path: str | Path) -> FitData:
     rows = [r for r in rows if any(cell.strip() for cell in r)]
     if not rows:
         raise FitDataError(f"{src}: no data rows after the header")
-    values = np.empty((len(rows), len(wanted)))
     for r, cells in enumerate(rows, start=1):
         if len(cells) != len(header):
             raise FitDataError(f"{_at(src, row=r)}: has {len(cells)} fields but the header has {len(header)}")
-        for c, name in enumerate(wanted):
-            cell = cells[index[name]].strip()
-            try:
-                values[r - 1, c] = float(cell)
-            except ValueError:
-                raise FitDataError(f"{_at(src, name, r)}: value {cell!r} is invalid: must be a number") from None
+    cols_at = [index[name] for name in wanted]
+    try:  # numpy's own string conversion: one C loop for the whole table
+        values = np.array([[cells[i] for i in cols_at] for cells in rows]).astype(float)
+    except ValueError:  # find the offending cell, to name it
+        for r, cells in enumerate(rows, start=1):
+            for name, i in zip(wanted, cols_at):
+                try:
+                    float(cells[i])
+                except ValueError:
+                    raise FitDataError(f"{_at(src, name, r)}: value {cells[i].strip()!r} is invalid: must be a number") from None
+        raise
     col = {name: values[:, i] for i, name in enumerate(wanted)}
     stance = {name[len("stance_"):]: col[name] for name in stance_names}
     return FitData.from_arrays(col["t"], col["speed"], {n: col[n] for n in q_names}, stance, src)
@@ -332,12 +336,19 @@ class _JointProblem:
         c = np.linalg.lstsq(a, b, rcond=None)[0]
         return float(self.yy[0] + 2.0 * q * self.yy[1] + q * q * self.yy[2] - b @ c)
 
-    def solve(self, q: float) -> tuple[np.ndarray, np.ndarray]:
-        """Coefficients at ``q`` (QR on the rows, not the Gram matrix) and the residual per row."""
+    def solve(self, q: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Coefficients at ``q`` (QR on the rows, not the Gram matrix: no squared condition number), the
+        residual per row, and an orthonormal basis of the columns (for projections)."""
         x = self.X0 + q * self.X1
         y = self.y0 + q * self.y1
-        c = np.linalg.lstsq(x, y, rcond=None)[0]
-        return c, y - x @ c
+        basis, r = np.linalg.qr(x)
+        d = np.abs(np.diag(r))
+        if d.min() <= 1e-12 * d.max():  # rank-deficient columns: the minimum-norm solution
+            c = np.linalg.lstsq(x, y, rcond=None)[0]
+            basis = np.linalg.svd(x, full_matrices=False)[0][:, : np.linalg.matrix_rank(x)]
+        else:
+            c = np.linalg.solve(r, basis.T @ y)
+        return c, y - x @ c, basis
 
 
 def _harmonics(phi: np.ndarray) -> np.ndarray:
@@ -393,10 +404,9 @@ def _polish(problems: Sequence[_JointProblem], q: float, lo: float, hi: float, s
     def direct(q: float) -> tuple[float, float, float]:
         sse = num = den = 0.0
         for pr in problems:
-            x = pr.X0 + q * pr.X1
-            c, r = pr.solve(q)
+            c, r, basis = pr.solve(q)
             g = pr.X1 @ c - pr.y1  # d(model - data)/dq at fixed coefficients
-            g_perp = g - x @ np.linalg.lstsq(x, g, rcond=None)[0]
+            g_perp = g - basis @ (basis.T @ g)
             sse += float(r @ r)
             num += float(g_perp @ r)  # r = data - model, so the step is +num / den
             den += float(g_perp @ g_perp)
@@ -597,7 +607,7 @@ def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequ
         qs[pair] = q
         q_fitted[pair] = fit_q
         for pr in problems:
-            c, r = pr.solve(q)
+            c, r, _ = pr.solve(q)
             new_basis[pr.joint] = _basis_from(c, q, pr.free_split, base.basis[pr.joint])
             so_fitted[pr.joint] = pr.free_split
             residual_rms[pr.joint] = float(np.sqrt(np.mean(r * r)))
