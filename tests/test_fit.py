@@ -356,3 +356,21 @@ def test_non_numeric_cell_and_unknown_columns_are_named(tmp_path):
         FitData.from_arrays([0, 1, 2], [1, 1], {"q_lf_elbow": [0, 0, 0]})
     with pytest.raises(FitDataError, match="joint 'ankle' is unknown"):
         fit(FitData.from_arrays(np.arange(5.0), np.ones(5), {"q_lf_elbow": np.zeros(5)}), joints=["ankle"])
+
+
+def test_cli_checks_its_files_before_fitting(tmp_path, good_table, monkeypatch, capsys):
+    import drake_gait.core.fitting as fitting
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("fit ran before the command's files were checked")
+
+    monkeypatch.setattr(fitting, "fit", no_fit)
+    data = write(tmp_path / "good.csv", *good_table)
+    for argv, needle in ((["fit", str(tmp_path / "none.csv"), "--out", str(tmp_path / "p.yaml")], "file does not exist"),
+                         (["fit", str(data), "--out", str(tmp_path)], "is a folder, not a file"),
+                         (["fit", str(data), "--out", str(tmp_path / "p.yaml"), "--plot", str(data)], "not a folder"),
+                         (["fit", str(data), "--out", str(tmp_path / "p.yaml"), "--footfalls", str(tmp_path / "f.csv")],
+                          "file does not exist")):
+        assert main(argv) == 2
+        line, = capsys.readouterr().err.strip().splitlines()
+        assert line.startswith("drake-gait fit: error: ") and needle in line, line
