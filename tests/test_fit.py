@@ -374,3 +374,12 @@ def test_cli_checks_its_files_before_fitting(tmp_path, good_table, monkeypatch, 
         assert main(argv) == 2
         line, = capsys.readouterr().err.strip().splitlines()
         assert line.startswith("drake-gait fit: error: ") and needle in line, line
+
+
+def test_a_scaling_beyond_the_search_is_named():
+    # the search stops at Q_MAX = 3 s/m; a speed column in the wrong unit would land there
+    clean = generate(ramp(6.0), GaitParams(q_hind=4.0))
+    result = fit(data_of(clean), GaitParams(), joints=["knee"])
+    assert result.params.q_hind == pytest.approx(3.0)
+    assert any("q_hind = 3 s/m is the search's upper end" in n for n in result.notes)
+    assert "note: q_hind = 3 s/m" in result.summary()

@@ -476,6 +476,8 @@ class FitResult:
     phases: dict[str, np.ndarray]
     #: the data that was fitted (for plotting against the fit)
     data: FitData
+    #: things a user should know about this fit (a q at its search bound, ...), one sentence each
+    notes: tuple[str, ...] = ()
 
     def summary(self) -> str:
         """A table of the fit, one line per joint, for people."""
@@ -493,6 +495,7 @@ class FitResult:
                 lines.append(f"{name} = {val:.6g} s/m" + ("" if self.q_fitted[pair] else " (held: speeds barely vary)"))
         legs = ", ".join(f"{leg.upper()} {self.cycles[leg]} cycles ({self.segmentation[leg]})" for leg in self.cycles)
         lines.append(f"legs: {legs}")
+        lines += [f"note: {n}" for n in self.notes]
         return "\n".join(lines)
 
 
@@ -578,6 +581,7 @@ def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequ
     samples: dict[str, int] = {}
     q_fitted: dict[str, bool] = {}
     so_fitted: dict[str, bool] = {}
+    notes: list[str] = []
     q_lo = (-1.0 + 1e-3) / base.max_speed  # keeps q v + 1 > 0 up to max_speed, as GaitParams requires
     for pair, pair_joints in (("front", FRONT_JOINTS), ("hind", HIND_JOINTS)):
         js = [j for j in pair_joints if j in chosen]
@@ -606,6 +610,12 @@ def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequ
                 q = _search_q(problems, q_lo, Q_MAX)
         qs[pair] = q
         q_fitted[pair] = fit_q
+        name = f"q_{pair}"
+        if fit_q and q >= Q_MAX * (1.0 - 1e-9):
+            notes.append(f"{name} = {q:.6g} s/m is the search's upper end: the data want a stronger speed scaling "
+                         "than the fit allows (check the speed column's unit: m/s)")
+        elif fit_q and q <= q_lo * (1.0 - 1e-9):
+            notes.append(f"{name} = {q:.6g} s/m is the search's lower end (s = q v + 1 must stay > 0 up to max_speed)")
         for pr in problems:
             c, r, _ = pr.solve(q)
             new_basis[pr.joint] = _basis_from(c, q, pr.free_split, base.basis[pr.joint])
@@ -620,4 +630,4 @@ def fit(data: FitData | str | Path, base: GaitParams | None = None, joints: Sequ
     params = base.replace(basis=new_basis, q_front=qs["front"], q_hind=qs["hind"])
     return FitResult(params=params, residual_rms=residual_rms, residual_rms_by_column=by_column, samples=samples,
                      cycles=cycles, segmentation=how, q_fitted=q_fitted, scaled_offset_fitted=so_fitted,
-                     phases=phases, data=data)
+                     phases=phases, data=data, notes=tuple(notes))
