@@ -362,9 +362,10 @@ def _problem(joint: str, y: np.ndarray, phi: np.ndarray, v: np.ndarray, free_spl
     one, zero = np.ones_like(v), np.zeros_like(v)
     vh = v[:, None] * h
     if free_split:
-        # q = (offset + so) + (q so) v + (1 + q v) H c: linear in [offset + so, q so, c] for a given q
+        # angle = (offset + so) + (q so) v + (1 + q v) H c: linear in [offset + so, q so, c] for a given q;
+        # this form, not [1, s, s H], keeps its columns independent as q -> 0
         return _JointProblem(joint, True, np.column_stack((one, v, h)), np.column_stack((zero, zero, vh)), y, zero)
-    # scaled_offset held: q - (1 + q v) so = offset + (1 + q v) H c
+    # scaled_offset held: angle - (1 + q v) so = offset + (1 + q v) H c
     return _JointProblem(joint, False, np.column_stack((one, h)), np.column_stack((zero, vh)),
                          y - scaled_offset, -scaled_offset * v)
 
@@ -425,6 +426,7 @@ def _polish(problems: Sequence[_JointProblem], q: float, lo: float, hi: float, s
 
 
 def _basis_from(c: np.ndarray, q: float, free_split: bool, base: JointBasis) -> JointBasis:
+    """eqs (2)-(7): the linear coefficients of :func:`_problem` back to offsets, amplitudes and phases."""
     if free_split:
         so = float(c[1] / q)
         off = float(c[0]) - so
