@@ -57,7 +57,7 @@ def _phase_panel(ax, result: FitResult, joint: str, rng: np.random.Generator) ->
     _pi_ticks(ax)
     ax.set_xlabel("scaled gait cycle φ (rad): stance [0, π), swing [π, 2π)")
     ax.set_ylabel("joint angle (rad)")
-    ax.set_title(f"{joint}, eq ({_EQ[joint]}): residual RMS {result.residual_rms[joint]:.4f} rad", fontsize=10)
+    ax.set_title(f"{joint}, eq ({_EQ[joint]}): residual RMS {result.residual_rms[joint]:.3g} rad", fontsize=10)
     ax.grid(alpha=0.3)
     ax.figure.colorbar(sc, ax=ax, label="speed (m/s)")
 
