@@ -277,6 +277,30 @@ def cmd_build_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_fit(args: argparse.Namespace) -> int:
+    data = check_in_file(args.data, "DATA")
+    out = check_out_file(args.out, "--out")
+    plot_dir = check_out_dir(args.plot, "--plot") if args.plot else None
+    footfalls = check_in_file(args.footfalls, "--footfalls") if args.footfalls else None
+    base = _load_params(args.params)
+    from .core.fitting import fit
+
+    result = fit(data, base, joints=args.joints, segment=args.segment, footfalls=footfalls)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    result.params.save(out)
+    if out.suffix.lower() != ".json":  # a YAML comment records where the values came from; loaders skip it
+        out.write_text(f"# drake-gait fit {args.data}\n" + "".join(f"# {line}\n" for line in result.summary().splitlines())
+                       + out.read_text())
+    print(result.summary())
+    if plot_dir is not None:
+        from .fit_plots import write_fit_figures
+
+        for path in write_fit_figures(result, plot_dir):
+            print(path)
+    _say(args, f"wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
@@ -322,6 +346,20 @@ def build_parser() -> argparse.ArgumentParser:
                    help="watch the run live in a browser (prints Meshcat's address; paced at real time)")
     p.add_argument("--help-keys", action="store_true", help="list every scenario key (for --set), its type and default")
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("fit", parents=[common],
+                       help="fit the basis functions and speed scalings (eqs 2-9) to joint angles from a CSV")
+    p.add_argument("data", help="CSV: t (s), speed (m/s), q_<leg>_<joint> (rad), optional stance_<leg> (0/1)")
+    p.add_argument("--out", required=True, help="fitted parameter file, YAML or JSON (its folder is created if need be)")
+    p.add_argument("--params", default=None, help="base parameters (timing, offsets, what is not fitted); default: the paper's")
+    p.add_argument("--joints", nargs="+", default=None, metavar="JOINT", help="fit only these basis joints (shoulder ... hock)")
+    p.add_argument("--footfalls", default=None, metavar="CSV", help="footfall times: columns leg, touchdown, liftoff (s)")
+    p.add_argument("--segment", choices=("auto", "stance", "timing"), default="auto",
+                   help="place samples on the cycle by measured events (footfalls, else stance columns), by the "
+                        "generator's timing, or (auto) by events where a leg has them")
+    p.add_argument("--plot", default=None, metavar="DIR", help="also draw data vs fit per joint into DIR")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=cmd_fit)
 
     p = sub.add_parser("build-fmu", parents=[common],
                        help="compile the C generator into FMI 2 and FMI 3 co-simulation FMUs (default folder: build/fmu)")
