@@ -79,6 +79,68 @@ def cmd_build_fmu(args: argparse.Namespace) -> int:
     return 0
 
 
+# --- campaign / tune (drake_gait/campaign.py, drake_gait/tune.py) ---------------------------------
+
+
+def cmd_campaign(args: argparse.Namespace) -> int:
+    from .campaign import run_campaign
+
+    res = run_campaign(Path(args.spec), Path(args.out), workers=args.workers, scheduler=args.scheduler,
+                       progress=not args.quiet, retry_failed=args.retry_failed, connect_timeout=args.connect_timeout)
+    print(f"{len(res.rows)} runs ({res.ran} run now, {res.skipped} already in {args.out}), {res.failed} raised; "
+          f"wrote {', '.join(str(p) for p in res.files.values())}", file=sys.stderr)
+    return 0
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from .tune import run_tune
+
+    res = run_tune(Path(args.spec), Path(args.out), trials=args.trials, storage=args.storage, workers=args.workers,
+                   scheduler=args.scheduler, write_best=Path(args.write_best) if args.write_best else None,
+                   progress=not args.quiet, connect_timeout=args.connect_timeout, parallel=args.parallel_trials)
+    print(res.summary, file=sys.stderr)
+    return 0
+
+
+def _add_cluster_args(p: argparse.ArgumentParser) -> None:
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--workers", type=int, default=None, metavar="N",
+                       help="worker processes of the embedded Dask LocalCluster (default: one per core)")
+    where.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                       help="use the running Dask cluster at this scheduler address (tcp://HOST:PORT) instead")
+    p.add_argument("--connect-timeout", type=float, default=5.0, metavar="S",
+                   help="seconds to wait for --scheduler to answer (default 5)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _add_campaign_parsers(sub) -> None:
+    p = sub.add_parser("campaign", help="run every variant of a scenario (a grid, seeded random profiles) on Dask")
+    p.add_argument("spec", help="campaign spec YAML (scenario, duration, grid, random)")
+    p.add_argument("--out", required=True, help="campaign folder (results.csv, index.html, runs/); re-running "
+                                                "into it skips the runs already recorded")
+    p.add_argument("--retry-failed", action="store_true", help="run again the variants recorded with an error")
+    _add_cluster_args(p)
+    p.set_defaults(func=cmd_campaign)
+
+    p = sub.add_parser("tune", help="an Optuna study over a scenario's parameters, each trial scored by a campaign")
+    p.add_argument("spec", help="tune spec YAML: a campaign spec plus 'space' (and optionally 'sampler')")
+    p.add_argument("--out", required=True, help="study folder (study.log journal, trials.csv, runs/)")
+    p.add_argument("--trials", type=int, required=True, metavar="N",
+                   help="complete trials the study should hold (a stored study resumes: only the missing ones run)")
+    p.add_argument("--storage", default=None, metavar="URL",
+                   help="Optuna storage: an RDB URL (sqlite:///study.db) or a journal file path "
+                        "(default: OUT/study.log)")
+    p.add_argument("--write-best", default=None, metavar="FILE",
+                   help="write the best trial's point as a scenario file (the base scenario with its values set)")
+    p.add_argument("--parallel-trials", type=int, default=None, metavar="K",
+                   help="trials in flight at once (default: enough to keep every worker busy)")
+    _add_cluster_args(p)
+    p.set_defaults(func=cmd_tune)
+
+
+# --- end campaign / tune ----------------------------------------------------------------------------
+
+
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="drake-gait", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -110,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("build-fmu", help="compile the C generator into FMI 2 and FMI 3 co-simulation FMUs")
     p.add_argument("--out", default="build/fmu", help="output folder")
     p.set_defaults(func=cmd_build_fmu)
+    _add_campaign_parsers(sub)
     return ap
 
 
