@@ -178,7 +178,7 @@ def load_spec(path: str | Path, extra_keys: tuple[str, ...] = (), require_variat
             grid[str(key)] = list(values)
     rnd = None
     if "random" in raw:
-        rnd = _random_spec(f"{where}: key 'random'", raw["random"])
+        rnd = _random_spec(where, raw["random"])
         if rnd.profile is not None and "profile" in grid:
             raise CampaignError(f"{where}: key 'random.profile' and grid key 'profile' both set the profile")
     if require_variation and not grid and rnd is None:
@@ -187,38 +187,41 @@ def load_spec(path: str | Path, extra_keys: tuple[str, ...] = (), require_variat
                         extra={k: raw[k] for k in extra_keys if k in raw})
 
 
-def _random_spec(where: str, raw: Any) -> RandomSpec:
-    raw = _mapping(where, raw, RANDOM_KEYS)
+def _random_spec(spec_where: str, raw: Any) -> RandomSpec:
+    def where(sub: str = "") -> str:
+        return f"{spec_where}: key 'random{'.' + sub if sub else ''}'"
+
+    raw = _mapping(where(), raw, RANDOM_KEYS)
     if "samples" not in raw:
-        raise CampaignError(f"{where}: key 'samples' (how many random variants) is required")
-    samples = _int(f"{where}.samples", raw["samples"], 1)
-    seed = _int(f"{where}.seed", raw.get("seed", 0), 0)
+        raise CampaignError(f"{where('samples')} (how many random variants) is required")
+    samples = _int(where('samples'), raw["samples"], 1)
+    seed = _int(where('seed'), raw.get("seed", 0), 0)
     profile = None
     if "push" in raw:
-        push = _mapping(f"{where}.push", raw["push"], ("force", "duration"))
+        push = _mapping(where('push'), raw["push"], ("force", "duration"))
         force = push.get("force")
         if not (isinstance(force, list) and len(force) == 2):
-            raise CampaignError(f"{where}.push.force = {force!r} must be a range [low, high] in N")
-        lo, hi = (_number(f"{where}.push.force", f, positive=False) for f in force)
+            raise CampaignError(f"{where('push.force')} = {force!r} must be a range [low, high] in N")
+        lo, hi = (_number(where('push.force'), f, positive=False) for f in force)
         if not lo < hi:
-            raise CampaignError(f"{where}.push.force = {force!r} must have low < high")
-        _number(f"{where}.push.duration", push.get("duration"))
+            raise CampaignError(f"{where('push.force')} = {force!r} must have low < high")
+        _number(where('push.duration'), push.get("duration"))
         if "push" not in {f.name for f in dataclasses.fields(Scenario)}:
-            raise CampaignError(f"{where}.push: pushes are not available yet (the scenario format has no 'push' key)")
-        raise CampaignError(f"{where}.push: the scenario's 'push' key is newer than the campaign: random pushes are "
+            raise CampaignError(f"{where('push')}: pushes are not available yet (the scenario format has no 'push' key)")
+        raise CampaignError(f"{where('push')}: the scenario's 'push' key is newer than the campaign: random pushes are "
                             "not wired up yet")
     if "profile" in raw:
-        p = _mapping(f"{where}.profile", raw["profile"], PROFILE_KEYS)
+        p = _mapping(where('profile'), raw["profile"], PROFILE_KEYS)
         for key in PROFILE_KEYS:
             if key not in p:
-                raise CampaignError(f"{where}.profile: key '{key}' is required ({', '.join(PROFILE_KEYS)})")
+                raise CampaignError(f"{where('profile.' + key)} is required (a smooth profile takes {', '.join(PROFILE_KEYS)})")
         if p["kind"] not in PROFILE_KINDS:
-            raise CampaignError(f"{where}.profile.kind = {p['kind']!r} must be one of {', '.join(PROFILE_KINDS)}")
-        profile = RandomProfile(kind=p["kind"], max_speed=_number(f"{where}.profile.max_speed", p["max_speed"]),
-                                max_accel=_number(f"{where}.profile.max_accel", p["max_accel"]),
-                                duration=_number(f"{where}.profile.duration", p["duration"]))
+            raise CampaignError(f"{where('profile.kind')} = {p['kind']!r} must be one of {', '.join(PROFILE_KINDS)}")
+        profile = RandomProfile(kind=p["kind"], max_speed=_number(where('profile.max_speed'), p["max_speed"]),
+                                max_accel=_number(where('profile.max_accel'), p["max_accel"]),
+                                duration=_number(where('profile.duration'), p["duration"]))
     if profile is None:
-        raise CampaignError(f"{where}: varies nothing: give 'profile'")
+        raise CampaignError(f"{where()}: varies nothing: give 'profile'")
     return RandomSpec(samples=samples, seed=seed, profile=profile)
 
 

@@ -1,0 +1,343 @@
+"""``drake-gait campaign`` and ``drake-gait tune`` (drake_gait/campaign.py, drake_gait/tune.py): runs on Dask equal
+``drake-gait run``'s, a campaign resumes and survives a run that raises, an external cluster gives the same rows,
+a study resumes without repeating trials, and bad specs fail in one line before any work.
+
+Cheap on purpose: 1 s constant-speed runs of diagrams/trot.yaml and 0.5 s ones of walk.yaml, no Meshcat."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from drake_gait.campaign import load_spec, plan, smooth_profile, write_profile
+from drake_gait.cli import main
+from drake_gait.core.profiles import load_csv
+from drake_gait.report import compute_metrics
+from drake_gait.run import simulate
+from drake_gait.scenario import apply_overrides, load_scenario
+from drake_gait.tune import load_tune_spec, trial_score, write_point
+
+ROOT = Path(__file__).resolve().parents[1]
+TROT = ROOT / "diagrams" / "trot.yaml"
+WALK = ROOT / "diagrams" / "walk.yaml"
+DASK = Path(sys.executable).with_name("dask")
+GRID = {"profile": ["constant:1.19", "constant:2.69"], "plant.friction": [0.6, 1.0]}
+#: what a run's own machine and timing decide, not its physics
+TIMING = ("wall_time_s", "realtime_factor", "sim_wall_time_s", "worker")
+#: the row columns that come from the run's metrics
+METRIC_COLUMNS = ("fell", "fall_time", "fall_reason", "distance_m", "speed_ratio", "contact_agreement",
+                  "contact_agreement_lf", "contact_agreement_lh", "contact_agreement_rf", "contact_agreement_rh",
+                  "joint_rms_rad")
+
+
+def _spec(path: Path, **body) -> Path:
+    # the base scenario relative to the spec file, as a user writes it
+    body.setdefault("scenario", os.path.relpath(TROT, path.parent))
+    path.write_text(yaml.safe_dump(body, sort_keys=False))
+    return path
+
+
+def _rows(out: Path) -> list[dict]:
+    with (out / "results.csv").open() as fh:
+        return list(csv.DictReader(fh))
+
+
+def _without_timing(m: dict) -> dict:
+    return {k: v for k, v in m.items() if k not in ("wall_time_s", "realtime_factor")}
+
+
+def _row_value(text: str):
+    return None if text == "" else {"True": True, "False": False}.get(text, text)
+
+
+def _same(row: dict, m: dict) -> None:
+    """A results.csv row against a run's metrics (floats written with repr: exact)."""
+    feet = m["contact_agreement"]["per_foot"]
+    want = {"fell": m["fell"], "fall_time": m["fall_time"], "fall_reason": m["fall_reason"],
+            "distance_m": m["distance_m"], "speed_ratio": m["mean_speed_mps"]["overall"]["ratio"],
+            "contact_agreement": m["contact_agreement"]["overall"],
+            **{f"contact_agreement_{leg}": feet[leg] for leg in ("lf", "lh", "rf", "rh")},
+            "joint_rms_rad": m["joint_rms_error_rad"]["overall"]}
+    for key, value in want.items():
+        got = _row_value(row[key])
+        assert (float(got) if isinstance(value, float) else got) == value, key
+
+
+@pytest.fixture(scope="module")
+def grid_campaign(tmp_path_factory):
+    """The 4-run grid on an embedded 2-worker LocalCluster (the default path of the command)."""
+    tmp = tmp_path_factory.mktemp("grid")
+    spec = _spec(tmp / "spec.yaml", duration=1.0, grid=GRID)
+    out = tmp / "out"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "2", "--quiet"]) == 0
+    return spec, out
+
+
+def test_grid_campaign_rows_equal_drake_gait_run_and_a_second_call_runs_nothing(grid_campaign, tmp_path, capsys):
+    spec, out = grid_campaign
+    rows = _rows(out)
+    assert [(r["profile"], float(r["plant.friction"])) for r in rows] == [
+        ("constant:1.19", 0.6), ("constant:1.19", 1.0), ("constant:2.69", 0.6), ("constant:2.69", 1.0)]
+    assert all(r["status"] == "ok" and r["worker"].startswith("tcp://") for r in rows)
+    assert len({r["worker"] for r in rows}) == 2  # both workers ran
+    for row in rows[:3]:  # the same variant through run.simulate and the report's metrics, in this process
+        overrides = {"duration": 1.0, "profile": row["profile"], "plant.friction": float(row["plant.friction"])}
+        m = compute_metrics(simulate(load_scenario(TROT, overrides), record=False))
+        _same(row, m)
+        stored = json.loads((out / "runs" / row["id"] / "metrics.json").read_text())
+        assert _without_timing(stored) == _without_timing(m)
+    # the last one through the `drake-gait run` command, on the base file with the variant's values set
+    last = rows[3]
+    variant = tmp_path / "trot.yaml"
+    raw = apply_overrides(yaml.safe_load(TROT.read_text()), {
+        "duration": 1.0, "profile": last["profile"], "plant.friction": float(last["plant.friction"]),
+        "meshcat.record": False})
+    variant.write_text(yaml.safe_dump(raw))
+    assert main(["run", str(variant), "--out", str(tmp_path / "report"), "--quiet"]) == 0
+    m = json.loads((tmp_path / "report" / "metrics.json").read_text())
+    _same(last, m)
+    assert _without_timing(json.loads((out / "runs" / last["id"] / "metrics.json").read_text())) == _without_timing(m)
+
+    html = (out / "index.html").read_text()
+    assert "Fall rate per gait" in html and "plant.friction" in html and "constant:2.69" in html
+    for name in ("agreement.png", "speed_ratio.png"):
+        assert (out / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    records = sorted((out / "runs").glob("*/run.json"))
+    assert len(records) == 4
+    before = {p: p.stat().st_mtime_ns for p in records}
+    capsys.readouterr()
+    assert main(["campaign", str(spec), "--out", str(out), "--quiet"]) == 0
+    assert "(0 run now, 4 already in" in capsys.readouterr().err
+    assert {p: p.stat().st_mtime_ns for p in records} == before
+    assert _rows(out) == rows
+
+
+def test_a_run_that_raises_is_recorded_and_the_others_finish(tmp_path, capsys):
+    # a negative contact stiffness passes the scenario's checks and is refused by Drake when the diagram is built
+    bad = {"duration": 1.0, "plant.contact_stiffness": -1.0}
+    assert load_scenario(TROT, bad).scenario.plant.contact_stiffness == -1.0
+    spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid={"plant.contact_stiffness": [5.0e4, -1.0, 6.0e4]})
+    out = tmp_path / "out"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "2", "--quiet"]) == 0
+    rows = _rows(out)
+    assert [r["status"] for r in rows] == ["ok", "error", "ok"]
+    error = rows[1]["error"]
+    assert "stiffness" in error and "\n" not in error and error.startswith("RuntimeError: ")
+    assert rows[0]["fell"] in ("True", "False") and rows[1]["fell"] == ""
+    assert json.loads((out / "runs" / rows[1]["id"] / "run.json").read_text())["row"]["error"] == error
+    assert not (out / "runs" / rows[1]["id"] / "metrics.json").exists()
+    assert "Runs that raised" in (out / "index.html").read_text()
+    capsys.readouterr()
+    # recorded errors count as done; --retry-failed runs exactly those again
+    assert main(["campaign", str(spec), "--out", str(out), "--quiet"]) == 0
+    assert "(0 run now, 3 already in" in capsys.readouterr().err
+    assert main(["campaign", str(spec), "--out", str(out), "--quiet", "--workers", "1", "--retry-failed"]) == 0
+    assert "(1 run now, 2 already in" in capsys.readouterr().err
+
+
+def _start(args: list[str], log: Path) -> subprocess.Popen:
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")])))
+    # a session of its own, so that the nanny and its worker process are stopped together
+    return subprocess.Popen([str(DASK), *args], stdout=log.open("w"), stderr=subprocess.STDOUT, env=env,
+                            start_new_session=True)
+
+
+def _stop(proc: subprocess.Popen) -> None:
+    if proc.poll() is not None:
+        return
+    os.killpg(proc.pid, signal.SIGTERM)
+    try:
+        proc.wait(timeout=20)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=20)
+
+
+def test_the_same_campaign_on_a_running_cluster_gives_the_same_rows(grid_campaign, tmp_path):
+    from distributed import Client
+
+    spec, local_out = grid_campaign
+    info = tmp_path / "scheduler.json"
+    procs = []
+    try:
+        procs.append(_start(["scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                             "--scheduler-file", str(info)], tmp_path / "scheduler.log"))
+        deadline = time.monotonic() + 60
+        while not info.exists() and time.monotonic() < deadline:
+            assert procs[0].poll() is None, (tmp_path / "scheduler.log").read_text()
+            time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        for i in range(2):
+            procs.append(_start(["worker", address, "--nthreads", "1", "--no-dashboard", "--name", f"w{i}"],
+                                tmp_path / f"worker{i}.log"))
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(2, timeout=60)
+            workers = set(client.scheduler_info()["workers"])
+        out = tmp_path / "out"
+        assert main(["campaign", str(spec), "--out", str(out), "--scheduler", address, "--quiet"]) == 0
+    finally:
+        for p in reversed(procs):
+            _stop(p)
+    remote, local = _rows(out), _rows(local_out)
+    assert len(remote) == 4
+    assert {r["worker"] for r in remote} <= workers and len(workers) == 2  # the running cluster's workers ran them
+    strip = [{k: v for k, v in r.items() if k not in TIMING} for r in remote]
+    assert strip == [{k: v for k, v in r.items() if k not in TIMING} for r in local]
+    for r in remote:
+        assert all(r[c] == next(x for x in local if x["id"] == r["id"])[c] for c in METRIC_COLUMNS)
+
+
+def test_random_profiles_are_seeded_smooth_and_bounded(tmp_path):
+    for seed in range(20):
+        t, v = smooth_profile(np.random.default_rng([1, seed]), 4.5, 1.5, 20.0)
+        assert t[0] == 0.0 and t[-1] == pytest.approx(20.0) and np.all(np.diff(t) > 0)
+        assert v.min() >= 0.0 and v.max() <= 4.5
+        assert np.all(np.abs(np.diff(v) / np.diff(t)) <= 1.5 + 1e-9)
+    stops = [np.any(smooth_profile(np.random.default_rng([1, s]), 4.5, 1.5, 20.0)[1] == 0.0) for s in range(20)]
+    assert 0 < sum(stops) < 20  # stops happen, not always
+    spec = _spec(tmp_path / "spec.yaml", grid={"plant.friction": [0.6, 1.0]},
+                 random={"samples": 3, "seed": 1, "profile": {"kind": "smooth", "max_speed": 4.5, "max_accel": 1.5,
+                                                               "duration": 6}})
+    variants = plan(load_spec(spec), tmp_path / "out")
+    assert len(variants) == 6 and len({v.id for v in variants}) == 6
+    assert [v.id for v in plan(load_spec(spec), tmp_path / "elsewhere")] == [v.id for v in variants]  # stable
+    v = variants[4]
+    assert v.values == {"plant.friction": 1.0, "random.sample": 1}
+    write_profile(v)
+    path = Path(v.overrides["profile"][4:])
+    assert path.parent == (tmp_path / "out" / "profiles").resolve()
+    loaded = load_scenario(TROT, v.overrides)  # the scenario takes the written profile
+    assert loaded.duration == 6.0
+    assert np.array_equal(load_csv(path).speeds, v.profile_csv[2])
+    # the same sample at the other grid point drives the same command
+    assert np.array_equal(variants[1].profile_csv[2], v.profile_csv[2])
+
+
+def _trials(storage: Path, name: str):
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    study = optuna.load_study(study_name=name, storage=JournalStorage(JournalFileBackend(str(storage))))
+    return [t for t in study.trials if t.state.name == "COMPLETE"]
+
+
+def test_a_study_resumes_without_repeating_trials_and_writes_its_best_point(tmp_path, capsys):
+    spec = _spec(tmp_path / "study.yaml", scenario=os.path.relpath(WALK, tmp_path), duration=0.5, space={
+        "plant.friction": {"low": 0.5, "high": 1.0},
+        "plant.kd": {"low": 1500, "high": 3500, "log": True},
+        "plant.kp": {"choices": [12000.0, 15000.0]}}, sampler={"kind": "tpe", "seed": 3})
+    out = tmp_path / "out"
+    assert main(["tune", str(spec), "--out", str(out), "--trials", "6", "--workers", "2", "--quiet"]) == 0
+    first = _trials(out / "study.log", "study")
+    assert len(first) == 6
+    best_file = tmp_path / "elsewhere" / "best.yaml"
+    assert main(["tune", str(spec), "--out", str(out), "--trials", "10", "--workers", "2", "--quiet",
+                 "--write-best", str(best_file)]) == 0
+    trials = _trials(out / "study.log", "study")
+    assert len(trials) == 10
+    assert [(t.number, t.params, t.value) for t in trials[:6]] == [(t.number, t.params, t.value) for t in first]
+    points = {tuple(sorted(t.params.items())) for t in trials}
+    assert len(points) == 10  # a resumed sampler does not propose the first session's points again
+    assert len(list((out / "runs").glob("*/metrics.json"))) == 10  # one run per trial, none run twice
+    for t in trials:  # each score is the stated one: the lowest per-foot agreement (no run falls here)
+        (vid,) = t.user_attrs["runs"]
+        row = json.loads((out / "runs" / vid / "run.json").read_text())["row"]
+        assert t.value == trial_score([row])
+        m = json.loads((out / "runs" / vid / "metrics.json").read_text())
+        assert not m["fell"] and t.value == min(m["contact_agreement"]["per_foot"].values())
+    best = max(trials, key=lambda t: t.value)
+    loaded = load_scenario(best_file)
+    assert loaded.scenario.plant == load_scenario(WALK, best.params).scenario.plant
+    assert loaded.scenario.plant.friction == best.params["plant.friction"]
+    assert loaded.duration == load_scenario(WALK).duration  # the point, not the campaign's short runs
+    assert best_file.read_text().startswith("# Constant walk")  # the base's header is kept
+    capsys.readouterr()
+    assert main(["tune", str(spec), "--out", str(out), "--trials", "10", "--quiet"]) == 0  # nothing left to run
+    assert "10 complete trials (0 run now" in capsys.readouterr().err
+
+
+def test_write_best_keeps_the_header_and_gives_the_plant_the_trial_scored(tmp_path):
+    # what tests/test_tools_tune.py checked of the old tool's file round trip, for its replacement: the written
+    # file is the base scenario with exactly the scored values (no rounding), its header comment kept
+    ramp = ROOT / "diagrams" / "paper_ramp_whole_body.yaml"
+    spec = _spec(tmp_path / "s.yaml", scenario=str(ramp), space={
+        "plant.whole_body.traction_moment": {"low": 0.0, "high": 1.0}, "plant.stance_kz": {"low": 1000, "high": 8000}})
+
+    class Trial:
+        number, value = 7, 0.5
+        params = {"plant.whole_body.traction_moment": 0.123456, "plant.stance_kz": 2999.97}
+
+    out = write_point(load_tune_spec(spec), Trial, tmp_path / "sub" / "best.yaml", "s", "study.log")
+    written = load_scenario(out).scenario.plant
+    assert written == load_scenario(ramp, Trial.params).scenario.plant
+    assert written.whole_body.traction_moment == 0.123456 and written.stance_kz == 2999.97
+    assert written.gallop == load_scenario(ramp).scenario.plant.gallop
+    assert out.read_text().startswith("# paper_ramp.yaml")
+
+
+BAD = [
+    ({"duration": 1.0, "gird": GRID}, "unknown key 'gird'"),
+    ({"duration": 1.0, "grid": {"plant.frictio": [0.6]}}, "grid key 'plant.frictio': unknown key 'frictio'"),
+    ({"duration": 1.0, "grid": {}}, "key 'grid' = {} must be a non-empty mapping"),
+    ({"duration": 1.0, "grid": {"plant.friction": []}}, "grid key 'plant.friction' = [] must be a non-empty list"),
+    ({"duration": 1.0, "grid": {"plant.friction": [0.6, "high"]}}, "key 'plant.friction' = 'high' must be a number"),
+    ({"duration": -1.0, "grid": GRID}, "key 'duration' = -1.0 must be > 0"),
+    ({"duration": 1.0}, "varies nothing"),
+    ({"grid": GRID, "random": {"samples": 2, "push": {"force": [-40, 40], "duration": 0.2}}},
+     "pushes are not available yet"),
+    ({"random": {"samples": 2, "profile": {"kind": "smooth", "max_speed": 9.0, "max_accel": 1.5, "duration": 2}}},
+     "random.profile.max_speed' = 9.0 must be <= the generator's max_speed"),
+    ({"random": {"samples": 2, "profile": {"kind": "jerky", "max_speed": 2, "max_accel": 1.5, "duration": 2}}},
+     "key 'random.profile.kind' = 'jerky' must be one of smooth"),
+]
+
+
+@pytest.mark.parametrize(("body", "message"), BAD, ids=[m for _, m in BAD])
+def test_a_bad_spec_is_one_line_before_any_work(tmp_path, capsys, body, message):
+    spec = _spec(tmp_path / "bad.yaml", **body)
+    out = tmp_path / "out"
+    assert main(["campaign", str(spec), "--out", str(out), "--workers", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and "Traceback" not in err
+    assert err.startswith("drake-gait campaign: error: ") and "bad.yaml" in err
+    assert not out.exists()
+
+
+BAD_SPACE = [
+    ({"plant.kdd": {"low": 1, "high": 2}}, "space key 'plant.kdd': unknown key 'kdd'"),
+    ({"plant.kd": {"low": 0, "high": 2, "log": True}}, "log = true needs low > 0"),
+    ({"plant.kd": {"low": 3, "high": 2}}, "low = 3 must be < high = 2"),
+    ({"plant.base": {"choices": ["planar", "wobbly"]}}, "space key 'plant.base' = 'wobbly'"),
+    ({}, "key 'space' = {} must be a non-empty mapping"),
+]
+
+
+@pytest.mark.parametrize(("space", "message"), BAD_SPACE, ids=[m for _, m in BAD_SPACE])
+def test_a_bad_tune_space_is_one_line_before_any_work(tmp_path, capsys, space, message):
+    spec = _spec(tmp_path / "bad.yaml", duration=1.0, space=space)
+    out = tmp_path / "out"
+    assert main(["tune", str(spec), "--out", str(out), "--trials", "2", "--workers", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and err.startswith("drake-gait tune: error: ")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("address", "message"), [
+    ("tcp://127.0.0.1:1", "no Dask scheduler answered within 2 s"),  # nothing listens on port 1
+    ("tcp://127.0.0.1:notaport", "is not a scheduler address like tcp://HOST:PORT"),
+])
+def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, address, message):
+    spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid=GRID)
+    assert main(["campaign", str(spec), "--out", str(tmp_path / "out"), "--scheduler", address,
+                 "--connect-timeout", "2"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1 and err.startswith("drake-gait campaign: error: --scheduler")
