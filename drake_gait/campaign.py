@@ -465,6 +465,18 @@ def dask_client(workers: int | None = None, scheduler: str | None = None,
         yield client
 
 
+def check_cluster_args(workers: int | None, scheduler: str | None, connect_timeout: float) -> None:
+    """Refuse bad cluster options before the spec is even read (dask_client would, but only once runs are due)."""
+    if scheduler is not None and workers is not None:
+        raise CampaignError("--workers and --scheduler are alternatives (a running cluster has its own workers)")
+    if workers is not None and workers < 1:
+        raise CampaignError(f"--workers = {workers} must be >= 1")
+    if not connect_timeout > 0:
+        raise CampaignError(f"--connect-timeout = {connect_timeout!r} must be > 0 s")
+    if scheduler is not None:
+        check_address(scheduler)
+
+
 def worker_count(client) -> int:
     return max(1, len(client.scheduler_info().get("workers", {})))
 
@@ -490,6 +502,8 @@ def run_campaign(spec_path: str | Path, out_dir: str | Path, workers: int | None
     """The ``drake-gait campaign`` command (see the module docstring). ``client``: an existing Dask client to use
     instead of ``workers`` / ``scheduler``. ``retry_failed``: run again the variants recorded with an error."""
     start = time.perf_counter()
+    if client is None:
+        check_cluster_args(workers, scheduler, connect_timeout)
     spec = load_spec(spec_path)
     out_dir = Path(out_dir)
     variants = plan(spec, out_dir)

@@ -46,6 +46,7 @@ from .campaign import (
     CampaignSpec,
     Variant,
     _one_line,
+    check_cluster_args,
     dask_client,
     load_spec,
     plan,
@@ -210,6 +211,8 @@ def run_tune(spec_path: str | Path, out_dir: str | Path, trials: int, storage: s
     import optuna
     from optuna.trial import TrialState
 
+    if client is None:
+        check_cluster_args(workers, scheduler, connect_timeout)
     if trials < 0:
         raise CampaignError(f"--trials = {trials} must be >= 0")
     if parallel is not None and parallel < 1:

@@ -341,3 +341,12 @@ def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, address, message)
                  "--connect-timeout", "2"]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1 and err.startswith("drake-gait campaign: error: --scheduler")
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "campaigns").glob("*.yaml")), ids=lambda p: p.name)
+def test_the_example_specs_are_valid(path, tmp_path):
+    if "space" in yaml.safe_load(path.read_text()):
+        tspec = load_tune_spec(path)
+        assert tspec.space and plan(tspec.campaign, tmp_path)
+    else:
+        assert len(plan(load_spec(path), tmp_path)) > 1

@@ -1,0 +1,10 @@
+# drake-gait campaign campaigns/trot_random_profiles.yaml --out out/trot_random
+# The whole-body trot file under 20 seeded smooth speed profiles (0-4.5 m/s, |accel| <= 1.5 m/s^2,
+# stops included), at two frictions: 40 runs of 20 s.
+scenario: ../diagrams/trot_whole_body.yaml
+grid:
+  plant.friction: [0.6, 1.0]
+random:
+  samples: 20
+  seed: 1
+  profile: {kind: smooth, max_speed: 4.5, max_accel: 1.5, duration: 20}
