@@ -437,6 +437,31 @@ def check_address(address: str) -> str:
     return address
 
 
+def probe_scheduler(address: str, timeout: float) -> None:
+    """Ask ``address`` who it is, within ``timeout`` s in all. Client's own timeout bounds the TCP connect but not
+    the handshake after it: a port whose listener never answers (or answers garbage) would hang it or fail deep
+    inside the protocol."""
+    import asyncio
+
+    from distributed.core import rpc
+
+    async def identity() -> dict:
+        async with rpc(address, timeout=timeout) as r:
+            return await r.identity()
+
+    try:
+        who = asyncio.run(asyncio.wait_for(identity(), timeout))
+    except (OSError, TimeoutError) as exc:
+        raise CampaignError(f"--scheduler {address!r}: no Dask scheduler answered within {timeout:g} s "
+                            f"({_one_line(exc)})") from None
+    except Exception as exc:  # something else listens there: its bytes are no Dask message
+        raise CampaignError(f"--scheduler {address!r}: what answered there is not a Dask scheduler "
+                            f"({_one_line(exc)[:200]})") from None
+    if not isinstance(who, dict) or who.get("type") != "Scheduler":
+        kind = who.get("type") if isinstance(who, dict) else type(who).__name__
+        raise CampaignError(f"--scheduler {address!r}: what answered there is a Dask {kind}, not a scheduler")
+
+
 @contextlib.contextmanager
 def dask_client(workers: int | None = None, scheduler: str | None = None,
                 connect_timeout: float = CONNECT_TIMEOUT) -> Iterator:
@@ -448,6 +473,7 @@ def dask_client(workers: int | None = None, scheduler: str | None = None,
         raise CampaignError("--workers and --scheduler are alternatives (a running cluster has its own workers)")
     if scheduler is not None:
         check_address(scheduler)
+        probe_scheduler(scheduler, connect_timeout)
         try:
             client = Client(scheduler, timeout=f"{connect_timeout}s")
         except (OSError, TimeoutError) as exc:

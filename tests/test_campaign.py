@@ -4,12 +4,15 @@ a study resumes without repeating trials, and bad specs fail in one line before 
 
 Cheap on purpose: 1 s constant-speed runs of diagrams/trot.yaml and 0.5 s ones of walk.yaml, no Meshcat."""
 
+import contextlib
 import csv
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -331,16 +334,46 @@ def test_a_bad_tune_space_is_one_line_before_any_work(tmp_path, capsys, space, m
     assert not out.exists()
 
 
-@pytest.mark.parametrize(("address", "message"), [
-    ("tcp://127.0.0.1:1", "no Dask scheduler answered within 2 s"),  # nothing listens on port 1
-    ("tcp://127.0.0.1:notaport", "is not a scheduler address like tcp://HOST:PORT"),
+@contextlib.contextmanager
+def _listener(mode: str):
+    """A TCP port on 127.0.0.1 where something that is no Dask scheduler listens: "silent" accepts and never
+    answers, "garbage" answers bytes of another protocol."""
+    server = socket.create_server(("127.0.0.1", 0))
+    held = []
+
+    def serve():
+        with contextlib.suppress(OSError):  # the socket closed under accept(): the test is over
+            while True:
+                conn, _ = server.accept()
+                if mode == "garbage":
+                    conn.sendall(b"HTTP/1.1 400 Bad Request\r\nContent-Length: 0\r\n\r\n" * 10)
+                    conn.close()
+                else:
+                    held.append(conn)
+
+    threading.Thread(target=serve, daemon=True).start()
+    try:
+        yield f"tcp://127.0.0.1:{server.getsockname()[1]}"
+    finally:
+        server.close()
+        for conn in held:
+            conn.close()
+
+
+@pytest.mark.parametrize(("listener", "address", "message"), [
+    (None, "tcp://127.0.0.1:1", "no Dask scheduler answered within 2 s"),  # nothing listens on port 1
+    ("silent", None, "no Dask scheduler answered within 2 s"),  # Client's own timeout would wait for ever here
+    ("garbage", None, "what answered there is not a Dask scheduler"),
+    (None, "tcp://127.0.0.1:notaport", "is not a scheduler address like tcp://HOST:PORT"),
 ])
-def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, address, message):
+def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, listener, address, message):
     spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid=GRID)
-    assert main(["campaign", str(spec), "--out", str(tmp_path / "out"), "--scheduler", address,
-                 "--connect-timeout", "2"]) == 2
+    with _listener(listener) if listener else contextlib.nullcontext(address) as address:
+        assert main(["campaign", str(spec), "--out", str(tmp_path / "out"), "--scheduler", address,
+                     "--connect-timeout", "2"]) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1 and err.startswith("drake-gait campaign: error: --scheduler")
+    assert not (tmp_path / "out" / "runs").exists()
 
 
 @pytest.mark.parametrize("path", sorted((ROOT / "campaigns").glob("*.yaml")), ids=lambda p: p.name)
