@@ -7,7 +7,7 @@ A campaign spec (YAML) names a base scenario and what to vary::
     grid:                               # cartesian product; keys are scenario paths (load_scenario overrides)
       profile: ["constant:1.19", "constant:2.69"]
       plant.friction: [0.6, 1.0]
-    random:                             # optional: seeded random variants, each grid point times each sample
+    random:                             # optional: seeded random variants on top of the grid (see plan())
       samples: 20
       seed: 1
       profile: {kind: smooth, max_speed: 4.5, max_accel: 1.5, duration: 20}
@@ -179,8 +179,6 @@ def load_spec(path: str | Path, extra_keys: tuple[str, ...] = (), require_variat
     rnd = None
     if "random" in raw:
         rnd = _random_spec(where, raw["random"])
-        if rnd.profile is not None and "profile" in grid:
-            raise CampaignError(f"{where}: key 'random.profile' and grid key 'profile' both set the profile")
     if require_variation and not grid and rnd is None:
         raise CampaignError(f"{where}: varies nothing: give 'grid' or 'random' (`drake-gait run` runs one scenario)")
     return CampaignSpec(path=path, scenario=scenario, duration=duration, grid=grid, random=rnd,
@@ -254,16 +252,40 @@ def _describe(values: Mapping) -> str:
     return ", ".join(f"{k}={v}" for k, v in values.items())
 
 
+#: the scenario keys a random variant sets itself (the grid's values of these keys are the grid's runs only)
+RANDOM_SETS = ("profile",)
+
+
+def _product(grid: Mapping[str, list]) -> list[dict]:
+    return [dict(zip(grid, combo)) for combo in itertools.product(*grid.values())]
+
+
+def varied_keys(spec: CampaignSpec) -> list[str]:
+    """The results.csv columns of the varied values."""
+    keys = list(spec.grid)
+    if spec.random is not None:
+        keys += [k for k in RANDOM_SETS if k not in keys] + ["random.sample"]
+    return keys
+
+
 def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | None = None) -> list[Variant]:
     """Every variant of ``spec``, each loaded once through load_scenario so that a bad value is refused before any
-    run. ``base_overrides`` (tune's trial values) apply to every variant, under the grid's values."""
+    run. ``base_overrides`` (tune's trial values) apply to every variant, under the grid's values.
+
+    The variants: every point of the grid; then, with ``random``, each random sample at every point of the grid
+    of the other keys (those RANDOM_SETS leaves: a random profile replaces the grid's profiles, the frictions
+    stay). Without a grid, the random samples alone; with neither (a tune spec), one run of the base."""
     base_overrides = dict(base_overrides or {})
     scenario_text = spec.scenario.read_text()
     where = f"spec '{spec.path}'"
-    points = [dict(zip(spec.grid, combo)) for combo in itertools.product(*spec.grid.values())] or [{}]
-    samples = range(spec.random.samples) if spec.random is not None else [None]
+    cells: list[tuple[dict, int | None]] = []
+    if spec.grid or spec.random is None:
+        cells += [(point, None) for point in _product(spec.grid)]
+    if spec.random is not None:
+        rest = {k: v for k, v in spec.grid.items() if k not in RANDOM_SETS}
+        cells += [(point, i) for point in _product(rest) for i in range(spec.random.samples)]
     variants = []
-    for point, sample in itertools.product(points, samples):
+    for point, sample in cells:
         overrides = dict(base_overrides)
         if spec.duration is not None:
             overrides["duration"] = spec.duration
@@ -274,6 +296,7 @@ def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | 
         if sample is not None:
             rp = spec.random.profile
             key["random"] = {"seed": spec.random.seed, "sample": sample, "profile": dataclasses.asdict(rp)}
+            # the same sample drives the same command at every grid point
             rng = np.random.default_rng([spec.random.seed, sample])
             t, v = smooth_profile(rng, rp.max_speed, rp.max_accel, rp.duration)
             vid = _digest(key)
@@ -281,6 +304,7 @@ def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | 
             profile_csv = (csv_path, t, v)
             overrides["profile"] = f"csv:{csv_path}"
             overrides.setdefault("duration", rp.duration)
+            values["profile"] = f"random:{rp.kind}"
             values["random.sample"] = sample
         else:
             vid = _digest(key)
@@ -589,7 +613,7 @@ def _csv_value(v):
 
 
 def write_results(spec: CampaignSpec, out_dir: Path, rows: list[dict]) -> dict[str, Path]:
-    varied = list(spec.grid) + (["random.sample"] if spec.random is not None else [])
+    varied = varied_keys(spec)
     columns = ["id", *varied, *RESULT_COLUMNS]
     path = out_dir / "results.csv"
     with path.open("w", newline="") as fh:
@@ -635,9 +659,16 @@ def write_html(spec: CampaignSpec, out_dir: Path, rows: list[dict], varied: list
                          f"<td>{falls / len(reached):.0%}</td></tr>")
     value_tables = []
     for key in varied:
+        if key == "random.sample":  # an index, not a value: the runs of one sample differ in everything else
+            continue
         cells = []
-        for value in dict.fromkeys(r.get(key) for r in rows):
-            sel = [r for r in rows if r.get(key) == value]
+        # grouped by their JSON text: grid values may be lists or mappings
+        groups: dict[str, list[dict]] = {}
+        for r in rows:
+            groups.setdefault(json.dumps(r.get(key), sort_keys=True, default=str), []).append(r)
+        for text, sel in groups.items():
+            value = json.loads(text)
+            value = "(the base's)" if value is None else value
             cells.append(f"<tr><td><code>{html.escape(str(value))}</code></td><td>{len(sel)}</td><td>{_rate(sel)}</td>"
                          f"<td>{_mean(sel, 'contact_agreement')}</td><td>{_mean(sel, 'speed_ratio')}</td>"
                          f"<td>{sum(r['status'] != 'ok' for r in sel)}</td></tr>")

@@ -210,18 +210,28 @@ def test_random_profiles_are_seeded_smooth_and_bounded(tmp_path):
                  random={"samples": 3, "seed": 1, "profile": {"kind": "smooth", "max_speed": 4.5, "max_accel": 1.5,
                                                                "duration": 6}})
     variants = plan(load_spec(spec), tmp_path / "out")
-    assert len(variants) == 6 and len({v.id for v in variants}) == 6
+    # on top of the grid: its 2 runs at the base profile, and each sample at each friction
+    assert [v.values for v in variants[:2]] == [{"plant.friction": 0.6}, {"plant.friction": 1.0}]
+    assert all(v.profile_csv is None and "profile" not in v.overrides for v in variants[:2])
+    random = variants[2:]
+    assert len(random) == 6 and len({v.id for v in variants}) == 8
     assert [v.id for v in plan(load_spec(spec), tmp_path / "elsewhere")] == [v.id for v in variants]  # stable
-    v = variants[4]
-    assert v.values == {"plant.friction": 1.0, "random.sample": 1}
+    v = random[4]
+    assert v.values == {"plant.friction": 1.0, "profile": "random:smooth", "random.sample": 1}
     write_profile(v)
     path = Path(v.overrides["profile"][4:])
     assert path.parent == (tmp_path / "out" / "profiles").resolve()
     loaded = load_scenario(TROT, v.overrides)  # the scenario takes the written profile
-    assert loaded.duration == 6.0
+    assert loaded.duration == 6.0 and loaded.scenario.plant.friction == 1.0
     assert np.array_equal(load_csv(path).speeds, v.profile_csv[2])
-    # the same sample at the other grid point drives the same command
-    assert np.array_equal(variants[1].profile_csv[2], v.profile_csv[2])
+    # the same sample drives the same command at the other friction
+    assert random[1].values["plant.friction"] == 0.6 and np.array_equal(random[1].profile_csv[2], v.profile_csv[2])
+    # the example: a random profile replaces the grid's profiles, the frictions stay
+    both = _spec(tmp_path / "both.yaml", duration=4.0, grid=GRID, random={
+        "samples": 20, "seed": 1, "profile": {"kind": "smooth", "max_speed": 4.5, "max_accel": 1.5, "duration": 20}})
+    variants = plan(load_spec(both), tmp_path / "out")
+    assert len(variants) == 4 + 20 * 2
+    assert all(v.overrides["duration"] == 4.0 for v in variants)
 
 
 def _trials(storage: Path, name: str):
