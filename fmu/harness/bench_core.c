@@ -6,7 +6,11 @@
 #include <stdlib.h>
 #include <time.h>
 
-#include "gait_core.h"
+/* the model's functions are static (gait_core.h): this harness is their translation unit */
+#define GAIT_AMALGAMATION
+#include "gait_params.c"
+#include "gait_math.c"
+#include "gait_core.c"
 
 static double now(void) {
     struct timespec ts;
@@ -22,7 +26,13 @@ int main(int argc, char **argv) {
     GaitSample out;
     long k;
     int i;
+    char msg[512];
+    (void)gait_ceil; /* part of gait_math.c for the model's sample clock, not used by the core */
     for (i = 0; i < GAIT_N_PARAMS; i++) p[i] = GAIT_PARAM_INFO[i].start;
+    if (gait_validate(p, msg, sizeof msg)) { /* gait_compile assumes a valid set */
+        fprintf(stderr, "%s\n", msg);
+        return 1;
+    }
     gait_compile(p, &c);
     gait_state_init(&s);
     t0 = now();
