@@ -11,6 +11,7 @@ A campaign spec (YAML) names a base scenario and what to vary::
       samples: 20
       seed: 1
       profile: {kind: smooth, max_speed: 4.5, max_accel: 1.5, duration: 20}
+      push: {force: [-40, 40], duration: 0.2}     # a forward/backward trunk push (scenario key push)
 
 Every variant is the base scenario with its values applied through :func:`drake_gait.scenario.load_scenario`'s
 overrides, so a variant is validated exactly as ``drake-gait run`` would validate the edited file. All variants
@@ -50,12 +51,13 @@ import numpy as np
 import yaml
 
 from .core.params import GAITS, LEGS
-from .scenario import Scenario, ScenarioError, apply_overrides, load_scenario
+from .scenario import ScenarioError, apply_overrides, load_scenario
 
 #: seconds to wait for a running scheduler (--scheduler) before giving up
 CONNECT_TIMEOUT = 5.0
 SPEC_KEYS = ("scenario", "duration", "grid", "random")
 RANDOM_KEYS = ("samples", "seed", "profile", "push")
+PUSH_KEYS = ("force", "duration", "start")
 PROFILE_KEYS = ("kind", "max_speed", "max_accel", "duration")
 PROFILE_KINDS = ("smooth",)
 #: the results.csv columns after the varied values
@@ -79,10 +81,21 @@ class RandomProfile:
 
 
 @dataclass(frozen=True)
+class RandomPush:
+    #: forward force range, N (negative: backward)
+    force: tuple[float, float]
+    #: how long each push lasts, s
+    duration: float
+    #: when it begins, s; None: in the middle half of the run, [0.25, 0.75] x its duration
+    start: tuple[float, float] | None
+
+
+@dataclass(frozen=True)
 class RandomSpec:
     samples: int
     seed: int
     profile: RandomProfile | None
+    push: RandomPush | None = None
 
 
 @dataclass(frozen=True)
@@ -195,19 +208,12 @@ def _random_spec(spec_where: str, raw: Any) -> RandomSpec:
     samples = _int(where('samples'), raw["samples"], 1)
     seed = _int(where('seed'), raw.get("seed", 0), 0)
     profile = None
+    push = None
     if "push" in raw:
-        push = _mapping(where('push'), raw["push"], ("force", "duration"))
-        force = push.get("force")
-        if not (isinstance(force, list) and len(force) == 2):
-            raise CampaignError(f"{where('push.force')} = {force!r} must be a range [low, high] in N")
-        lo, hi = (_number(where('push.force'), f, positive=False) for f in force)
-        if not lo < hi:
-            raise CampaignError(f"{where('push.force')} = {force!r} must have low < high")
-        _number(where('push.duration'), push.get("duration"))
-        if "push" not in {f.name for f in dataclasses.fields(Scenario)}:
-            raise CampaignError(f"{where('push')}: pushes are not available yet (the scenario format has no 'push' key)")
-        raise CampaignError(f"{where('push')}: the scenario's 'push' key is newer than the campaign: random pushes are "
-                            "not wired up yet")
+        p = _mapping(where("push"), raw["push"], PUSH_KEYS)
+        force = _range(where("push.force"), p.get("force"), "N", low=None)
+        start = None if p.get("start") is None else _range(where("push.start"), p["start"], "s", low=0.0)
+        push = RandomPush(force=force, duration=_number(where("push.duration"), p.get("duration")), start=start)
     if "profile" in raw:
         p = _mapping(where('profile'), raw["profile"], PROFILE_KEYS)
         for key in PROFILE_KEYS:
@@ -218,9 +224,20 @@ def _random_spec(spec_where: str, raw: Any) -> RandomSpec:
         profile = RandomProfile(kind=p["kind"], max_speed=_number(where('profile.max_speed'), p["max_speed"]),
                                 max_accel=_number(where('profile.max_accel'), p["max_accel"]),
                                 duration=_number(where('profile.duration'), p["duration"]))
-    if profile is None:
-        raise CampaignError(f"{where()}: varies nothing: give 'profile'")
-    return RandomSpec(samples=samples, seed=seed, profile=profile)
+    if profile is None and push is None:
+        raise CampaignError(f"{where()}: varies nothing: give 'profile' or 'push'")
+    return RandomSpec(samples=samples, seed=seed, profile=profile, push=push)
+
+
+def _range(where: str, value: Any, unit: str, low: float | None) -> tuple[float, float]:
+    if not (isinstance(value, list) and len(value) == 2):
+        raise CampaignError(f"{where} = {value!r} must be a range [low, high] in {unit}")
+    lo, hi = (_number(where, v, positive=False) for v in value)
+    if not lo < hi:
+        raise CampaignError(f"{where} = {value!r} must have low < high")
+    if low is not None and lo < low:
+        raise CampaignError(f"{where} = {value!r} must lie at or above {low:g} {unit}")
+    return lo, hi
 
 
 def smooth_profile(rng: np.random.Generator, max_speed: float, max_accel: float,
@@ -252,8 +269,14 @@ def _describe(values: Mapping) -> str:
     return ", ".join(f"{k}={v}" for k, v in values.items())
 
 
-#: the scenario keys a random variant sets itself (the grid's values of these keys are the grid's runs only)
-RANDOM_SETS = ("profile",)
+def random_sets(rnd: RandomSpec) -> tuple[str, ...]:
+    """The scenario keys a random variant sets itself (the grid's values of these are the grid's runs only)."""
+    return (("profile",) if rnd.profile is not None else ()) + (("push.force_x", "push.start") if rnd.push else ())
+
+
+def _sets(key: str, rnd: RandomSpec) -> bool:
+    # a grid key under push (push.duration, push) is the random push's too
+    return key in random_sets(rnd) or (rnd.push is not None and (key == "push" or key.startswith("push.")))
 
 
 def _product(grid: Mapping[str, list]) -> list[dict]:
@@ -264,17 +287,20 @@ def varied_keys(spec: CampaignSpec) -> list[str]:
     """The results.csv columns of the varied values."""
     keys = list(spec.grid)
     if spec.random is not None:
-        keys += [k for k in RANDOM_SETS if k not in keys] + ["random.sample"]
+        keys += [k for k in random_sets(spec.random) if k not in keys] + ["random.sample"]
     return keys
 
 
-def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | None = None) -> list[Variant]:
+def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | None = None,
+         base_where: str = "space") -> list[Variant]:
     """Every variant of ``spec``, each loaded once through load_scenario so that a bad value is refused before any
-    run. ``base_overrides`` (tune's trial values) apply to every variant, under the grid's values.
+    run. ``base_overrides`` (tune's trial values) apply to every variant, under the grid's values; an error in
+    one of them says it came from ``base_where``.
 
     The variants: every point of the grid; then, with ``random``, each random sample at every point of the grid
-    of the other keys (those RANDOM_SETS leaves: a random profile replaces the grid's profiles, the frictions
-    stay). Without a grid, the random samples alone; with neither (a tune spec), one run of the base."""
+    of the other keys (those random_sets leaves: a random profile replaces the grid's profiles, a random push
+    the grid's push keys; the frictions stay). Without a grid, the random samples alone; with neither (a tune
+    spec), one run of the base."""
     base_overrides = dict(base_overrides or {})
     scenario_text = spec.scenario.read_text()
     where = f"spec '{spec.path}'"
@@ -282,8 +308,13 @@ def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | 
     if spec.grid or spec.random is None:
         cells += [(point, None) for point in _product(spec.grid)]
     if spec.random is not None:
-        rest = {k: v for k, v in spec.grid.items() if k not in RANDOM_SETS}
+        rest = {k: v for k, v in spec.grid.items() if not _sets(k, spec.random)}
         cells += [(point, i) for point in _product(rest) for i in range(spec.random.samples)]
+    # where each override comes from, for load_scenario's messages ("key 'plant.friction' (from grid) = ...")
+    sources = {k: base_where for k in base_overrides}
+    sources.update({"duration": "the spec's duration", "profile": "random.profile",
+                    **dict.fromkeys(("push.start", "push.duration", "push.force_x"), "random.push")})
+    sources.update(dict.fromkeys(spec.grid, "grid"))
     variants = []
     for point, sample in cells:
         overrides = dict(base_overrides)
@@ -293,39 +324,66 @@ def plan(spec: CampaignSpec, out_dir: Path, base_overrides: Mapping[str, Any] | 
         values = dict(point)
         key: dict = {"scenario": str(spec.scenario.resolve()), "text": scenario_text, "set": overrides}
         profile_csv = None
+        push_rng = None
         if sample is not None:
-            rp = spec.random.profile
-            key["random"] = {"seed": spec.random.seed, "sample": sample, "profile": dataclasses.asdict(rp)}
-            # the same sample drives the same command at every grid point
-            rng = np.random.default_rng([spec.random.seed, sample])
-            t, v = smooth_profile(rng, rp.max_speed, rp.max_accel, rp.duration)
+            rnd = spec.random
+            key["random"] = {"seed": rnd.seed, "sample": sample,
+                             "profile": rnd.profile and dataclasses.asdict(rnd.profile),
+                             "push": rnd.push and dataclasses.asdict(rnd.push)}
             vid = _digest(key)
-            csv_path = (Path(out_dir) / "profiles" / f"{vid}.csv").resolve()
-            profile_csv = (csv_path, t, v)
-            overrides["profile"] = f"csv:{csv_path}"
-            overrides.setdefault("duration", rp.duration)
-            values["profile"] = f"random:{rp.kind}"
             values["random.sample"] = sample
+            if rnd.profile is not None:
+                rp = rnd.profile
+                # the same sample drives the same command at every grid point
+                t, v = smooth_profile(np.random.default_rng([rnd.seed, sample]), rp.max_speed, rp.max_accel, rp.duration)
+                csv_path = (Path(out_dir) / "profiles" / f"{vid}.csv").resolve()
+                profile_csv = (csv_path, t, v)
+                overrides["profile"] = f"csv:{csv_path}"
+                overrides.setdefault("duration", rp.duration)
+                values["profile"] = f"random:{rp.kind}"
+            if rnd.push is not None:  # drawn once the run's duration is known (below); a stream of its own
+                push_rng = np.random.default_rng([rnd.seed, sample, 1])
         else:
             vid = _digest(key)
-        variants.append(Variant(id=vid, values=values, overrides=overrides, profile_csv=profile_csv))
-    # a random profile's file is written only when its run is submitted: its variant is checked with a constant
-    # command at the profile's top speed in its place (smooth_profile keeps its speeds in [0, max_speed])
-    for var in variants:
-        check = dict(var.overrides)
-        if var.profile_csv is not None:
-            check["profile"] = f"constant:{spec.random.profile.max_speed}"
-        try:
-            loaded = load_scenario(spec.scenario, check, where=f"{where}: override")
-        except ScenarioError as exc:
-            raise CampaignError(f"{where}: variant ({_describe(var.values) or 'the base'}): {exc}") from None
-        if spec.random is not None and spec.random.profile.max_speed > loaded.gait_params.max_speed:
-            raise CampaignError(f"{where}: key 'random.profile.max_speed' = {spec.random.profile.max_speed!r} must be "
-                                f"<= the generator's max_speed = {loaded.gait_params.max_speed} m/s (it clamps above)")
+        variants.append(_checked(spec, Variant(id=vid, values=values, overrides=overrides, profile_csv=profile_csv),
+                                 push_rng, sources))
     ids = [v.id for v in variants]
     if len(set(ids)) < len(ids):
         raise CampaignError(f"{where}: the grid repeats a variant (every combination must differ)")
     return variants
+
+
+def _checked(spec: CampaignSpec, var: Variant, push_rng: np.random.Generator | None, sources: dict) -> Variant:
+    """``var`` loaded through load_scenario (a refused value fails here, before any run), with its random push
+    drawn: the force uniform in its range, the start uniform in its range (default: the run's middle half)."""
+    where = f"spec '{spec.path}'"
+
+    def load(overrides: dict):
+        check = dict(overrides)
+        if var.profile_csv is not None:
+            # the random profile's file is written only when its run is submitted: a standing command in its
+            # place (its top speed is checked against the generator's below)
+            check["profile"] = "constant:0"
+        try:
+            return load_scenario(spec.scenario, check, where=sources)
+        except ScenarioError as exc:
+            raise CampaignError(f"{where}: variant ({_describe(var.values) or 'the base'}): {exc}") from None
+
+    loaded = load(var.overrides)
+    rp = spec.random.profile if spec.random is not None else None
+    if var.profile_csv is not None and rp.max_speed > loaded.gait_params.max_speed:
+        raise CampaignError(f"{where}: key 'random.profile.max_speed' = {rp.max_speed!r} must be <= the generator's "
+                            f"max_speed = {loaded.gait_params.max_speed} m/s (it clamps above)")
+    if push_rng is None:
+        return var
+    push = spec.random.push
+    start = push.start or (0.25 * loaded.duration, 0.75 * loaded.duration)
+    force = float(push_rng.uniform(*push.force))
+    begin = float(push_rng.uniform(*start))
+    overrides = {**var.overrides, "push.start": begin, "push.duration": push.duration, "push.force_x": force}
+    load(overrides)
+    return dataclasses.replace(var, overrides=overrides,
+                               values={**var.values, "push.force_x": force, "push.start": begin})
 
 
 def write_profile(variant: Variant) -> None:

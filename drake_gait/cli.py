@@ -276,9 +276,10 @@ def cmd_build_fmu(args: argparse.Namespace) -> int:
 
 
 def cmd_campaign(args: argparse.Namespace) -> int:
+    out = check_out_dir(args.out, "--out")
     from .campaign import run_campaign
 
-    res = run_campaign(Path(args.spec), Path(args.out), workers=args.workers, scheduler=args.scheduler,
+    res = run_campaign(Path(args.spec), out, workers=args.workers, scheduler=args.scheduler,
                        progress=not args.quiet, retry_failed=args.retry_failed, connect_timeout=args.connect_timeout)
     print(f"{len(res.rows)} runs ({res.ran} run now, {res.skipped} already in {args.out}), {res.failed} raised; "
           f"wrote {', '.join(str(p) for p in res.files.values())}", file=sys.stderr)
@@ -286,10 +287,12 @@ def cmd_campaign(args: argparse.Namespace) -> int:
 
 
 def cmd_tune(args: argparse.Namespace) -> int:
+    out = check_out_dir(args.out, "--out")
+    best = check_out_file(args.write_best, "--write-best") if args.write_best else None
     from .tune import run_tune
 
-    res = run_tune(Path(args.spec), Path(args.out), trials=args.trials, storage=args.storage, workers=args.workers,
-                   scheduler=args.scheduler, write_best=Path(args.write_best) if args.write_best else None,
+    res = run_tune(Path(args.spec), out, trials=args.trials, storage=args.storage, workers=args.workers,
+                   scheduler=args.scheduler, write_best=best,
                    progress=not args.quiet, connect_timeout=args.connect_timeout, parallel=args.parallel_trials)
     print(res.summary, file=sys.stderr)
     return 0
@@ -306,8 +309,8 @@ def _add_cluster_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _add_campaign_parsers(sub) -> None:
-    p = sub.add_parser("campaign", help="run every variant of a scenario (a grid, seeded random profiles) on Dask")
+def _add_campaign_parsers(sub, common: argparse.ArgumentParser) -> None:
+    p = sub.add_parser("campaign", parents=[common], help="run every variant of a scenario (a grid, seeded random profiles) on Dask")
     p.add_argument("spec", help="campaign spec YAML (scenario, duration, grid, random)")
     p.add_argument("--out", required=True, help="campaign folder (results.csv, index.html, runs/); re-running "
                                                 "into it skips the runs already recorded")
@@ -315,7 +318,7 @@ def _add_campaign_parsers(sub) -> None:
     _add_cluster_args(p)
     p.set_defaults(func=cmd_campaign)
 
-    p = sub.add_parser("tune", help="an Optuna study over a scenario's parameters, each trial scored by a campaign")
+    p = sub.add_parser("tune", parents=[common], help="an Optuna study over a scenario's parameters, each trial scored by a campaign")
     p.add_argument("spec", help="tune spec YAML: a campaign spec plus 'space' (and optionally 'sampler')")
     p.add_argument("--out", required=True, help="study folder (study.log journal, trials.csv, runs/)")
     p.add_argument("--trials", type=int, required=True, metavar="N",
@@ -384,7 +387,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="compile the C generator into FMI 2 and FMI 3 co-simulation FMUs (default folder: build/fmu)")
     p.add_argument("--out", default="build/fmu", help="output folder (default: build/fmu, relative to the working folder)")
     p.set_defaults(func=cmd_build_fmu)
-    _add_campaign_parsers(sub)
+    _add_campaign_parsers(sub, common)
     return ap
 
 

@@ -136,7 +136,7 @@ def load_tune_spec(path: str | Path) -> TuneSpec:
         dist, probes = _space_entry(f"{where}: space key '{key}'", entry)
         for value in probes:  # the bounds (every choice) must load, so no trial is wasted on a refused value
             try:
-                load_scenario(spec.scenario, {key: value}, where=f"{where}: space")
+                load_scenario(spec.scenario, {key: value}, where="space")
             except ScenarioError as exc:
                 raise CampaignError(f"{where}: space key '{key}' = {value!r}: {exc}") from None
         space[key] = dist

@@ -124,26 +124,28 @@ def test_grid_campaign_rows_equal_drake_gait_run_and_a_second_call_runs_nothing(
 
 
 def test_a_run_that_raises_is_recorded_and_the_others_finish(tmp_path, capsys):
-    # a negative contact stiffness passes the scenario's checks and is refused by Drake when the diagram is built
-    bad = {"duration": 1.0, "plant.contact_stiffness": -1.0}
-    assert load_scenario(TROT, bad).scenario.plant.contact_stiffness == -1.0
-    spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid={"plant.contact_stiffness": [5.0e4, -1.0, 6.0e4]})
+    # the trunk-pitch balance law on a free base passes the scenario's checks and is refused when the diagram is
+    # built (closed_loop._add_pitch_balance): a run that raises, without a test hook
+    bad = {"duration": 1.0, "plant.base": "free", "plant.balance": True}
+    assert load_scenario(TROT, bad).scenario.plant.balance, "the scenario now refuses this at load: pick another"
+    spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid={"plant.base": ["planar", "free"], "plant.balance": [True, False]})
     out = tmp_path / "out"
     assert main(["campaign", str(spec), "--out", str(out), "--workers", "2", "--quiet"]) == 0
     rows = _rows(out)
-    assert [r["status"] for r in rows] == ["ok", "error", "ok"]
-    error = rows[1]["error"]
-    assert "stiffness" in error and "\n" not in error and error.startswith("RuntimeError: ")
-    assert rows[0]["fell"] in ("True", "False") and rows[1]["fell"] == ""
-    assert json.loads((out / "runs" / rows[1]["id"] / "run.json").read_text())["row"]["error"] == error
-    assert not (out / "runs" / rows[1]["id"] / "metrics.json").exists()
+    assert [r["status"] for r in rows] == ["ok", "ok", "error", "ok"]
+    error = rows[2]["error"]
+    assert error == "ValueError: PlantConfig.balance needs base = 'planar' (the law reads the planar joint's pitch)"
+    assert all(r["fell"] in ("True", "False") and (out / "runs" / r["id"] / "metrics.json").is_file()
+               for r in rows if r["status"] == "ok")
+    assert rows[2]["fell"] == "" and not (out / "runs" / rows[2]["id"] / "metrics.json").exists()
+    assert json.loads((out / "runs" / rows[2]["id"] / "run.json").read_text())["row"]["error"] == error
     assert "Runs that raised" in (out / "index.html").read_text()
     capsys.readouterr()
     # recorded errors count as done; --retry-failed runs exactly those again
     assert main(["campaign", str(spec), "--out", str(out), "--quiet"]) == 0
-    assert "(0 run now, 3 already in" in capsys.readouterr().err
+    assert "(0 run now, 4 already in" in capsys.readouterr().err
     assert main(["campaign", str(spec), "--out", str(out), "--quiet", "--workers", "1", "--retry-failed"]) == 0
-    assert "(1 run now, 2 already in" in capsys.readouterr().err
+    assert "(1 run now, 3 already in" in capsys.readouterr().err
 
 
 def _start(args: list[str], log: Path) -> subprocess.Popen:
@@ -226,12 +228,23 @@ def test_random_profiles_are_seeded_smooth_and_bounded(tmp_path):
     assert np.array_equal(load_csv(path).speeds, v.profile_csv[2])
     # the same sample drives the same command at the other friction
     assert random[1].values["plant.friction"] == 0.6 and np.array_equal(random[1].profile_csv[2], v.profile_csv[2])
-    # the issue's example: a random profile replaces the grid's profiles, the frictions stay
+    # the issue's example: a random profile and push replace the grid's profiles, the frictions stay
     both = _spec(tmp_path / "both.yaml", duration=4.0, grid=GRID, random={
-        "samples": 20, "seed": 1, "profile": {"kind": "smooth", "max_speed": 4.5, "max_accel": 1.5, "duration": 20}})
+        "samples": 20, "seed": 1, "profile": {"kind": "smooth", "max_speed": 4.5, "max_accel": 1.5, "duration": 20},
+        "push": {"force": [-40, 40], "duration": 0.2}})
     variants = plan(load_spec(both), tmp_path / "out")
     assert len(variants) == 4 + 20 * 2
     assert all(v.overrides["duration"] == 4.0 for v in variants)
+    pushed = [v for v in variants if "random.sample" in v.values]
+    forces = [v.values["push.force_x"] for v in pushed]
+    assert all(-40 <= f <= 40 for f in forces) and min(forces) < 0 < max(forces)
+    assert all(1.0 <= v.values["push.start"] <= 3.0 for v in pushed)  # the middle half of the 4 s runs
+    assert all("push.start" not in v.overrides for v in variants[:4])  # the grid's own runs are not pushed
+    push = load_scenario(TROT, {**pushed[0].overrides, "profile": "constant:1"}).scenario.push
+    assert push.active and push.duration == 0.2 and push.force_x == pushed[0].values["push.force_x"]
+    # the same sample is the same push at both frictions, and adding the push left the profiles as they were
+    assert pushed[0].values["push.force_x"] == pushed[20].values["push.force_x"]
+    assert np.array_equal(pushed[1].profile_csv[2], smooth_profile(np.random.default_rng([1, 1]), 4.5, 1.5, 20.0)[1])
 
 
 def _trials(storage: Path, name: str):
@@ -299,14 +312,17 @@ def test_write_best_keeps_the_header_and_gives_the_plant_the_trial_scored(tmp_pa
 
 BAD = [
     ({"duration": 1.0, "gird": GRID}, "unknown key 'gird'"),
-    ({"duration": 1.0, "grid": {"plant.frictio": [0.6]}}, "grid key 'plant.frictio': unknown key 'frictio'"),
+    ({"duration": 1.0, "grid": {"plant.frictio": [0.6]}}, "grid key 'plant.frictio': unknown key"),
     ({"duration": 1.0, "grid": {}}, "key 'grid' = {} must be a non-empty mapping"),
     ({"duration": 1.0, "grid": {"plant.friction": []}}, "grid key 'plant.friction' = [] must be a non-empty list"),
-    ({"duration": 1.0, "grid": {"plant.friction": [0.6, "high"]}}, "key 'plant.friction' = 'high' must be a number"),
+    ({"duration": 1.0, "grid": {"plant.friction": [0.6, "high"]}}, "variant (plant.friction=high)"),
+    ({"duration": 1.0, "grid": {"plant.friction": [0.6, -1.0]}}, "key 'plant.friction'"),
     ({"duration": -1.0, "grid": GRID}, "key 'duration' = -1.0 must be > 0"),
     ({"duration": 1.0}, "varies nothing"),
-    ({"grid": GRID, "random": {"samples": 2, "push": {"force": [-40, 40], "duration": 0.2}}},
-     "pushes are not available yet"),
+    ({"grid": GRID, "random": {"samples": 2, "push": {"force": [40, -40], "duration": 0.2}}},
+     "key 'random.push.force' = [40, -40] must have low < high"),
+    ({"grid": GRID, "random": {"samples": 2, "push": {"force": [-4e5, 40], "duration": 0.2}}},
+     "key 'push.force_x'"),  # the scenario's own rule, for the drawn force
     ({"random": {"samples": 2, "profile": {"kind": "smooth", "max_speed": 9.0, "max_accel": 1.5, "duration": 2}}},
      "random.profile.max_speed' = 9.0 must be <= the generator's max_speed"),
     ({"random": {"samples": 2, "profile": {"kind": "jerky", "max_speed": 2, "max_accel": 1.5, "duration": 2}}},
@@ -326,7 +342,7 @@ def test_a_bad_spec_is_one_line_before_any_work(tmp_path, capsys, body, message)
 
 
 BAD_SPACE = [
-    ({"plant.kdd": {"low": 1, "high": 2}}, "space key 'plant.kdd': unknown key 'kdd'"),
+    ({"plant.kdd": {"low": 1, "high": 2}}, "space key 'plant.kdd': unknown key"),
     ({"plant.kd": {"low": 0, "high": 2, "log": True}}, "log = true needs low > 0"),
     ({"plant.kd": {"low": 3, "high": 2}}, "low = 3 must be < high = 2"),
     ({"plant.base": {"choices": ["planar", "wobbly"]}}, "space key 'plant.base' = 'wobbly'"),
