@@ -25,7 +25,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
@@ -33,10 +32,9 @@ from pydrake.trajectories import PiecewisePolynomial
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from drake_gait.closed_loop import initialize  # noqa: E402
-from drake_gait.core.generator import TrajectoryGenerator, generate  # noqa: E402
+from drake_gait.core.generator import generate  # noqa: E402
 from drake_gait.model import QUADRUPED_JOINT_MAP  # noqa: E402
-from drake_gait.run import build, simulate, speed_source  # noqa: E402
+from drake_gait.run import build, posed_simulator, simulate, speed_source  # noqa: E402
 from drake_gait.scenario import load_scenario  # noqa: E402
 from drake_gait.systems import GaitGenerator  # noqa: E402
 
@@ -78,12 +76,11 @@ def make_variant(loaded, variant: str):
 
 def timed_run(loaded, duration: float, variant: str) -> tuple[float, np.ndarray]:
     """Wall time of AdvanceTo(duration) and the final plant state."""
+    # run.simulate's build and first pose; the timed part is one AdvanceTo, without its fall monitor, and the
+    # final state is the plant's whole state (the variants must end in the same one)
     built = build(loaded, None, make_variant(loaded, variant))
-    sim = Simulator(built.diagram)
+    sim = posed_simulator(loaded, built)
     ctx = sim.get_mutable_context()
-    u0 = float(built.command[0])
-    first = TrajectoryGenerator(loaded.gait_params).peek(u0)
-    initialize(built.loop, ctx, desired_state=built.joint_map.desired_state(first.q, first.qdot), speed=u0)
     sim.Initialize()
     start = time.perf_counter()
     sim.AdvanceTo(duration)

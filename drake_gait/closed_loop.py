@@ -1,20 +1,20 @@
 """The physical loop: generator -> joint references -> MultibodyPlant (SAP) on flat ground.
 
-``build_closed_loop`` adds the plant, the ground, the quadruped, the PD control and two sensors
-into a caller's DiagramBuilder and wires ``generator.GetOutputPort("desired_state")`` (24,
-``[q_model; qdot_model]`` in JOINT_NAMES order) to it. The paper's gains (eq 27: Kp = 15000,
-Kd = 2500) at a 1 ms step are stable only as the plant's own implicit PD (``PdControllerGains``
-on the actuators, solved inside SAP); an explicit PD system at those gains diverges, so the
-explicit option holds its own, smaller gains (docs/locomotion.md).
+``build_closed_loop`` adds the plant, the ground, the quadruped, the PD control and three sensors
+(foot contact, foot height, trunk state) into a caller's DiagramBuilder and wires
+``generator.GetOutputPort("desired_state")`` (24, ``[q_model; qdot_model]`` in JOINT_NAMES order) to it.
+The paper's gains (eq 27: Kp = 15000, Kd = 2500) at a 1 ms step are stable only as the plant's own
+implicit PD (``PdControllerGains`` on the actuators, solved inside SAP); an explicit PD system at those
+gains diverges, so the explicit option holds its own, smaller gains. ``initialize`` poses the robot,
+``add_fall_monitor`` stops a run at a fall.
 
-``simulate`` is the batteries-included path used by the tests and the docs: build, initialise,
-run with a fall monitor and log measured contact, desired stance and the trunk state.
+These are the parts; the one way to build, run and log a whole scenario is ``drake_gait.run.simulate``
+(what ``drake-gait run``, campaigns, the tests and the benchmarks call). docs/closed-loop.md describes
+the loop; its history is in experiments/locomotion/findings.md.
 """
 
 import dataclasses
 import math
-import time
-import types
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,10 +30,10 @@ from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, EventStatus, LeafSystem
-from pydrake.systems.primitives import Adder, Demultiplexer, MatrixGain, Saturation, TrajectorySource, VectorLogSink
+from pydrake.systems.primitives import Adder, Demultiplexer, MatrixGain, Saturation, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from .core.generator import GaitTrajectory, generate
+from .core.generator import GaitTrajectory
 from .core.params import JOINT_NAMES, LEGS, GaitParams
 from .joint_map import JointMap
 from .model import (
@@ -64,9 +64,9 @@ class PlantConfig:
     time_step: float = 0.001
     #: MultibodyPlantConfig.use_sampled_output_ports. False: the plant's step at t_k reads the
     #: generator's sample k (the GaitGenerator updates before the plant at each instant), exactly as
-    #: the offline stand-in (trajectory_generator, hold="foh") feeds it, so `drake-gait run` and
-    #: closed_loop.simulate run one physics. True (Drake's default) delays the reference one sample,
-    #: which alone moved the paper-faithful trot.yaml's pitch-over from none (8 s) to 2.1 s
+    #: the offline stand-in (trajectory_generator, hold="foh") feeds it, so either generator drives one
+    #: physics. True (Drake's default) delays the reference one sample, which alone moved the
+    #: paper-faithful trot.yaml's pitch-over from none (8 s) to 2.1 s
     sampled_output_ports: bool = False
     #: "plant_pd" (implicit PD inside SAP, the paper's gains), "explicit_pd" (a PidController block)
     #: or "whole_body" (the stance layer's torque mode, drake_gait.whole_body, beyond the paper: the
@@ -121,7 +121,7 @@ class PlantConfig:
     stance_k_eff: float = 3.0e4
     stance_hold_height: float = 0.1
     stance_hold_pitch: float = 0.3
-    #: the front legs' pitch hold (0: they follow the measured pitch; docs/locomotion.md finding 17)
+    #: the front legs' pitch hold (StanceGains.hold_pitch_front; 0: they follow the measured pitch)
     stance_hold_pitch_front: float = 0.3
     stance_damp_height: float = 1.0
     stance_damp_pitch: float = 1.0
@@ -360,10 +360,11 @@ class TrunkStateSensor(LeafSystem):
 
 def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_JOINT_MAP, hold: str = "foh") -> Diagram:
     """A Diagram with the GaitGenerator's ports ``desired_state`` (24), ``q_desired``,
-    ``qdot_desired`` (12), ``leg_phases``, ``stance`` (4) and ``speed`` (1), playing back an
-    offline ``generate()`` result.
+    ``qdot_desired`` (12), ``gait_likelihoods`` (5), ``leg_phases``, ``stance`` (4) and ``speed`` (1),
+    playing back an offline ``generate()`` result; ``drake_gait.run.simulate(loaded, generator=...)``
+    runs a scenario with it in place of the scenario's generator.
 
-    ``hold="foh"`` (default; the numbers in docs/locomotion.md) interpolates the samples linearly,
+    ``hold="foh"`` (default) interpolates the samples linearly,
     so the plant's step at t_k reads sample k: what a plant with unsampled output ports
     (``PlantConfig.sampled_output_ports = False``, the default) reads from a GaitGenerator, the
     same loop to round-off (tested). ``hold="zoh"`` reproduces a plant with Drake's sampled output
@@ -379,6 +380,7 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
     # stance flags, so that a phase wrap is never interpolated through)
     ref = np.concatenate([traj.q, traj.qdot], axis=1)
     phases = np.asarray(traj.phases, dtype=float).T
+    likelihoods = np.asarray(traj.likelihoods, dtype=float).T
     if hold == "zoh":
         # sample k holds over (t_k, t_{k+1}]: breaks shifted by one period, sample 0 also at t_0
         dt = t[1] - t[0] if len(t) > 1 else 1.0
@@ -387,11 +389,13 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
         stance_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((stance[:, :1], stance), axis=1))
         ref_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((ref[:1], ref)).T)
         phase_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((phases[:, :1], phases), axis=1))
+        lik_pp = PiecewisePolynomial.ZeroOrderHold(tb, np.concatenate((likelihoods[:, :1], likelihoods), axis=1))
     else:
         state_pp = PiecewisePolynomial.FirstOrderHold(t, ds.T)
         stance_pp = PiecewisePolynomial.ZeroOrderHold(t, stance)
         ref_pp = PiecewisePolynomial.FirstOrderHold(t, ref.T)
         phase_pp = PiecewisePolynomial.ZeroOrderHold(t, phases)
+        lik_pp = PiecewisePolynomial.FirstOrderHold(t, likelihoods)
     src = b.AddSystem(TrajectorySource(state_pp))
     src.set_name("reference_state")
     st = b.AddSystem(TrajectorySource(stance_pp))
@@ -404,9 +408,12 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
     b.Connect(rf.get_output_port(), split.get_input_port())
     pp = b.AddSystem(TrajectorySource(phase_pp))
     pp.set_name("reference_phases")
+    lk = b.AddSystem(TrajectorySource(lik_pp))
+    lk.set_name("reference_likelihoods")
     b.ExportOutput(src.get_output_port(), "desired_state")
     b.ExportOutput(split.get_output_port(0), "q_desired")
     b.ExportOutput(split.get_output_port(1), "qdot_desired")
+    b.ExportOutput(lk.get_output_port(), "gait_likelihoods")
     b.ExportOutput(pp.get_output_port(), "leg_phases")
     b.ExportOutput(st.get_output_port(), "stance")
     b.ExportOutput(sp.get_output_port(), "speed")
@@ -697,90 +704,8 @@ def add_fall_monitor(simulator: Simulator, loop: ClosedLoop, criterion: FallCrit
     return mon
 
 
-# ---------------------------------------------------------------------------------------------
-# One-call experiment
-# ---------------------------------------------------------------------------------------------
-
-
-@dataclass
-class Run:
-    """Logged result of :func:`simulate` (rows every ``log_period``)."""
-
-    t: np.ndarray  # (n,)
-    contact: np.ndarray  # (n, 4) measured, LEGS order
-    desired_stance: np.ndarray  # (n, 4)
-    speed_command: np.ndarray  # (n,) speed the generator used, m/s
-    trunk: np.ndarray  # (n, 12) TRUNK_STATE_NAMES
-    fall: FallMonitor
-    wall_time: float
-    sim_time: float
-    config: PlantConfig
-    params: GaitParams
-    foot_height: np.ndarray | None = None  # (n, 4) measured, m (FootHeightSensor)
-
-    @property
-    def realtime_factor(self) -> float:
-        return self.sim_time / self.wall_time if self.wall_time > 0 else math.inf
-
-    def column(self, name: str) -> np.ndarray:
-        return self.trunk[:, TRUNK_STATE_NAMES.index(name)]
-
-
-def _first_sample(traj: GaitTrajectory):
-    return types.SimpleNamespace(q=traj.q[0], qdot=traj.qdot[0], stance=traj.stance[0].astype(float),
-                                 phases=traj.phases[0], speed=float(traj.speed[0]))
-
-
-def simulate(speeds, duration: float, config: PlantConfig | None = None, params: GaitParams | None = None,
-             log_period: float = 0.002, criterion: FallCriterion | None = None, generator=None) -> Run:
-    """Run the closed loop over ``duration`` s.
-
-    ``speeds`` is a speed profile (callable of time, m/s) or a constant; the reference comes from
-    the offline ``generate()`` through :func:`trajectory_generator` unless a ``generator`` system
-    (with ``desired_state``, ``stance`` and ``speed`` outputs, e.g. the GaitGenerator fed by a
-    speed source inside a Diagram) is given.
-    """
-    config = config or PlantConfig()
-    params = params or GaitParams()
-    n = int(round(duration / params.sample_period)) + 2
-    t = np.arange(n) * params.sample_period
-    v = np.asarray(speeds(t) if callable(speeds) else np.full(n, float(speeds)), dtype=float) * np.ones(n)
-    # the first pose comes from the core, not from the generator system's output: a system that
-    # sets its state in an initialization event (the GaitGenerator) has no valid output yet here
-    first = generate(v[:1], params)
-    if generator is None:
-        generator = trajectory_generator(generate(v, params))
-    builder = DiagramBuilder()
-    loop = build_closed_loop(builder, config, generator, params)
-    logs = {}
-    for name, port in (("contact", loop.foot_contact.GetOutputPort("foot_contact")),
-                       ("foot_height", loop.foot_height.get_output_port()),
-                       ("stance", generator.GetOutputPort("stance")),
-                       ("speed", generator.GetOutputPort("speed")),
-                       ("trunk", loop.trunk_state.get_output_port())):
-        sink = builder.AddSystem(VectorLogSink(port.size(), log_period))
-        sink.set_name(f"log_{name}")
-        builder.Connect(port, sink.get_input_port())
-        logs[name] = sink
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
-    ctx = simulator.get_mutable_context()
-    initialize(loop, ctx, desired_state=QUADRUPED_JOINT_MAP.desired_state(first.q[0], first.qdot[0]),
-               speed=float(first.speed[0]), reference=_first_sample(first))
-    mon = add_fall_monitor(simulator, loop, criterion)
-    simulator.Initialize()
-    t0 = time.perf_counter()
-    simulator.AdvanceTo(duration)
-    wall = time.perf_counter() - t0
-    data = {k: s.FindLog(ctx) for k, s in logs.items()}
-    return Run(t=data["contact"].sample_times(), contact=data["contact"].data().T,
-               desired_stance=data["stance"].data().T, speed_command=data["speed"].data()[0],
-               trunk=data["trunk"].data().T, fall=mon, wall_time=wall, sim_time=ctx.get_time(),
-               config=dataclasses.replace(config), params=params, foot_height=data["foot_height"].data().T)
-
-
 __all__ = [
     "PlantConfig", "ClosedLoop", "FootContactSensor", "FootHeightSensor", "TrunkStateSensor", "TRUNK_STATE_NAMES",
     "trajectory_generator", "build_closed_loop", "initialize", "FallCriterion", "FallMonitor",
-    "add_fall_monitor", "Run", "simulate", "LEGS",
+    "add_fall_monitor", "LEGS",
 ]

@@ -1,9 +1,13 @@
 """Locomotion metrics from logged signals (pure numpy; no Drake).
 
 Inputs are plain arrays sampled at times ``t`` (n,): measured foot contact and desired stance
-(n, 4) in LEGS order (LF, LH, RF, RH), trunk x position (n,), commanded speed (n,). The closed
-loop (``drake_gait.closed_loop.simulate``) logs exactly these; the report calls these functions
-for metrics.json.
+(n, 4) in LEGS order (LF, LH, RF, RH), trunk x position (n,), commanded speed (n,). A run
+(``drake_gait.run.simulate``, its :class:`~drake_gait.run.RunResult`) logs exactly these; the report
+calls these functions for metrics.json.
+
+:func:`order_groups` is the one footfall ranker: the measured orders here, Table 2's expected orders
+and the ①-④ of the generator's Figure 19 (``drake_gait.plots``) all come from it, with one tie
+tolerance, :data:`TIE`.
 """
 
 from __future__ import annotations
@@ -101,9 +105,25 @@ def circular_distance(a, b) -> np.ndarray:
     return np.minimum(d, 1.0 - d)
 
 
-def order_groups(phases, tie: float = 0.08) -> list[list[str]]:
-    """Legs ordered by footfall phase from LF, legs within ``tie`` of a cycle grouped together
-    (a trot's diagonal pairs). Legs with a NaN phase are left out."""
+#: footfalls less than this fraction of a stride apart count as simultaneous (one group, one number).
+#: It must stay below 0.1, the smallest gap between distinct footfalls in Table 2 (the rotary gallop's
+#: LF and RF, its RH and LH), or those would merge; within that, a wider tie groups a measured pair
+#: that lands a little apart (a trot's diagonals, each foot some hundredths of a stride off Table 2:
+#: contact onsets on a 2 ms log, a landing foot's chatter) at the price of telling 0.1-apart
+#: footfalls apart only while they drift less than 0.02 toward each other. 0.08 is the value every measured order in
+#: metrics.json, the tests and the findings was made with; the generator's own footfalls sit exactly
+#: on Table 2's offsets, so any tie below 0.1 numbers them alike (Figure 19 uses this one too).
+TIE = 0.08
+
+
+def order_groups(phases, tie: float = TIE) -> list[list[str]]:
+    """Legs ordered by footfall phase, a fraction of the stride after LF's footfall, in LEGS order
+    ``phases`` (4,): ``[[first legs], [next], ...]``, each group in LEGS order.
+
+    Consecutive legs (in phase) less than ``tie`` apart share a group (a trot's diagonal pairs;
+    the grouping chains, so three legs each within ``tie`` of the next are one group), and a leg
+    within ``tie`` of a whole stride (phase just below 1: just before LF's next footfall) joins
+    the first group. Legs with a NaN phase (no footfall) are left out."""
     ph = np.asarray(phases, dtype=float)
     idx = [i for i in np.argsort(np.where(np.isnan(ph), np.inf, ph)) if not np.isnan(ph[i])]
     groups: list[list[str]] = []
@@ -119,12 +139,18 @@ def order_groups(phases, tie: float = 0.08) -> list[list[str]]:
     return [sorted(g, key=LEGS.index) for g in groups]
 
 
-def footfall_order(contact, t, window=None, tie: float = 0.08, min_off: float = 0.03, height=None) -> list[list[str]]:
+def order_ranks(groups: list[list[str]]) -> dict[str, int]:
+    """``order_groups``'s result as footfall numbers, 1 = first: ``{leg: number}`` (legs that share a
+    group share a number; legs left out of every group are left out)."""
+    return {leg: k for k, group in enumerate(groups, start=1) for leg in group}
+
+
+def footfall_order(contact, t, window=None, tie: float = TIE, min_off: float = 0.03, height=None) -> list[list[str]]:
     """Measured footfall order in ``window``: ``order_groups(footfall_phases(...))``."""
     return order_groups(footfall_phases(contact, t, window, min_off, height), tie)
 
 
-def expected_order(gait: str, params: GaitParams | None = None, tie: float = 0.08) -> list[list[str]]:
+def expected_order(gait: str, params: GaitParams | None = None, tie: float = TIE) -> list[list[str]]:
     """Table 2's footfall order of ``gait`` in the same grouped form."""
     p = params or GaitParams()
     return order_groups(p.footfall_offsets[gait], tie)
@@ -189,7 +215,7 @@ def mean_speed(t, x, mask=None) -> float:
     return float((x[sel][-1] - x[sel][0]) / (w[1] - w[0]))
 
 
-def band_summary(t, speed, x, measured, desired, params: GaitParams | None = None, tie: float = 0.08,
+def band_summary(t, speed, x, measured, desired, params: GaitParams | None = None, tie: float = TIE,
                  height=None) -> dict:
     """Per gait band: window, mean speed, contact agreement, measured and expected footfall order
     and per-leg phase errors (everything the report puts in metrics.json); ``height``: the measured

@@ -27,6 +27,7 @@ from matplotlib.figure import Figure  # noqa: E402
 from .core import equations  # noqa: E402
 from .core.generator import GaitTrajectory, generate  # noqa: E402
 from .core.params import BASIS_JOINTS, GAITS, JOINT_NAMES, LEGS, GaitParams  # noqa: E402
+from .metrics import TIE, order_groups, order_ranks  # noqa: E402
 
 LEG_LABELS = tuple(leg.upper() for leg in LEGS)
 GAIT_LABELS = ("walk", "trot", "canter", "transverse gallop", "rotary gallop")
@@ -126,25 +127,12 @@ def highlight_cycle(t: np.ndarray, stance: np.ndarray, t_center: float) -> tuple
     return float(lf[k]), float(lf[k + 1])
 
 
-def _rank(values: Sequence[float], tol: float) -> list[int]:
-    # Footfalls closer than tol are simultaneous (a trot's diagonal pair): they share a number.
-    order = np.argsort(values, kind="stable")
-    ranks = [0] * len(values)
-    rank, prev = 0, None
-    for idx in order:
-        if prev is None or values[idx] - prev > tol:
-            rank += 1
-        ranks[idx] = rank
-        prev = values[idx]
-    return ranks
-
-
-def table2_order(offsets: Sequence[float], tol: float = 0.05) -> dict[str, int]:
+def table2_order(offsets: Sequence[float], tol: float = TIE) -> dict[str, int]:
     """Footfall numbers (1 = first) that Table 2's offsets imply: a leg with offset R touches down
     R cycles after LF, so the order is ascending R, ties (within ``tol`` of a cycle) sharing a
-    number. An offset just below 1 is LF's own footfall of the next cycle, i.e. simultaneous."""
-    vals = [o - 1.0 if o > 1.0 - tol else o for o in offsets]
-    return dict(zip(LEGS, _rank(vals, tol), strict=True))
+    number. An offset just below 1 is LF's own footfall of the next cycle, i.e. simultaneous.
+    (``drake_gait.metrics.order_groups``, the one footfall ranker, numbered.)"""
+    return order_ranks(order_groups(np.mod(np.asarray(offsets, dtype=float), 1.0), tol))
 
 
 @dataclass(frozen=True)
@@ -156,7 +144,7 @@ class CycleFootfalls:
 
 
 def footfall_order(t: np.ndarray, stance: np.ndarray, cycle: tuple[float, float],
-                   tol: float = 0.05) -> CycleFootfalls | None:
+                   tol: float = TIE) -> CycleFootfalls | None:
     """The heel-strikes inside one highlighted cycle and their order (Fig 19's ①②③④).
 
     A leg whose offset is a hair below a whole cycle strikes just before the box closes, i.e.
@@ -172,8 +160,9 @@ def footfall_order(t: np.ndarray, stance: np.ndarray, cycle: tuple[float, float]
         if inside.size == 0:
             return None
         times[leg] = float(inside[0])
-    ranks = _rank([(times[leg] - t0) / period for leg in LEGS], tol)
-    return CycleFootfalls(t0, t1, times, dict(zip(LEGS, ranks, strict=True)))
+    # the fraction of the cycle after the box opens on LF's heel-strike is each leg's phase from LF
+    phases = np.mod([(times[leg] - t0) / period for leg in LEGS], 1.0)
+    return CycleFootfalls(t0, t1, times, order_ranks(order_groups(phases, tol)))
 
 
 def swing_durations(t: np.ndarray, stance: np.ndarray) -> list[np.ndarray]:

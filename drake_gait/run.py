@@ -7,6 +7,10 @@
 
 Data flows one way: the scenario (``drake_gait.scenario``) says what to run, this module runs it and
 returns the logs (:class:`RunResult`); ``drake_gait.report`` turns them into metrics, plots and files.
+:func:`simulate` is the one way a whole run is made: ``drake-gait run``, campaigns and tuning, the tests,
+the benchmarks and the scripts in experiments/ all call it on a :class:`~drake_gait.scenario.LoadedScenario`
+(a scenario file, with ``load_scenario(path, overrides={"plant.friction": 0.6, "duration": 3.0})`` for
+variants), so every number comes from one physics and one set of logs.
 """
 
 from __future__ import annotations
@@ -26,7 +30,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource, VectorLogSink
 from pydrake.trajectories import PiecewisePolynomial
 
-from .closed_loop import ClosedLoop, FallMonitor, add_fall_monitor, build_closed_loop, initialize
+from .closed_loop import TRUNK_STATE_NAMES, ClosedLoop, FallMonitor, add_fall_monitor, build_closed_loop, initialize
 from .core.generator import TrajectoryGenerator
 from .core.params import JOINT_NAMES
 from .disturbance import TrunkPush
@@ -113,6 +117,10 @@ class RunResult:
     @property
     def realtime_factor(self) -> float:
         return self.sim_time / self.wall_time if self.wall_time > 0.0 else math.inf
+
+    def column(self, name: str) -> np.ndarray:
+        """The trunk log's column ``name`` (one of closed_loop.TRUNK_STATE_NAMES: ``x``, ``pitch``, ``vx``, ...)."""
+        return self.trunk[:, TRUNK_STATE_NAMES.index(name)]
 
 
 def make_generator(loaded: LoadedScenario, joint_map: JointMap):
@@ -231,8 +239,10 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
              record: bool | None = None, generator=None, live: bool = False) -> RunResult:
     """Simulate ``loaded`` to its duration or to a fall; ``progress`` reports once per simulated second:
     True shows a progress bar on stderr when it is a terminal (a line per second when it is a log), a
-    callable gets the line. ``live``: watch in a browser (Meshcat's address on stderr; paced at real
-    time), recording too."""
+    callable gets the line. ``record``: the Meshcat animation (default: the scenario's ``meshcat.record``).
+    ``generator`` replaces the scenario's generator system (:func:`build`; e.g. the offline stand-in
+    ``closed_loop.trajectory_generator``). ``live``: watch in a browser (Meshcat's address on stderr;
+    paced at real time), recording too."""
     bar = None
     if progress is True and sys.stderr.isatty():
         from tqdm import tqdm

@@ -2,9 +2,9 @@
 
 Every number is measured from the plant's contact results and trunk pose, through the report
 pipeline (``drake_gait.run.simulate``: the scenario file -> GaitGenerator -> stance layer -> plant),
-the same path ``drake-gait run`` takes. The bounds are the measured values of docs/locomotion.md
-rounded down; the brief's targets that the layer does not reach are strict xfails with the
-measured numbers in their reasons.
+the same path ``drake-gait run`` takes. The bounds are the measured values (experiments/locomotion/
+findings.md, findings 15-17) rounded down; the brief's targets that the layer does not reach are
+strict xfails with the measured numbers in their reasons.
 """
 
 import math
@@ -15,9 +15,9 @@ import pytest
 
 from drake_gait import metrics as M
 from drake_gait.balance import StanceGains, StanceLayer, _fk, _ik, _rates
-from drake_gait.closed_loop import PlantConfig, simulate
+from drake_gait.closed_loop import PlantConfig
 from drake_gait.core.params import GaitParams
-from drake_gait.run import simulate as run_scenario
+from drake_gait.run import simulate
 from drake_gait.scenario import load_scenario
 
 DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
@@ -28,8 +28,8 @@ SETTLE = 1.0  # s discarded at the start of constant-speed runs
 STRIDE_RATIO = StanceGains().sweep / PARAMS.stance_stride
 
 
-def _run(name):
-    return run_scenario(load_scenario(DIAGRAMS / f"{name}.yaml"), record=False)
+def _run(name, overrides=None):
+    return simulate(load_scenario(DIAGRAMS / f"{name}.yaml", overrides), record=False)
 
 
 @pytest.fixture(scope="module")
@@ -122,7 +122,7 @@ def test_balanced_walk_and_trot_move_forward_upright_in_table2_order(gait, reque
 
 
 @pytest.mark.xfail(strict=True, reason="front feet agree only ~0.75-0.81 (walk LF 0.747 RF 0.774, trot LF 0.809 RF 0.791): "
-                                       "they leave the ground late in stance (docs/locomotion.md; the whole-body torque mode reaches it, "
+                                       "they leave the ground late in stance (findings 15-17; the whole-body torque mode reaches it, "
                                        "tests/test_locomotion_whole_body.py)")
 @pytest.mark.parametrize("gait", ["walk", "trot"])
 def test_balanced_walk_and_trot_reach_ninety_percent_per_foot(gait, request):
@@ -133,11 +133,10 @@ def test_balanced_walk_and_trot_reach_ninety_percent_per_foot(gait, request):
 
 
 def test_layer_beats_the_paper_faithful_loop_side_by_side():
-    cfg = PlantConfig(stance_layer=True)
     for speed in (1.19, 2.69):
-        paper = simulate(speed, 2.5, PlantConfig(), PARAMS)
-        layer = simulate(speed, 2.5, cfg, PARAMS)
-        agree = [M.contact_agreement(r.contact[r.t >= SETTLE], r.desired_stance[r.t >= SETTLE])["overall"]
+        same = {"profile": f"constant:{speed}", "duration": 2.5}
+        paper, layer = _run("walk", same), _run("walk_balanced", same)
+        agree = [M.contact_agreement(r.contact[r.t >= SETTLE], r.stance[r.t >= SETTLE])["overall"]
                  for r in (paper, layer)]
         pitch = [np.abs(r.column("pitch")[r.t >= SETTLE]).max() for r in (paper, layer)]
         assert agree[1] >= agree[0] + 0.2, (speed, agree)  # measured 0.58 -> 0.87, 0.59 -> 0.88
@@ -157,7 +156,7 @@ def _stride_ratio(v):
 def test_balanced_ramp_never_falls(ramp_b):
     # measured: no fall over the 20 s (with a constant 0.42 m sweep: pitch-over at 14.69 s, 3.7 m/s).
     # A sensitive point: sweep_fast 0.33 or 0.35 m, or reaching it at 3.1 / 3.3 m/s, fall at
-    # 14.65-16.3 s (docs/locomotion.md, finding 17)
+    # 14.65-16.3 s (experiments/locomotion/findings.md, finding 17)
     run, _ = ramp_b
     assert not run.fall.fallen, run.fall.reason
 

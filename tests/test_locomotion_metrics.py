@@ -82,6 +82,25 @@ def test_order_groups_wraps_a_leg_just_before_lf():
     assert M.order_groups([0.0, 0.5, 0.52, 0.97]) == [["lf", "rh"], ["lh", "rf"]]
 
 
+def test_the_tie_groups_a_scattered_pair_and_keeps_table2s_closest_footfalls_apart():
+    # Table 2's closest distinct footfalls are 0.1 of a stride apart (rotary gallop: LF/RF, RH/LH)
+    assert M.TIE < 0.1
+    assert M.order_groups(GaitParams().footfall_offsets["rotary_gallop"]) == [["lf"], ["rf"], ["rh"], ["lh"]]
+    # a trot whose diagonal feet land 0.07 of a stride apart is still a trot
+    assert M.order_groups([0.0, 0.57, 0.5, 0.07]) == [["lf", "rh"], ["lh", "rf"]]
+    assert M.order_groups([0.0, 0.59, 0.5, 0.0]) == [["lf", "rh"], ["rf"], ["lh"]]  # 0.09 apart: two footfalls
+    assert M.order_groups([0.0, np.nan, 0.5, 0.25]) == [["lf"], ["rh"], ["rf"]]  # no footfall: left out
+    assert M.order_ranks([["lf", "rh"], ["lh", "rf"]]) == {"lf": 1, "rh": 1, "lh": 2, "rf": 2}
+
+
+def test_figure_19_numbers_its_footfalls_with_the_same_ranker():
+    from drake_gait import plots
+
+    for gait in GAITS:
+        offsets = GaitParams().footfall_offsets[gait]
+        assert plots.table2_order(offsets) == M.order_ranks(M.expected_order(gait)), gait
+
+
 def test_band_edges_and_masks():
     p = GaitParams()
     edges = M.band_edges(p)

@@ -2,8 +2,8 @@
 
 Every number is measured from the plant's contact results and trunk pose through the report pipeline
 (``drake_gait.run.simulate``: scenario file -> GaitGenerator -> layer -> actuation input), the path
-``drake-gait run`` takes. Bounds are the measured values of docs/locomotion.md (findings 18-21) rounded
-down; unmet targets are strict xfails with the measured numbers in their reasons.
+``drake-gait run`` takes. Bounds are the measured values (experiments/locomotion/findings.md, findings
+18-22) rounded down; unmet targets are strict xfails with the measured numbers in their reasons.
 """
 
 import math
@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 
 from drake_gait import metrics as M
-from drake_gait.closed_loop import PlantConfig, simulate
 from drake_gait.core.params import GaitParams
-from drake_gait.run import simulate as run_scenario
+from drake_gait.run import simulate
 from drake_gait.scenario import load_scenario
 
 DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
@@ -23,8 +22,8 @@ PARAMS = GaitParams()
 SETTLE = 1.0
 
 
-def _run(name):
-    return run_scenario(load_scenario(DIAGRAMS / f"{name}.yaml"), record=False)
+def _run(name, overrides=None):
+    return simulate(load_scenario(DIAGRAMS / f"{name}.yaml", overrides), record=False)
 
 
 @pytest.fixture(scope="module")
@@ -62,12 +61,12 @@ def test_whole_body_walk_and_trot_move_forward_at_the_stride_geometry(gait, requ
 
 
 def test_whole_body_beats_the_position_mode_layer_on_the_front_feet():
-    """Side by side at the same speeds, closed_loop.simulate: the balanced layer (eq 27's PD) against
-    the torque mode with the walk scenario's parameters."""
-    wb = load_scenario(DIAGRAMS / "walk_whole_body.yaml").scenario.plant
+    """Side by side at the same speeds: the balanced layer (eq 27's PD, walk_balanced.yaml) against the
+    torque mode with the walk scenario's parameters (walk_whole_body.yaml), each at the speed given."""
     for speed in (1.19, 2.69):
-        runs = [simulate(speed, 3.0, cfg, PARAMS) for cfg in (PlantConfig(stance_layer=True), wb)]
-        front = [min(M.contact_agreement(r.contact[r.t >= SETTLE], r.desired_stance[r.t >= SETTLE])["per_foot"][f]
+        same = {"profile": f"constant:{speed}", "duration": 3.0}
+        runs = [_run(name, same) for name in ("walk_balanced", "walk_whole_body")]
+        front = [min(M.contact_agreement(r.contact[r.t >= SETTLE], r.stance[r.t >= SETTLE])["per_foot"][f]
                      for f in ("lf", "rf")) for r in runs]
         assert not runs[1].fall.fallen
         assert front[1] >= front[0] + 0.08, (speed, front)  # measured 0.778 -> 0.945, 0.805 -> 0.921
@@ -168,20 +167,6 @@ def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb)
 def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
     # the values were searched for this (friction 0.8 in the score, the kept point checked at the others);
     # measured: no fall with friction 0.6 (overall 0.921), 0.8 (0.924), or a 0.24 m gallop sweep (0.925)
-    import dataclasses
-
-    loaded = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml")
-    plant = dataclasses.replace(loaded.scenario.plant, **change)
-    run = run_scenario(dataclasses.replace(loaded, scenario=dataclasses.replace(loaded.scenario, plant=plant)),
-                       record=False)
+    run = _run("paper_ramp_whole_body", {f"plant.{key}": value for key, value in change.items()})
     assert not run.fall.fallen, (change, run.fall.time, run.fall.reason)
     assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.92
-
-
-def test_whole_body_ramp_runs_through_the_offline_stand_in_too():
-    """closed_loop.simulate (the offline reference through the C++ stand-in) on the same file."""
-    cfg = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml").scenario.plant
-    from drake_gait.core.profiles import paper_ramp
-
-    run = simulate(paper_ramp(), 20.0, cfg, PARAMS)
-    assert not run.fall.fallen, (run.fall.time, run.fall.reason)

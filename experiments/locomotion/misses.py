@@ -1,11 +1,11 @@
-"""Where a scenario's measured contact disagrees with the desired stance (docs/locomotion.md, finding 19).
+"""Where a scenario's measured contact disagrees with the desired stance (findings.md, finding 19).
 
 For every gait band, per foot: the fraction of samples with desired stance but no measured contact
 ("miss") and with contact in desired swing ("drag"); for the misses, the measured foot height
 (median and 90th percentile, mm above the ground) and how many separate stretches they form; and the
 contact-only footfall order beside the order of footfalls that were steps (metrics.touchdowns).
 
-usage: .venv/bin/python tools/locomotion/misses.py diagrams/paper_ramp_whole_body.yaml [plant.<field>=value ...]
+usage: .venv/bin/python experiments/locomotion/misses.py diagrams/paper_ramp_whole_body.yaml [plant.<field>=value ...]
 """
 import sys
 

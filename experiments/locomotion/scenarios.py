@@ -2,7 +2,7 @@
 recording and print fall, speed, contact agreement and the measured footfall order per gait band
 (and, for a constant profile, the order after the first second, as the tests measure it).
 
-usage: .venv/bin/python tools/locomotion/scenarios.py diagrams/trot.yaml [diagrams/walk_balanced.yaml ...]
+usage: .venv/bin/python experiments/locomotion/scenarios.py diagrams/trot.yaml [diagrams/walk_balanced.yaml ...]
        [plant.stance_min_force_front=60 ...]   (overrides of the files' PlantConfig fields)
 """
 import sys

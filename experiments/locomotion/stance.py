@@ -1,16 +1,21 @@
 """Short closed-loop runs with the stance layer (drake_gait.balance) while tuning it.
 
-usage: .venv/bin/python tools/locomotion/stance.py SPEED|ramp [DURATION] [stance_height=0.38 ...] [t0=T]
-       (t0: start of the metrics window; constant-speed runs default to 1 s)
+usage: .venv/bin/python experiments/locomotion/stance.py SPEED|ramp [DURATION] [stance_height=0.38 ...] [t0=T]
+       (FIELD=VALUE sets plant.FIELD of diagrams/walk_balanced.yaml at the constant SPEED, or of
+       diagrams/paper_ramp_balanced.yaml for "ramp"; t0: start of the metrics window, constant-speed
+       runs default to 1 s)
 """
+import dataclasses
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from drake_gait import metrics as M
-from drake_gait.closed_loop import PlantConfig, simulate
-from drake_gait.core.params import GaitParams
-from drake_gait.core.profiles import paper_ramp
+from drake_gait.run import simulate
+from drake_gait.scenario import load_scenario
+
+DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 
 
 def main() -> None:
@@ -18,28 +23,32 @@ def main() -> None:
     duration = float(sys.argv[2]) if len(sys.argv) > 2 and "=" not in sys.argv[2] else 3.0
     kw = dict(a.split("=") for a in sys.argv[2:] if "=" in a)
     t0 = float(kw.pop("t0", 0.0 if speed == "ramp" else 1.0))
-    cfg = PlantConfig(stance_layer=True, **{k: float(v) for k, v in kw.items()})
-    params = GaitParams()
-    prof = paper_ramp() if speed == "ramp" else None
-    if prof is not None and duration == 3.0:
-        duration = prof.duration
-    run = simulate(prof if prof else float(speed), duration, cfg, params)
+    overrides = {f"plant.{k}": float(v) for k, v in kw.items()}
+    if speed == "ramp":
+        loaded = load_scenario(DIAGRAMS / "paper_ramp_balanced.yaml", overrides)
+        if duration != 3.0:  # the first DURATION s of the 20 s ramp
+            loaded = dataclasses.replace(loaded, duration=duration)
+    else:
+        loaded = load_scenario(DIAGRAMS / "walk_balanced.yaml",
+                               {**overrides, "profile": f"constant:{speed}", "duration": duration})
+    params = loaded.gait_params
+    run = simulate(loaded, record=False)
     sel = run.t >= min(t0, run.t[-1] / 2)
-    agree = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
+    agree = M.contact_agreement(run.contact[sel], run.stance[sel])
     print(f"fall {run.fall.fallen} {run.fall.time:.3f} {run.fall.reason}; rtf {run.realtime_factor:.2f}; "
-          f"v {M.mean_speed(run.t[sel], run.column('x')[sel]):.3f} (cmd {run.speed_command[sel].mean():.2f}); "
+          f"v {M.mean_speed(run.t[sel], run.column('x')[sel]):.3f} (cmd {run.command[sel].mean():.2f}); "
           f"agree {agree['overall']:.3f} {np.round(list(agree['per_foot'].values()), 3)}; "
           f"pitch max {np.degrees(np.abs(run.column('pitch')[sel]).max()):.1f} deg; "
           f"z {run.column('z')[sel].min():.3f}-{run.column('z')[sel].max():.3f}")
-    if prof is None:
+    if speed != "ramp":
         gait = {1.19: "walk", 2.69: "trot"}.get(float(speed))
         order = M.footfall_order(run.contact, run.t, (t0, run.t[-1]), height=run.foot_height)
         print("order", order, "expected", M.expected_order(gait) if gait else "-",
               "phases", np.round(M.footfall_phases(run.contact, run.t, (t0, run.t[-1]), height=run.foot_height), 3))
-        m, d = run.contact[sel] > 0.5, run.desired_stance[sel] > 0.5
+        m, d = run.contact[sel] > 0.5, run.stance[sel] > 0.5
         print("air during stance", np.round((~m & d).mean(0), 3), "contact during swing", np.round((m & ~d).mean(0), 3))
     else:
-        for g, s in M.band_summary(run.t, run.speed_command, run.column("x"), run.contact, run.desired_stance,
+        for g, s in M.band_summary(run.t, run.command, run.column("x"), run.contact, run.stance,
                                    params, height=run.foot_height).items():
             if s is None:
                 print(g, "not reached")

@@ -1,25 +1,32 @@
 """Short walk/trot windows with the stance layer for several PlantConfig overrides, two at a time.
 
-usage: .venv/bin/python tools/locomotion/sweep.py [DURATION] "kp=3000 kd=100 stance_k_eff=1.5e4" "kp=..." ...
-Each argument is one configuration (space-separated PlantConfig fields); prints walk (1.19 m/s) and
-trot (2.69 m/s) agreement overall and per foot (LF LH RF RH) over 1 s..DURATION, speed, peak pitch.
+usage: .venv/bin/python experiments/locomotion/sweep.py [DURATION] "kp=3000 kd=100 stance_k_eff=1.5e4" "kp=..." ...
+Each argument is one configuration (space-separated fields of diagrams/walk_balanced.yaml's plant);
+prints walk (1.19 m/s) and trot (2.69 m/s) agreement overall and per foot (LF LH RF RH) over
+1 s..DURATION, speed, peak pitch. (A grid of whole scenarios, with a results table: ``drake-gait
+campaign``.)
 """
 import sys
 from multiprocessing import Pool
+from pathlib import Path
 
 import numpy as np
 
 from drake_gait import metrics as M
-from drake_gait.closed_loop import PlantConfig, simulate
-from drake_gait.core.params import GaitParams
+from drake_gait.run import simulate
+from drake_gait.scenario import load_scenario
+
+DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 
 
 def one(job):
     spec, speed, duration = job
-    kw = {k: float(v) for k, v in (a.split("=") for a in spec.split())}
-    run = simulate(speed, duration, PlantConfig(stance_layer=True, **kw), GaitParams())
+    overrides = {f"plant.{k}": float(v) for k, v in (a.split("=") for a in spec.split())}
+    loaded = load_scenario(DIAGRAMS / "walk_balanced.yaml",
+                           {**overrides, "profile": f"constant:{speed}", "duration": duration})
+    run = simulate(loaded, record=False)
     sel = run.t >= 1.0
-    a = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
+    a = M.contact_agreement(run.contact[sel], run.stance[sel])
     v = M.mean_speed(run.t[sel], run.column("x")[sel])
     return (f"{spec or 'default':50s} v={speed}: fall {run.fall.fallen} {run.fall.time:.2f} "
             f"agree {a['overall']:.3f} {np.round(list(a['per_foot'].values()), 3)} vx {v:.2f} "

@@ -7,7 +7,7 @@ ground" within ``tol`` of the lowest support line. No dynamics can do better wit
 anatomical convention of drake_gait.model is (+1, +1, -1) front, (+1, -1, +1) hind in these
 "forward-positive" signs.
 
-usage: .venv/bin/python tools/locomotion/rigid_ceiling.py [TOL_M]
+usage: .venv/bin/python experiments/locomotion/rigid_ceiling.py [TOL_M]
 """
 
 import itertools

@@ -1,11 +1,11 @@
-"""How often a scenario's joint references sit at the model's joint limits (docs/locomotion.md, finding 22).
+"""How often a scenario's joint references sit at the model's joint limits (findings.md, finding 22).
 
 Per gait band and leg: the samples of desired swing and, of those, how many have the first, second
 and third joint's reference (the layer's output, or the generator's where there is no layer) at its
 limit (``balance._model_limits``: PAPER_LIMITS less a 0.02 rad margin), where the stance layer's
 final clip holds it; and the band's range of the paper's and of the layer's LH knee reference.
 
-usage: .venv/bin/python tools/locomotion/joint_limits.py diagrams/paper_ramp_whole_body.yaml [...]
+usage: .venv/bin/python experiments/locomotion/joint_limits.py diagrams/paper_ramp_whole_body.yaml [...]
 """
 import sys
 

@@ -5,7 +5,7 @@ around its joint (the paw at the paper's absolute paw angle, over the stance pha
 speeds) and reports the worst reach margin (|wrist/hock point| against 0.4 m) and the worst
 joint-limit margin (rad, models/quadruped.sdf limits).
 
-usage: .venv/bin/python tools/locomotion/stance_reach.py
+usage: .venv/bin/python experiments/locomotion/stance_reach.py
 """
 import math
 

@@ -1,4 +1,4 @@
-"""What pitches the trunk inside a time window of a scenario (docs/locomotion.md, finding 22).
+"""What pitches the trunk inside a time window of a scenario (findings.md, finding 22).
 
 Every ``--every`` seconds from T0 to T1: the trunk pitch (deg, nose up positive) and pitch rate
 (deg/s), the swing legs' shoulder/hip torques summed as the moment they put on the trunk (N m, nose
@@ -6,7 +6,7 @@ up positive: what the torque mode's ``swing_moment_ff`` and the stride plan know
 stance, and per foot the measured ground force from the plant's contact results (world x, world z,
 N) beside the vertical force the stance layer asked for.
 
-usage: .venv/bin/python tools/locomotion/stance_forces.py diagrams/paper_ramp_whole_body.yaml T0 T1 [--every 0.01]
+usage: .venv/bin/python experiments/locomotion/stance_forces.py diagrams/paper_ramp_whole_body.yaml T0 T1 [--every 0.01]
 """
 import argparse
 import math

@@ -1,28 +1,34 @@
 """Exploration beyond the paper: make the paper's foot paths kinematically consistent, then walk.
 
 The paper's references on Table 3's legs sweep the front foot 0.48 m and the hind foot
-0.25 * s_H m per stance at heights that vary by 4-10 cm (docs/locomotion.md, findings 2-3). This
+0.25 * s_H m per stance at heights that vary by 4-10 cm (findings.md, findings 2-3). This
 script keeps each foot's paw angle and the *shape* of its swing, but sets every stance foot on a
 flat line ``height`` below its joint, sweeping the same ``sweep`` (m) linearly in phase about the
 paper's mid-stance position; the swing path is the paper's plus a correction blended linearly
 between its end points, with ``clearance`` (m) of extra lift. Upper and middle joints come from a
-two-link inverse kinematics on the reference's branch. It then runs the closed loop.
+two-link inverse kinematics on the reference's branch. It then runs the closed loop: the scenario
+(diagrams/walk.yaml at SPEED, or diagrams/paper_ramp.yaml) through drake_gait.run.simulate with the
+shaped references played back by closed_loop.trajectory_generator in place of the GaitGenerator.
 
-usage: .venv/bin/python tools/locomotion/consistent_stance.py SPEED [DURATION] [HEIGHT] [SWEEP]
+usage: .venv/bin/python experiments/locomotion/consistent_stance.py SPEED [DURATION] [HEIGHT] [SWEEP]
        (SPEED "ramp" runs the paper's ramp)
 """
 
 import dataclasses
 import sys
+from pathlib import Path
 
 import numpy as np
 
 from drake_gait import metrics as M
-from drake_gait.closed_loop import PlantConfig, simulate, trajectory_generator
+from drake_gait.closed_loop import trajectory_generator
 from drake_gait.core.generator import generate
-from drake_gait.core.params import LEGS, GaitParams
-from drake_gait.core.profiles import paper_ramp
+from drake_gait.core.params import LEGS
 from drake_gait.model import QUADRUPED_JOINT_MAP, leg_lengths
+from drake_gait.run import simulate, speed_source
+from drake_gait.scenario import load_scenario
+
+DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 
 
 def _fk(a1, a2, a3, lengths):
@@ -83,16 +89,16 @@ def main() -> None:
     duration = float(sys.argv[2]) if len(sys.argv) > 2 else 3.0
     height = float(sys.argv[3]) if len(sys.argv) > 3 else 0.37
     sweep = float(sys.argv[4]) if len(sys.argv) > 4 else 0.4
-    params = GaitParams()
-    profile = paper_ramp() if speed == "ramp" else None
-    duration = profile.duration if profile else duration
-    t = np.arange(int(round(duration / params.sample_period)) + 2) * params.sample_period
-    v = profile(t) if profile else np.full(len(t), float(speed))
-    traj = consistent_stance(generate(v, params), height, sweep)
-    run = simulate(profile if profile else float(speed), duration, PlantConfig(), params,
-                   generator=trajectory_generator(traj))
+    if speed == "ramp":
+        loaded = load_scenario(DIAGRAMS / "paper_ramp.yaml")
+    else:
+        loaded = load_scenario(DIAGRAMS / "walk.yaml", {"profile": f"constant:{speed}", "duration": duration})
+    _, _, v = speed_source(loaded)
+    traj = consistent_stance(generate(v, loaded.gait_params), height, sweep)
+    run = simulate(loaded, record=False, generator=trajectory_generator(traj))
+    profile = speed == "ramp"
     sel = run.t >= (0.0 if profile else 1.0)
-    agree = M.contact_agreement(run.contact[sel], run.desired_stance[sel])
+    agree = M.contact_agreement(run.contact[sel], run.stance[sel])
     print(f"fall {run.fall.fallen} {run.fall.reason} speed {M.mean_speed(run.t[sel], run.column('x')[sel]):.2f} m/s "
           f"agreement {agree['overall']:.3f} max |pitch| {np.degrees(np.abs(run.column('pitch')[sel]).max()):.1f} deg")
 
