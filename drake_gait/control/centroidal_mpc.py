@@ -35,7 +35,10 @@ swing foot), all knots' forces and the predicted states.
 
 Rate. The plan is meant to be re-solved once per knot (``dt`` = 0.03 s: 33 Hz) and its first knot's
 forces applied until the next solve ([DC18] Sec. V runs 20-30 Hz). One solve (10 knots, four feet: 120
-variables, 160 pyramid rows) takes ~2-5 ms of CPU here (benchmarks, not tests, measure it).
+variables, 160 pyramid rows) measured ~5 ms of CPU on this project's machine, ~2 ms of it in OSQP (~50
+iterations), with single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``); OpenBLAS's default threads on two busy
+cores made it ~20 ms. At 33 Hz that is 0.2-0.7 s of CPU per simulated second (benchmarks, not tests,
+should track it).
 
 Foot placement: :func:`raibert_foothold` (Raibert 1986; the form used with [DC18], Bledt et al. 2018,
 "MIT Cheetah 3: Design and Control of a Robust, Dynamic Quadruped Robot", IROS). The force -> torque map is
@@ -349,15 +352,17 @@ class CentroidalMpc:
             for r, (axis, sign) in enumerate(((0, 1.0), (0, -1.0), (1, 1.0), (1, -1.0))):
                 rows[4 * j + r, 3 * j + axis] = sign
                 rows[4 * j + r, 3 * j + 2] = -cfg.friction
+        # solve for the forces in units of the weight: unit-sized variables take OSQP ~50 iterations rather than ~300
+        scale = self.mass * GRAVITY
         prog = MathematicalProgram()
         u = prog.NewContinuousVariables(n, "f")
-        prog.AddQuadraticCost(hess, grad, u, is_convex=True)
-        prog.AddBoundingBoxConstraint(lo, hi, u)
+        prog.AddQuadraticCost(scale * scale * hess, scale * grad, u, is_convex=True)
+        prog.AddBoundingBoxConstraint(lo / scale, hi / scale, u)
         prog.AddLinearConstraint(rows, np.full(len(rows), -np.inf), np.zeros(len(rows)), u)
         result = self._solver.Solve(prog, None, self._options)
         ok = bool(result.is_success())
         if ok:
-            sol = result.GetSolution(u)
+            sol = scale * result.GetSolution(u)
         else:
             # carry the weight at least: the static split, inside the bounds and the pyramid
             sol = u_static.copy()
