@@ -194,6 +194,54 @@ def test_receding_horizon_on_the_rigid_body_recovers_a_roll_and_tracks_a_turn(mp
     assert x[1][2] == pytest.approx(HEIGHT, abs=0.01)
 
 
+def _trot_on_rigid_body(mpc, vx, yaw_rate, seconds, stance_time=0.24):
+    """A trot (LF+RH, then RF+LH) of the rigid body under the receding-horizon plan, each swing foot landing
+    at its Raibert foothold (from the hip at touchdown). Returns the (rpy, position, velocity, omega) history
+    at the solves."""
+    _, com, feet = _standing()
+    feet = feet.copy()
+    h, dt = mpc.config.horizon, mpc.config.dt
+    hips = np.array([[leg.hip_x, leg.hip_y, 0.0] for leg in SPEC.legs]) - np.array(SPEC.com)
+    x = (np.eye(3), com.copy(), np.zeros(3), np.zeros(3))
+    history = []
+    for step in range(round(seconds / dt)):
+        phases = (np.array([0.0, math.pi, math.pi, 0.0]) + math.pi * step * dt / stance_time) % (2.0 * math.pi)
+        sched = contact_schedule(phases, stance_time, stance_time, h, dt)
+        rot, p, w, v = x
+        rpy = RollPitchYaw(rot).vector()
+        history.append((rpy, p, v, w))
+        hips_w = p + hips @ rot.T
+        v_des = rot_z(rpy[2]) @ [vx, 0.0, 0.0]
+        feet_h = np.broadcast_to(feet, (h, 4, 3)).copy()
+        for i in np.flatnonzero(~sched[0]):  # a swing foot: the MPC plans with (and it lands at) its foothold
+            to_touchdown = (2.0 * math.pi - phases[i]) / math.pi * stance_time
+            feet[i] = feet_h[:, i] = raibert_foothold(hips_w[i], v, v_des, stance_time, height=HEIGHT,
+                                                      yaw_rate_des=yaw_rate, time_to_touchdown=to_touchdown)
+        state = BodyState(rpy=tuple(rpy), position=tuple(p), omega=tuple(w), velocity=tuple(v))
+        ref = reference_from_command(state, VelocityCommand(vx=vx, yaw_rate=yaw_rate, height=HEIGHT), h, dt)
+        f = mpc.solve(state, ref, sched, feet_h).first
+        for _ in range(15):
+            x = _rigid_body_step(x, f, feet, dt / 15)
+    return history
+
+
+def test_trot_with_raibert_footholds_holds_still_and_tracks_a_turn(mpc):
+    # in place: upright, level, and where it started
+    hist = _trot_on_rigid_body(mpc, 0.0, 0.0, 2.0)
+    assert max(np.abs(r[:2]).max() for r, *_ in hist) < 0.03
+    assert max(abs(p[2] - HEIGHT) for _, p, *_ in hist) < 0.02
+    assert np.linalg.norm(hist[-1][1][:2]) < 0.1
+    # turn_3d's command (issue 13): trot at 1.5 m/s with a 0.5 rad/s yaw rate; after the first second the
+    # yaw rate is within 15 % of the command and the speed within 10 %
+    hist = _trot_on_rigid_body(mpc, 1.5, 0.5, 2.5)
+    late = hist[len(hist) * 2 // 5:]
+    assert max(np.abs(r[:2]).max() for r, *_ in hist) < 0.05
+    yaw = np.unwrap([r[2] for r, *_ in late])
+    rate = (yaw[-1] - yaw[0]) / (mpc.config.dt * (len(late) - 1))
+    assert rate == pytest.approx(0.5, rel=0.15)
+    assert np.mean([np.linalg.norm(v[:2]) for _, _, v, _ in late]) == pytest.approx(1.5, rel=0.1)
+
+
 def test_raibert_foothold():
     hip = np.array([0.3, 0.13, 0.4])
     t_st = 0.3

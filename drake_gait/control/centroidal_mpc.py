@@ -16,10 +16,10 @@ MIT Cheetah 3 Through Convex Model-Predictive Control", IROS; cited below as [DC
   constant over each step). Here the augmented matrix ``[[A, B], [0, 0]]`` is nilpotent of order 3, so its
   exponential is the three-term series, exactly;
 * cost ``sum_k ||x_k - x_ref,k||^2_Q + r ||u_k - u_static,k||^2`` ([DC18] Sec. IV, with one change: the
-  force regulariser is centred on the static distribution ``u_static`` -- the least-norm stance forces that
-  carry the weight with no moment about the COM -- rather than on zero, so that the regulariser does not
-  pull the plan below the weight: with Cheetah 3's ``r`` = 4e-5 and this robot's weights a zero-centred
-  regulariser costs ~30 N of support);
+  force regulariser is centred on the static distribution ``u_static`` -- the least-norm vertical stance
+  forces that carry the weight with no roll or pitch moment about the COM -- rather than on zero, so that
+  the regulariser does not bend the standing plan away from the weight: centred on zero, it put the
+  first knot's support 13 N (r = 1e-5) or 28 N (r = 4e-5, Cheetah 3's) off m g = 210 N for this robot);
 * constraints: swing feet carry no force (their variables are left out), ``f_min <= f_z <= f_max``,
   friction pyramids ``|f_x| <= mu f_z``, ``|f_y| <= mu f_z`` ([DC18] Sec. IV, flat ground, normal +z);
 * the QP is condensed to the forces alone ([DC18] Sec. IV: ``X = A_qp x_0 + B_qp U``) and solved with OSQP
@@ -160,7 +160,8 @@ def reference_from_command(state: BodyState, command: VelocityCommand, horizon: 
     """The (H, 12) reference at the ends of the knots for ``command`` from ``state``: the yaw advances at the
     yaw rate from the current yaw, the position integrates the commanded velocity turned by that yaw from
     the current position, the height and roll/pitch are held at their targets ([DC18] Sec. V: the
-    reference is integrated from the robot's current state and the commanded velocities)."""
+    reference is integrated from the robot's current state and the commanded velocities). Only velocities
+    are therefore fed back: a sideways or heading drift stays (it is the foot placement's to correct)."""
     x0 = state.vector()
     vals = (command.vx, command.vy, command.yaw_rate, command.height)
     if not all(math.isfinite(v) for v in vals) or command.height <= 0.0:
@@ -227,20 +228,17 @@ def raibert_foothold(hip_world, velocity, velocity_des, stance_time: float, gain
 
 
 def static_forces(mass: float, levers, stance) -> np.ndarray:
-    """The least-norm stance forces (4, 3) that carry ``mass`` with no moment about the COM (the standing
-    equilibrium ``sum f = m g z``, ``sum r_i x f_i = 0``; least-squares if the feet cannot do it exactly,
-    e.g. two feet on a line off the COM). ``levers`` (4, 3): foot minus COM, world."""
+    """The least-norm vertical stance forces (4, 3) that carry ``mass`` with no roll or pitch moment about the
+    COM (the standing equilibrium ``sum f_z = m g``, ``sum r_y f_z = sum r_x f_z = 0``; least-squares if the
+    feet cannot do it exactly, e.g. a diagonal pair off the COM). Vertical only: a least-squares split with
+    horizontal parts would centre the regulariser on a sideways push. ``levers`` (4, 3): foot minus COM."""
     idx = np.flatnonzero(stance)
     out = np.zeros((N_LEGS, 3))
     if idx.size == 0:
         return out
-    g = np.zeros((6, 3 * idx.size))
-    for j, i in enumerate(idx):
-        g[0:3, 3 * j:3 * j + 3] = np.eye(3)
-        g[3:6, 3 * j:3 * j + 3] = _skew(levers[i])
-    wrench = np.array([0.0, 0.0, mass * GRAVITY, 0.0, 0.0, 0.0])
-    f = np.linalg.lstsq(g, wrench, rcond=None)[0]
-    out[idx] = f.reshape(-1, 3)
+    # vertical forces only: sum f_z = m g and no roll or pitch moment, r_y f_z and r_x f_z summing to zero
+    g = np.vstack([np.ones(idx.size), levers[idx, 1], levers[idx, 0]])
+    out[idx, 2] = np.linalg.lstsq(g, np.array([mass * GRAVITY, 0.0, 0.0]), rcond=None)[0]
     return out
 
 
