@@ -230,8 +230,10 @@ def raibert_foothold(hip_world, velocity, velocity_des, stance_time: float, gain
 def static_forces(mass: float, levers, stance) -> np.ndarray:
     """The least-norm vertical stance forces (4, 3) that carry ``mass`` with no roll or pitch moment about the
     COM (the standing equilibrium ``sum f_z = m g``, ``sum r_y f_z = sum r_x f_z = 0``; least-squares if the
-    feet cannot do it exactly, e.g. a diagonal pair off the COM). Vertical only: a least-squares split with
-    horizontal parts would centre the regulariser on a sideways push. ``levers`` (4, 3): foot minus COM."""
+    feet cannot do it exactly, e.g. a diagonal pair off the COM). Vertical only, so the regulariser's centre
+    holds no horizontal push; the full six-component least-squares split has some where the feet cannot
+    balance the moments, but on the rigid-body trot tests the two give the same motion to within 1 mm.
+    ``levers`` (4, 3): foot minus COM."""
     idx = np.flatnonzero(stance)
     out = np.zeros((N_LEGS, 3))
     if idx.size == 0:
