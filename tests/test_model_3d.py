@@ -99,6 +99,16 @@ def test_sixteen_actuators_sagittal_in_joint_names_order_then_abduction():
     assert plant.GetBodyByName("trunk", model).is_floating_base_body()
 
 
+def test_the_3d_model_also_takes_the_planar_base():
+    # the planar base is a special case of the 3-D stack (issue 13): the abduction joints stay actuated
+    plant = MultibodyPlant(0.001)
+    model = add_quadruped(plant, "planar", abduction=True, name="q3")
+    plant.Finalize()
+    assert plant.GetModelInstanceName(model) == "q3"
+    assert [a.name() for a in _actuators(plant, model)] == list(JOINT_NAMES_3D)
+    assert plant.num_positions() == 3 + 16
+
+
 def test_masses_are_table3_plus_the_four_hip_roll_links():
     plant, model, _ = _plant()
     masses = {plant.get_body(b).name(): plant.get_body(b).default_mass() for b in plant.GetBodyIndices(model)}

@@ -5,24 +5,24 @@ MIT Cheetah 3 Through Convex Model-Predictive Control", IROS; cited below as [DC
 
 * state ``x = (Theta, p, omega, v, g)`` (13): roll-pitch-yaw ``Theta`` (Z-Y-X, rad), COM position ``p``
   (world, m), angular velocity ``omega`` (world, rad/s), COM velocity ``v`` (world, m/s), and the
-  gravity state ``g = -9.81`` that makes the dynamics linear rather than affine ([DC18] Sec. III);
+  gravity state ``g = -9.81`` that makes the dynamics linear rather than affine ([DC18], the simplified dynamics);
 * inputs: the ground reaction force on each stance foot (world, N), ``u = (f_1, ..., f_n)``;
-* dynamics linearised about the yaw only ([DC18] Sec. III, the small roll/pitch approximations):
+* dynamics linearised about the yaw only ([DC18], the simplified dynamics' small roll/pitch approximations):
   ``Theta' = R_z(psi)^T omega``, ``p' = v``, ``omega' = I_W^-1 sum r_i x f_i`` with
   ``I_W = R_z(psi) I_B R_z(psi)^T`` (the body inertia ``I_B`` turned by the yaw), ``v' = sum f_i / m + g``;
   ``psi`` and the lever arms ``r_i = foot_i - p`` are taken from the reference at each knot, so the model is
   linear time-varying and the problem stays a QP;
-* exact zero-order-hold discretisation over knots of ``dt`` ([DC18] Sec. IV: the continuous model held
+* exact zero-order-hold discretisation over knots of ``dt`` ([DC18], the discretised model: the continuous one held
   constant over each step). Here the augmented matrix ``[[A, B], [0, 0]]`` is nilpotent of order 3, so its
   exponential is the three-term series, exactly;
-* cost ``sum_k ||x_k - x_ref,k||^2_Q + r ||u_k - u_static,k||^2`` ([DC18] Sec. IV, with one change: the
+* cost ``sum_k ||x_k - x_ref,k||^2_Q + r ||u_k - u_static,k||^2`` ([DC18], the QP's cost, with one change: the
   force regulariser is centred on the static distribution ``u_static`` -- the least-norm vertical stance
   forces that carry the weight with no roll or pitch moment about the COM -- rather than on zero, so that
   the regulariser does not bend the standing plan away from the weight: centred on zero, it put the
   first knot's support 13 N (r = 1e-5) or 28 N (r = 4e-5, Cheetah 3's) off m g = 210 N for this robot);
 * constraints: swing feet carry no force (their variables are left out), ``f_min <= f_z <= f_max``,
-  friction pyramids ``|f_x| <= mu f_z``, ``|f_y| <= mu f_z`` ([DC18] Sec. IV, flat ground, normal +z);
-* the QP is condensed to the forces alone ([DC18] Sec. IV: ``X = A_qp x_0 + B_qp U``) and solved with OSQP
+  friction pyramids ``|f_x| <= mu f_z``, ``|f_y| <= mu f_z`` ([DC18], the QP's constraints; flat ground, normal +z);
+* the QP is condensed to the forces alone ([DC18], the condensed QP: ``X = A_qp x_0 + B_qp U``) and solved with OSQP
   through pydrake's MathematicalProgram.
 
 Contract. :meth:`CentroidalMpc.solve` takes the current :class:`BodyState`, a reference (``(H, 12)``:
@@ -34,7 +34,7 @@ planner. It returns a :class:`MpcPlan`: the first knot's forces per foot ``(4, 3
 swing foot), all knots' forces and the predicted states.
 
 Rate. The plan is meant to be re-solved once per knot (``dt`` = 0.03 s: 33 Hz) and its first knot's
-forces applied until the next solve ([DC18] Sec. V runs 20-30 Hz). One solve (10 knots, four feet: 120
+forces applied until the next solve ([DC18]'s abstract: solved at 20-30 Hz). One solve (10 knots, four feet: 120
 variables, 160 pyramid rows) measured ~5 ms of CPU on this project's machine, ~2 ms of it in OSQP (~50
 iterations), with single-threaded BLAS (``OPENBLAS_NUM_THREADS=1``); OpenBLAS's default threads on two busy
 cores made it ~20 ms. At 33 Hz that is 0.2-0.7 s of CPU per simulated second (benchmarks, not tests,
@@ -159,7 +159,7 @@ class VelocityCommand:
 def reference_from_command(state: BodyState, command: VelocityCommand, horizon: int, dt: float) -> np.ndarray:
     """The (H, 12) reference at the ends of the knots for ``command`` from ``state``: the yaw advances at the
     yaw rate from the current yaw, the position integrates the commanded velocity turned by that yaw from
-    the current position, the height and roll/pitch are held at their targets ([DC18] Sec. V: the
+    the current position, the height and roll/pitch are held at their targets ([DC18], the reference trajectory: the
     reference is integrated from the robot's current state and the commanded velocities). Only velocities
     are therefore fed back: a sideways or heading drift stays (it is the foot placement's to correct)."""
     x0 = state.vector()
@@ -194,7 +194,7 @@ def raibert_foothold(hip_world, velocity, velocity_des, stance_time: float, gain
                      height: float = 0.5, yaw_rate_des: float = 0.0, time_to_touchdown: float = 0.0,
                      ground_z: float = 0.0) -> np.ndarray:
     """Touchdown point (world, (..., 3)) of a swing foot: Raibert's heuristic in the form used with [DC18]
-    (Bledt et al. 2018, MIT Cheetah 3, Sec. V: ``p = p_hip + v T_st / 2 + k (v - v_des)
+    (Bledt et al. 2018, MIT Cheetah 3, its step-location heuristic: ``p = p_hip + v T_st / 2 + k (v - v_des)
     + (h / 2g) v x omega_des``).
 
     ``hip_world`` (..., 3): the hip (or shoulder) now; it moves on by ``v * time_to_touchdown``. ``v T_st / 2``
@@ -316,7 +316,7 @@ class CentroidalMpc:
         for k, lk in enumerate(legs):
             u_static[offset[k]:offset[k + 1]] = static_forces(self.mass, levers[k], sched[k])[lk].ravel()
 
-        # condensed prediction X = A_qp x0 + B_qp U ([DC18] Sec. IV), columns only for stance feet
+        # condensed prediction X = A_qp x0 + B_qp U ([DC18], the condensed QP), columns only for stance feet
         a_qp = np.zeros((13 * n_k, 13))
         b_qp = np.zeros((13 * n_k, n))
         a_prod = np.eye(13)

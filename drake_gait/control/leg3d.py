@@ -72,7 +72,7 @@ def stance_torques(leg: LegSpec, q, force_world, rotation_world_trunk=None) -> n
 
     ``tau = -J^T f``: by virtual work a ground reaction ``f`` on the foot loads the joints with ``J^T f``,
     which the actuators must cancel for the leg to hold (Di Carlo et al. 2018, "Dynamic Locomotion in the
-    MIT Cheetah 3 Through Convex MPC", Sec. II: the MPC's forces become torques through the foot Jacobian
+    MIT Cheetah 3 Through Convex MPC": the MPC's forces become stance torques through the foot Jacobian
     transpose). ``J`` is in the trunk frame, so the world force is rotated into it with ``R_WB^T``
     (``rotation_world_trunk``, 3 x 3; identity if None). Swing legs get a zero force, hence zero torque.
     """
