@@ -3,7 +3,7 @@ its committed SDF and URDF, its robot spec, and a standing PD hold (docs/model.m
 
 import numpy as np
 import pytest
-from pydrake.geometry import HalfSpace, ProximityProperties
+from pydrake.geometry import HalfSpace, ProximityProperties, Role
 from pydrake.math import RigidTransform, RollPitchYaw
 from pydrake.multibody.math import SpatialVelocity
 from pydrake.multibody.parsing import Parser
@@ -179,6 +179,33 @@ def test_urdf_loads_in_drake_with_the_same_bodies_joints_limits_and_kinematics()
         np.testing.assert_allclose(sdf.EvalBodyPoseInWorld(sctx, sdf.GetBodyByName(name, sm)).GetAsMatrix4(),
                                    urdf.EvalBodyPoseInWorld(uctx, urdf.GetBodyByName(name, um)).GetAsMatrix4(), atol=1e-12)
     assert sdf.CalcTotalMass(sctx) == pytest.approx(urdf.CalcTotalMass(uctx))
+
+
+def _contact_data(path):
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlant(MultibodyPlantConfig(time_step=0.001), builder)
+    Parser(plant).AddModels(str(path))
+    plant.Finalize()
+    inspector = scene_graph.model_inspector()
+
+    def name(g):
+        return plant.GetBodyFromFrameId(inspector.GetFrameId(g)).name() + "/" + inspector.GetName(g).split("::")[-1]
+
+    props = {}
+    for g in inspector.GetAllGeometryIds(Role.kProximity):
+        p = inspector.GetProximityProperties(g)
+        props[name(g)] = (p.GetProperty("material", "point_contact_stiffness"),
+                          p.GetProperty("material", "coulomb_friction").static_friction(),
+                          p.GetProperty("material", "relaxation_time"))
+    candidates = {tuple(sorted((name(a), name(b)))) for a, b in inspector.GetCollisionCandidates()}
+    return props, candidates
+
+
+def test_urdf_keeps_the_contact_properties_and_the_self_collision_filter():
+    sdf_props, sdf_pairs = _contact_data(MODEL_3D_PATH)
+    urdf_props, urdf_pairs = _contact_data(URDF_3D_PATH)
+    assert sdf_props == urdf_props and len(sdf_props) == 4 + 4 + 3  # feet, elbow/knee spheres, trunk halves and head
+    assert sdf_pairs == urdf_pairs == set()  # the robot never collides with itself
 
 
 def test_3d_spec_matches_the_model_and_table3_is_unchanged():
