@@ -139,7 +139,7 @@ def test_layer_beats_the_paper_faithful_loop_side_by_side():
         agree = [M.contact_agreement(r.contact[r.t >= SETTLE], r.stance[r.t >= SETTLE])["overall"]
                  for r in (paper, layer)]
         pitch = [np.abs(r.column("pitch")[r.t >= SETTLE]).max() for r in (paper, layer)]
-        assert agree[1] >= agree[0] + 0.2, (speed, agree)  # measured 0.58 -> 0.87, 0.59 -> 0.88
+        assert agree[1] >= agree[0] + 0.2, (speed, agree)  # measured 0.583 -> 0.875, 0.570 -> 0.860
         if speed > 2.0:  # the paper's trot pitches 28 deg; both walks stay within 2 deg
             assert pitch[1] < 0.5 * pitch[0], (speed, pitch)
 

@@ -76,7 +76,7 @@ def test_walk_moves_forward_upright(walk):
     assert np.abs(walk.column("pitch")[sel]).max() < np.radians(10.0)
     agree = M.contact_agreement(walk.contact[sel], walk.stance[sel])
     assert agree["overall"] >= 0.5  # measured 0.58
-    assert min(agree["per_foot"].values()) >= 0.4  # measured LF 0.48
+    assert min(agree["per_foot"].values()) >= 0.4  # measured LF 0.487
     # no wall-clock bound here: speed depends on the machine's load (benchmarks/bench_drake.py measures it)
 
 
@@ -143,7 +143,7 @@ def test_free_base_rolls_over_early():
     run = _run("free_base", 6.0)
     assert run.fall.fallen
     assert "roll" in run.fall.reason
-    assert run.fall.time < 6.0  # measured 3.6 s, in the walk band
+    assert run.fall.time < 6.0  # measured 3.5 s, in the walk band
     assert np.abs(run.column("roll")).max() > 0.6
 
 
@@ -151,7 +151,7 @@ def test_explicit_pd_block_walks():
     run = _run("walk", 2.0, {"plant.controller": "explicit_pd"})
     assert not run.fall.fallen, run.fall.reason
     _, v = _steady(run)
-    assert v > 0.2  # measured 0.38 m/s with the default explicit gains
+    assert v > 0.2  # measured 0.37 m/s with the default explicit gains
 
 
 def test_explicit_pd_at_the_paper_gains_diverges_and_the_monitor_says_so():

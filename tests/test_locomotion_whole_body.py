@@ -69,7 +69,7 @@ def test_whole_body_beats_the_position_mode_layer_on_the_front_feet():
         front = [min(M.contact_agreement(r.contact[r.t >= SETTLE], r.stance[r.t >= SETTLE])["per_foot"][f]
                      for f in ("lf", "rf")) for r in runs]
         assert not runs[1].fall.fallen
-        assert front[1] >= front[0] + 0.08, (speed, front)  # measured 0.778 -> 0.945, 0.805 -> 0.921
+        assert front[1] >= front[0] + 0.08, (speed, front)  # measured 0.779 -> 0.950, 0.805 -> 0.924
 
 
 # ---- the paper's ramp ----------------------------------------------------------------------------
