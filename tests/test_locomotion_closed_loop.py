@@ -195,6 +195,7 @@ def test_the_gait_generator_system_drives_the_same_loop_as_the_offline_reference
     # loggers publish before the generator's update at t_k: the system's stance log shows sample
     # k-1 where the stand-in's shows sample k
     np.testing.assert_array_equal(system_run.stance[1:], offline_run.stance[:-1])
+    np.testing.assert_allclose(system_run.likelihoods[1:], offline_run.likelihoods[:-1], rtol=0, atol=1e-12)
     np.testing.assert_array_equal(system_run.contact[:10], offline_run.contact[:10])
     # with Drake's sampled output ports the plant reads the previous sample: the zero-order-hold
     # stand-in reproduces that loop instead
