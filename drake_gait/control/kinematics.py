@@ -1,0 +1,113 @@
+"""Planar leg kinematics over a :class:`~drake_gait.robots.LegSpec`, vectorised over leading axes.
+
+Angles are *model* angles (``q_model = sign * q_paper``); positions are the foot sphere's centre in the
+trunk frame (x forward, z up), m. A positive model angle swings the distal segment backward, so the
+absolute angle of segment k is ``a_k = q_1 + ... + q_k`` and the segment points along
+``(-sin a_k, -cos a_k)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..robots.spec import LegSpec
+
+
+def foot_position(leg: LegSpec, q) -> np.ndarray:
+    """Foot centre (x, z) in the trunk frame for model angles ``q`` (..., 3): shape (..., 2)."""
+    q = np.asarray(q, dtype=float)
+    a = np.cumsum(q, axis=-1)
+    seg = np.asarray(leg.segments)
+    x = leg.hip_x - np.sum(seg * np.sin(a), axis=-1)
+    z = -np.sum(seg * np.cos(a), axis=-1)
+    return np.stack([x, z], axis=-1)
+
+
+def foot_jacobian(leg: LegSpec, q) -> np.ndarray:
+    """d(x, z)/dq of :func:`foot_position`: shape (..., 2, 3)."""
+    q = np.asarray(q, dtype=float)
+    a = np.cumsum(q, axis=-1)
+    seg = np.asarray(leg.segments)
+    dx = -seg * np.cos(a)  # d x / d a_k
+    dz = seg * np.sin(a)
+    # a_k depends on q_j for j <= k: column j sums the segments from j on
+    jx = np.flip(np.cumsum(np.flip(dx, -1), -1), -1)
+    jz = np.flip(np.cumsum(np.flip(dz, -1), -1), -1)
+    return np.stack([jx, jz], axis=-2)
+
+
+def nearest_ik(leg: LegSpec, q0, target, iterations: int = 8, damping: float = 1e-4,
+               max_step: float = 0.2) -> np.ndarray:
+    """Model angles nearest ``q0`` (least-squares deviation) that put the foot at ``target`` (..., 2).
+
+    Gauss-Newton on the constraint from ``q0``, each step the minimum-norm correction
+    ``dq = J^T (J J^T + damping I)^-1 e``: with three joints and a two-dimensional foot target the
+    joint space keeps one free direction, and this picks the solution closest to ``q0`` to first
+    order (the retargeting's "change the generator's joints as little as the ground requires").
+    Targets out of reach converge to the nearest reachable point in the least-squares sense; the
+    damping (m^2, Levenberg-Marquardt) and the step bound (rad per iteration) keep a leg near its
+    straight, singular pose from being flung.
+    """
+    q = np.array(q0, dtype=float, copy=True)
+    target = np.asarray(target, dtype=float)
+    eye = np.eye(2)
+    for _ in range(iterations):
+        e = target - foot_position(leg, q)
+        j = foot_jacobian(leg, q)
+        jjt = j @ np.swapaxes(j, -1, -2) + damping * eye
+        dq = np.einsum("...ji,...j->...i", j, np.linalg.solve(jjt, e[..., None])[..., 0])
+        norm = np.linalg.norm(dq, axis=-1, keepdims=True)
+        q = q + dq * np.minimum(1.0, max_step / np.maximum(norm, 1e-12))
+    return q
+
+
+def foot_velocity(leg: LegSpec, q, qdot) -> np.ndarray:
+    """Foot velocity in the trunk frame, (..., 2)."""
+    return np.einsum("...ij,...j->...i", foot_jacobian(leg, q), np.asarray(qdot, dtype=float))
+
+
+def nearest_rates(leg: LegSpec, q, qdot0, vel, damping: float = 1e-6) -> np.ndarray:
+    """Joint rates nearest ``qdot0`` that give the foot velocity ``vel`` (trunk frame) at ``q``."""
+    j = foot_jacobian(leg, q)
+    e = np.asarray(vel, dtype=float) - np.einsum("...ij,...j->...i", j, np.asarray(qdot0, dtype=float))
+    jjt = j @ np.swapaxes(j, -1, -2) + damping * np.eye(2)
+    return qdot0 + np.einsum("...ji,...j->...i", j, np.linalg.solve(jjt, e[..., None])[..., 0])
+
+
+def two_link_ik(leg: LegSpec, q0, target, paw_offsets=None) -> tuple[np.ndarray, np.ndarray]:
+    """Model angles nearest ``q0`` (least squares over the paw angle) that put the foot at ``target``.
+
+    For each candidate absolute paw angle (the generator's, ``q0``'s, plus ``paw_offsets``, rad) the
+    upper two segments are solved in closed form on the leg's anatomical branch (a front leg's elbow
+    points back, a hind leg's knee forward), so the solution never flips branch; the candidate with
+    the smallest ``|q - q0|^2`` is returned, with how far (m) the foot still is from the target
+    (nonzero only where the target is out of reach: the wrist/hock is then pulled onto the reachable
+    ring). Shapes: ``q0`` (..., 3), ``target`` (..., 2) -> ((..., 3), (...)).
+    """
+    q0 = np.asarray(q0, dtype=float)
+    target = np.asarray(target, dtype=float)
+    offs = np.linspace(-0.8, 0.8, 33) if paw_offsets is None else np.asarray(paw_offsets, dtype=float)
+    l1, l2, l3 = leg.segments
+    a3 = np.sum(q0, axis=-1)[..., None] + offs  # absolute paw angle of each candidate (model convention)
+    x = target[..., 0:1] - leg.hip_x
+    z = target[..., 1:2]
+    wx = x + l3 * np.sin(a3)  # the wrist/hock: the foot minus the paw segment
+    wz = z + l3 * np.cos(a3)
+    d = np.hypot(wx, wz)
+    d_lo, d_hi = abs(l1 - l2) + 1e-3, (l1 + l2) * (1.0 - 1e-4)
+    k = np.clip(d, d_lo, d_hi) / np.maximum(d, 1e-12)
+    wx, wz, dd = wx * k, wz * k, np.clip(d, d_lo, d_hi)
+    # segment 1 points along (-sin a1, -cos a1): its angle to the wrist direction by the cosine rule
+    gamma = np.arctan2(-wx, -wz)
+    alpha = np.arccos(np.clip((l1 * l1 + dd * dd - l2 * l2) / (2.0 * l1 * dd), -1.0, 1.0))
+    # front: the elbow points back (segment 1 behind the wrist line: a1 larger); hind: the knee forward
+    a1 = gamma + alpha if leg.front else gamma - alpha
+    ex, ez = -l1 * np.sin(a1), -l1 * np.cos(a1)
+    a2 = np.arctan2(-(wx - ex), -(wz - ez))
+    q = np.stack([a1, a2 - a1, a3 - a2], axis=-1)
+    q = np.remainder(q - q0[..., None, :] + np.pi, 2.0 * np.pi) - np.pi + q0[..., None, :]
+    cost = np.sum((q - q0[..., None, :]) ** 2, axis=-1)
+    best = np.argmin(cost, axis=-1)
+    q_best = np.take_along_axis(q, best[..., None, None], axis=-2)[..., 0, :]
+    miss = np.linalg.norm(foot_position(leg, q_best) - target, axis=-1)
+    return q_best, miss
