@@ -1,0 +1,423 @@
+"""The 3-D stance/swing controller (issue 13, items 2-3; beyond the paper): the sagittal generator's
+references and timing driving the free-floating 3-D model through a centroidal convex MPC.
+
+Composition (every step a pure function below; :class:`Stack3dController` only wires them):
+
+1. **Contact schedule** (:func:`schedule_from_generator`): the generator's leg phases advanced at its own
+   stance and swing rates (eqs 18-21: ``T_st = L / v``, ``T_sw``) over the MPC horizon; the first knot is
+   the generator's ``stance`` output itself. The generator stays sagittal, as the paper's is.
+2. **Stance forces**: :class:`~drake_gait.control.centroidal_mpc.CentroidalMpc` (Di Carlo et al. 2018,
+   "Dynamic Locomotion in the MIT Cheetah 3 Through Convex Model-Predictive Control") on the measured
+   centroidal state (:func:`body_state`), the reference from forward speed, lateral speed, yaw rate and a
+   height (:func:`height_from_references`: the height the generator's stance legs imply, low-passed), the
+   stance feet where they are and the swing feet at their Raibert footholds. Re-solved every
+   ``mpc_period`` (default 0.03 s, 33 Hz: [DC18] solves at 20-30 Hz); the first knot's forces are held in
+   between.
+3. **Stance torques** (:func:`stance_leg_torques`): ``tau = -J^T f`` (leg3d.stance_torques) plus a posture
+   PD toward the generator's joint references projected onto the null space of the foot Jacobian (the
+   sagittal chain has three joints for two foot coordinates, so without it the leg's internal shape drifts;
+   the projection keeps it from changing the foot force), plus a light joint damping.
+4. **Swing torques** (:func:`swing_leg_torques`): joint PD on the generator's sagittal swing references,
+   with the proximal joint shifted by the Raibert feedback step ``k (v - v_des)`` (Raibert 1986, "Legged
+   Robots That Balance"; in the form of Bledt et al. 2018) turned into a hip angle
+   (:func:`sagittal_foothold_offset`), ramped in over the swing; the ab/adduction joint tracks the angle that
+   puts the foot over the Raibert foothold's lateral coordinate (:func:`abduction_reference`), which is
+   what balances roll on a trot's diagonal pairs.
+5. A leg that the schedule puts in stance while its foot is still above ``touchdown_height`` keeps its
+   swing PD (a force on a foot in the air only accelerates the leg).
+
+Contract of :class:`Stack3dController`:
+
+* inputs: ``q_desired``, ``qdot_desired`` (12, paper convention, rad, rad/s; JOINT_NAMES order),
+  ``leg_phases`` (4, rad), ``stance`` (4, 1/0), ``speed`` (1, m/s, forward) -- the GaitGenerator's
+  outputs and its command; ``yaw_rate`` (1, rad/s, + = left) and ``lateral_speed`` (1, m/s, + = left, heading
+  frame), 0 when not connected; ``plant_state`` (the 3-D plant's [q; v], free base).
+* outputs: ``actuation`` (16, N m, the 3-D model's actuator order, drake_gait.model.JOINT_NAMES_3D; not
+  saturated here, the builder saturates at the effort limits); ``mpc_forces`` (12, N, world, per foot in
+  LEGS order, the forces being applied); ``abduction_reference`` (4, rad, swing legs' targets, NaN in stance).
+* state, discrete, in named groups (:attr:`Stack3dController.groups`): ``forces`` (12, the held plan),
+  ``height`` (1, m, the filtered COM height target), ``abduction_ref`` (4), ``solves`` (2: solves, OSQP
+  failures). All are updated at the MPC's period (and at initialization); the torques are computed from
+  them and the current inputs at every plant step (direct feedthrough from ``plant_state``; the plant's
+  state output does not depend on its actuation, so there is no algebraic loop).
+* legs LF, LH, RF, RH; world x forward, y left, z up; SI units, radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.equations import stance_time as eq19_stance_time
+from ..core.params import GaitParams
+from ..joint_map import JointMap
+from ..robots.spec import LegSpec, QuadrupedSpec
+from .centroidal_mpc import (
+    GRAVITY,
+    BodyState,
+    CentroidalMpc,
+    MpcConfig,
+    VelocityCommand,
+    contact_schedule,
+    raibert_foothold,
+    reference_from_command,
+    rot_z,
+)
+from .leg3d import abduction_angle, foot_jacobian_3d, foot_position_3d, stance_torques, to_actuator_order
+
+N_LEGS = 4
+
+
+@dataclass(frozen=True)
+class Stack3dGains:
+    """The controller's rates and gains (every value beyond the paper)."""
+
+    #: MPC re-solve period, s (33 Hz, [DC18]'s 20-30 Hz)
+    mpc_period: float = 0.03
+    mpc: MpcConfig = field(default_factory=MpcConfig)
+    #: swing joint PD per sagittal joint, proximal to distal, N m/rad and N m s/rad: about 0.8 of critical
+    #: damping on Table 3's segment inertias (~1, 0.3, 0.1 kg m^2 seen by the three joints)
+    kp_swing: tuple[float, float, float] = (1000.0, 600.0, 300.0)
+    kd_swing: tuple[float, float, float] = (50.0, 25.0, 8.0)
+    #: ab/adduction PD (swing: toward the foothold angle; stance: damping only), N m/rad, N m s/rad
+    kp_abduction: float = 600.0
+    kd_abduction: float = 40.0
+    #: stance posture PD in the foot Jacobian's null space, and the stance legs' joint damping
+    kp_posture: float = 300.0
+    kd_posture: float = 10.0
+    kd_stance: float = 1.0
+    #: a scheduled-stance foot higher than this above the ground (m, sphere bottom) is still swinging
+    touchdown_height: float = 0.02
+    #: Raibert feedback gain k, s; None = sqrt(h / g) (centroidal_mpc.raibert_foothold)
+    foothold_gain: float | None = None
+    #: the largest sagittal foothold shift, m (a clip: the swing reference stays the generator's shape)
+    max_foothold_shift: float = 0.15
+    #: time constant of the height target's low-pass, s
+    height_filter: float = 0.3
+    #: COM height target, m; None = from the generator's stance legs (height_from_references)
+    height: float | None = None
+
+    def validate(self) -> None:
+        if not (self.mpc_period > 0.0 and math.isfinite(self.mpc_period)):
+            raise ValueError(f"mpc_period = {self.mpc_period!r} must be > 0 s (Stack3dGains)")
+        for name in ("kp_swing", "kd_swing"):
+            v = np.asarray(getattr(self, name), dtype=float)
+            if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0.0):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be 3 finite gains >= 0, proximal to distal (Stack3dGains)")
+        for name in ("kp_abduction", "kd_abduction", "kp_posture", "kd_posture", "kd_stance", "touchdown_height",
+                     "max_foothold_shift", "height_filter"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{name} = {v!r} must be a finite number >= 0 (Stack3dGains)")
+        if self.height is not None and not self.height > 0.0:
+            raise ValueError(f"height = {self.height!r} must be > 0 m or None (Stack3dGains)")
+        self.mpc.validate()
+
+
+# ---------------------------------------------------------------------------------------------
+# pure parts
+# ---------------------------------------------------------------------------------------------
+
+
+def quat_to_rotation(q_wxyz) -> np.ndarray:
+    """The rotation matrix of a unit quaternion (w, x, y, z), as Drake's free body stores it."""
+    w, x, y, z = np.asarray(q_wxyz, dtype=float) / np.linalg.norm(q_wxyz)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def rpy_from_rotation(r) -> np.ndarray:
+    """Roll-pitch-yaw (rad) with ``R = R_z(yaw) R_y(pitch) R_x(roll)`` (Drake's RollPitchYaw; the MPC's Z-Y-X)."""
+    r = np.asarray(r, dtype=float)
+    pitch = math.asin(max(-1.0, min(1.0, -r[2, 0])))
+    return np.array([math.atan2(r[2, 1], r[2, 2]), pitch, math.atan2(r[1, 0], r[0, 0])])
+
+
+def body_state(rotation, p_trunk, omega_world, v_trunk, com_trunk) -> tuple[BodyState, np.ndarray]:
+    """The MPC's centroidal state and the COM (world) from the trunk's pose and velocity: the whole-body COM
+    is taken at its standing-pose offset ``com_trunk`` (trunk frame; table3_3d().com), moving with the trunk
+    (the legs' own motion is left out of the single rigid body, as in [DC18])."""
+    r = np.asarray(rotation, dtype=float)
+    lever = r @ np.asarray(com_trunk, dtype=float)
+    com = np.asarray(p_trunk, dtype=float) + lever
+    w = np.asarray(omega_world, dtype=float)
+    v = np.asarray(v_trunk, dtype=float) + np.cross(w, lever)
+    return BodyState(rpy=tuple(rpy_from_rotation(r)), position=tuple(com), omega=tuple(w), velocity=tuple(v)), com
+
+
+def schedule_from_generator(phases, stance_now, speed: float, params: GaitParams, horizon: int, dt: float) -> np.ndarray:
+    """(H, 4) stance flags over the MPC horizon from the generator's leg phases (rad) at ``speed`` (m/s):
+    eq (19)'s stance time ``L / v`` (infinite at standstill: the legs in stance stay there) and the
+    swing time ``T_sw``. The first knot is the generator's own ``stance_now`` (its kernel's smoothing can
+    differ from the bare phase by a sample at a transition)."""
+    v = max(float(speed), 0.0)
+    t_st = float(eq19_stance_time(v, params))
+    sched = contact_schedule(phases, t_st if math.isfinite(t_st) else 1.0e9, params.swing_time, horizon, dt)
+    sched[0] = np.asarray(stance_now, dtype=float) > 0.5
+    return sched
+
+
+def height_from_references(spec: QuadrupedSpec, q_model, stance) -> float | None:
+    """The COM height (m) at which the stance legs' reference joint angles put their feet on the ground,
+    trunk level: the mean hip-to-foot depth of the sagittal chains plus the foot radius, plus the COM's
+    offset (table3_3d().com). None if no leg is in stance."""
+    q = np.asarray(q_model, dtype=float).reshape(N_LEGS, 3)
+    depths = []
+    for i, leg in enumerate(spec.legs):
+        if stance[i] > 0.5:
+            a = np.cumsum(q[i])
+            depths.append(float(np.sum(np.asarray(leg.segments) * np.cos(a))))
+    if not depths:
+        return None
+    return float(np.mean(depths)) + spec.foot_radius + float(spec.com[2])
+
+
+def stance_leg_torques(leg: LegSpec, q, qd, force_world, rotation, q_ref, qd_ref, kp_posture: float, kd_posture: float,
+                       kd_damping: float, kd_abduction: float) -> np.ndarray:
+    """Torques (4, kinematic order q_ab then sagittal) of a stance leg: ``-J^T f`` for the ground force
+    ``force_world`` (Di Carlo et al. 2018; leg3d.stance_torques), plus the posture PD toward the sagittal
+    references ``q_ref``/``qd_ref`` (3, model convention) projected onto ``null(J)`` (``I - J^+ J``: a joint
+    torque there moves the leg's shape, not the foot, so the force stays the plan's), plus joint damping
+    (``kd_damping`` on the sagittal joints, ``kd_abduction`` on the roll)."""
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    tau = stance_torques(leg, q, force_world, rotation)
+    j = foot_jacobian_3d(leg, q)
+    null = np.eye(4) - np.linalg.pinv(j) @ j
+    err = np.zeros(4)
+    err[1:] = kp_posture * (np.asarray(q_ref) - q[1:]) + kd_posture * (np.asarray(qd_ref) - qd[1:])
+    tau = tau + null @ err
+    tau[1:] -= kd_damping * qd[1:]
+    tau[0] -= kd_abduction * qd[0]
+    return tau
+
+
+def swing_leg_torques(q, qd, q_ref, qd_ref, q_ab_ref: float, kp, kd, kp_ab: float, kd_ab: float) -> np.ndarray:
+    """Torques (4, kinematic order) of a swing leg: joint PD on the sagittal references (3, model
+    convention) and on the ab/adduction reference (its rate reference is zero)."""
+    q = np.asarray(q, dtype=float)
+    qd = np.asarray(qd, dtype=float)
+    tau = np.empty(4)
+    tau[1:] = np.asarray(kp) * (np.asarray(q_ref) - q[1:]) + np.asarray(kd) * (np.asarray(qd_ref) - qd[1:])
+    tau[0] = kp_ab * (q_ab_ref - q[0]) - kd_ab * qd[0]
+    return tau
+
+
+def sagittal_foothold_offset(leg: LegSpec, q_ref, dx: float, max_shift: float) -> float:
+    """The proximal joint's angle change (rad, model convention) that moves the reference foot ``dx`` (m)
+    forward in the leg plane: ``-dx / r`` with ``r`` the hip-to-foot distance of the reference pose (a
+    positive model angle swings the leg backward, docs/model.md). ``dx`` is clipped to ``+-max_shift``."""
+    a = np.cumsum(np.asarray(q_ref, dtype=float))
+    seg = np.asarray(leg.segments)
+    sx, sz = -np.sum(seg * np.sin(a)), -np.sum(seg * np.cos(a))
+    r = max(math.hypot(sx, sz), 0.1 * leg.length)
+    return -float(np.clip(dx, -max_shift, max_shift)) / r
+
+
+def abduction_reference(leg: LegSpec, rotation, p_trunk, target_world) -> float:
+    """The hip-roll angle (rad, clipped to the joint's limits) that puts the leg's plane through the world
+    point ``target_world`` (a foothold on the ground) at the trunk's current pose: the target taken into
+    the trunk frame, then leg3d.abduction_angle (so a trunk roll is compensated)."""
+    foot_trunk = np.asarray(rotation, dtype=float).T @ (np.asarray(target_world, dtype=float) - np.asarray(p_trunk, dtype=float))
+    return float(abduction_angle(leg, foot_trunk))
+
+
+@dataclass(frozen=True)
+class PlantLayout:
+    """Where the 3-D model's free base and 16 joints sit in the plant's state vector [q; v]."""
+
+    nq: int
+    base_q: int  # quaternion (w, x, y, z) then position, 7 entries
+    base_v: int  # angular velocity (world) then translational velocity (world), 6 entries
+    q_index: np.ndarray  # (4, 4) per leg, kinematic order (abduction, 3 sagittal)
+    v_index: np.ndarray  # (4, 4)
+
+    @classmethod
+    def of(cls, plant, model, spec: QuadrupedSpec) -> PlantLayout:
+        trunk = plant.GetBodyByName(spec.trunk, model)
+        if not trunk.is_floating_base_body():
+            raise ValueError(f"body {spec.trunk!r} is not floating: the 3-D stack needs the free base (add_quadruped(..., base='free'))")
+        qi = np.zeros((N_LEGS, 4), int)
+        vi = np.zeros((N_LEGS, 4), int)
+        for i, leg in enumerate(spec.legs):
+            for k, name in enumerate((leg.abduction.joint,) + leg.joints):
+                j = plant.GetJointByName(name, model)
+                qi[i, k], vi[i, k] = j.position_start(), j.velocity_start()
+        return cls(nq=plant.num_positions(), base_q=trunk.floating_positions_start(),
+                   base_v=trunk.floating_velocities_start_in_v(), q_index=qi, v_index=vi)
+
+    def split(self, x):
+        """(R_WB, p_trunk, omega_world, v_trunk_world, q (4, 4), qd (4, 4)) from the plant state ``x``."""
+        x = np.asarray(x, dtype=float)
+        q, v = x[:self.nq], x[self.nq:]
+        b, bv = self.base_q, self.base_v
+        return (quat_to_rotation(q[b:b + 4]), q[b + 4:b + 7], v[bv:bv + 3], v[bv + 3:bv + 6], q[self.q_index], v[self.v_index])
+
+
+# ---------------------------------------------------------------------------------------------
+# the system
+# ---------------------------------------------------------------------------------------------
+
+
+def _make_system():
+    from pydrake.systems.framework import BasicVector, LeafSystem
+
+    class Stack3dController(LeafSystem):
+        """The 3-D stack of the module docstring (its contract is there)."""
+
+        def __init__(self, spec: QuadrupedSpec, plant, model, params: GaitParams, joint_map: JointMap,
+                     gains: Stack3dGains | None = None):
+            super().__init__()
+            if not spec.has_abduction or spec.com is None or spec.inertia is None:
+                raise ValueError(f"spec {spec.name!r} must be a 3-D spec with com and inertia (drake_gait.robots.table3.table3_3d)")
+            self.gains = gains or Stack3dGains()
+            self.gains.validate()
+            self.spec, self.params, self.joint_map = spec, params, joint_map
+            self.layout = PlantLayout.of(plant, model, spec)
+            self.mpc = CentroidalMpc(spec.mass, spec.inertia, self.gains.mpc)
+            self._hips = np.array([[leg.hip_x, leg.hip_y, 0.0] for leg in spec.legs])
+            for name, n in (("q_desired", 12), ("qdot_desired", 12), ("leg_phases", 4), ("stance", 4), ("speed", 1),
+                            ("yaw_rate", 1), ("lateral_speed", 1)):
+                self.DeclareVectorInputPort(name, n)
+            self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+            h0 = self.gains.height if self.gains.height is not None else 0.5
+            self.groups = {
+                "forces": self.DeclareDiscreteState(np.zeros(3 * N_LEGS)),
+                "height": self.DeclareDiscreteState([h0]),
+                "abduction_ref": self.DeclareDiscreteState(np.zeros(N_LEGS)),
+                "solves": self.DeclareDiscreteState(np.zeros(2)),
+            }
+            self.DeclarePeriodicDiscreteUpdateEvent(self.gains.mpc_period, 0.0, self._solve)
+            self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
+            self.DeclareVectorOutputPort("actuation", 16, self._calc_actuation)
+            self.DeclareStateOutputPort("mpc_forces", self.groups["forces"])
+            self.DeclareVectorOutputPort("abduction_reference", N_LEGS, self._calc_ab_ref)
+
+        # -- inputs ------------------------------------------------------------------------------
+        def _in(self, context, name: str, default: float | None = None) -> np.ndarray:
+            port = self.GetInputPort(name)
+            if default is not None and not port.HasValue(context):
+                return np.array([default])
+            return np.asarray(port.Eval(context), dtype=float)
+
+        def _commands(self, context):
+            return (float(self._in(context, "speed")[0]), float(self._in(context, "lateral_speed", 0.0)[0]),
+                    float(self._in(context, "yaw_rate", 0.0)[0]))
+
+        def _references(self, context):
+            q, qd = self.joint_map.to_model(self._in(context, "q_desired"), self._in(context, "qdot_desired"))
+            return q.reshape(N_LEGS, 3), qd.reshape(N_LEGS, 3)
+
+        # -- the plan ----------------------------------------------------------------------------
+        def _initialize(self, context, discrete):
+            self._solve(context, discrete, initial=True)
+
+        def _solve(self, context, discrete, initial: bool = False):
+            g = self.gains
+            rot, p, w, v, q, _ = self.layout.split(self._in(context, "plant_state"))
+            vx, vy, wz = self._commands(context)
+            stance = self._in(context, "stance")
+            q_ref, _ = self._references(context)
+            state, com = body_state(rot, p, w, v, self.spec.com)
+            # height target: the generator's stance legs' height, low-passed (or the configured constant)
+            h_old = float(context.get_discrete_state(self.groups["height"]).value()[0])
+            h_gen = height_from_references(self.spec, q_ref.ravel(), stance) if g.height is None else g.height
+            if h_gen is None:
+                h = h_old
+            elif initial or g.height_filter == 0.0:
+                h = h_gen
+            else:
+                h = h_old + (h_gen - h_old) * min(1.0, g.mpc_period / g.height_filter)
+            cfg = self.mpc.config
+            sched = schedule_from_generator(self._in(context, "leg_phases"), stance, vx, self.params, cfg.horizon, cfg.dt)
+            feet = rot @ np.array([foot_position_3d(leg, q[i]) for i, leg in enumerate(self.spec.legs)]).T
+            feet = feet.T + p
+            targets = self._footholds(rot, p, w, v, vx, vy, wz, h, self._in(context, "leg_phases"))
+            feet_h = np.broadcast_to(feet, (cfg.horizon, N_LEGS, 3)).copy()
+            # a swing foot's force only counts once it has landed: at its foothold
+            feet_h[:, ~sched[0]] = targets[~sched[0]]
+            ref = reference_from_command(state, VelocityCommand(vx=vx, vy=vy, yaw_rate=wz, height=h), cfg.horizon, cfg.dt)
+            plan = self.mpc.solve(state, ref, sched, feet_h)
+            forces = plan.first
+            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(forces.ravel())
+            discrete.get_mutable_vector(self.groups["height"]).SetFromVector([h])
+            ab = np.array([abduction_reference(leg, rot, p, targets[i]) for i, leg in enumerate(self.spec.legs)])
+            discrete.get_mutable_vector(self.groups["abduction_ref"]).SetFromVector(ab)
+            n = context.get_discrete_state(self.groups["solves"]).value()
+            discrete.get_mutable_vector(self.groups["solves"]).SetFromVector([n[0] + 1, n[1] + (0 if plan.success else 1)])
+
+        def _footholds(self, rot, p, w, v, vx, vy, wz, h, phases):
+            """(4, 3) world touchdown points: Raibert's heuristic at each hip, with the hip's own velocity
+            (the COM's plus omega x r, so a turn moves the neutral point of the front and hind feet apart)."""
+            yaw = rpy_from_rotation(rot)[2]
+            hips = p + self._hips @ rot.T
+            out = np.empty((N_LEGS, 3))
+            v_des_body = rot_z(yaw) @ np.array([vx, vy, 0.0])
+            t_st = float(eq19_stance_time(max(vx, 0.0), self.params))
+            t_st = min(t_st, 1.0) if math.isfinite(t_st) else 1.0
+            t_sw = self.params.swing_time
+            for i in range(N_LEGS):
+                r = hips[i] - p
+                v_hip = v + np.cross(w, r)
+                v_hip_des = v_des_body + np.cross([0.0, 0.0, wz], r)
+                ph = float(phases[i]) % (2.0 * math.pi)
+                to_td = (2.0 * math.pi - ph) / math.pi * t_sw if ph >= math.pi else 0.0
+                out[i] = raibert_foothold(hips[i], v_hip, v_hip_des, t_st, gain=self.gains.foothold_gain, height=h,
+                                          yaw_rate_des=wz, time_to_touchdown=to_td, ground_z=self.spec.foot_radius)
+            return out
+
+        # -- torques -----------------------------------------------------------------------------
+        def _calc_actuation(self, context, output: BasicVector) -> None:
+            output.SetFromVector(self.torques(context))
+
+        def _calc_ab_ref(self, context, output: BasicVector) -> None:
+            ab = context.get_discrete_state(self.groups["abduction_ref"]).value().copy()
+            ab[self._in(context, "stance") > 0.5] = np.nan
+            output.SetFromVector(ab)
+
+        def torques(self, context) -> np.ndarray:
+            g = self.gains
+            rot, p, w, v, q, qd = self.layout.split(self._in(context, "plant_state"))
+            q_ref, qd_ref = self._references(context)
+            stance = self._in(context, "stance")
+            phases = self._in(context, "leg_phases")
+            forces = context.get_discrete_state(self.groups["forces"]).value().reshape(N_LEGS, 3)
+            ab_ref = context.get_discrete_state(self.groups["abduction_ref"]).value()
+            vx, vy, _ = self._commands(context)
+            yaw = rpy_from_rotation(rot)[2]
+            # the Raibert feedback step k (v - v_des), forward in the heading frame
+            h = float(context.get_discrete_state(self.groups["height"]).value()[0])
+            k = math.sqrt(h / GRAVITY) if g.foothold_gain is None else g.foothold_gain
+            v_err = rot_z(yaw).T @ v - np.array([vx, vy, 0.0])
+            tau = np.zeros((N_LEGS, 4))
+            for i, leg in enumerate(self.spec.legs):
+                foot_z = (rot @ foot_position_3d(leg, q[i]) + p)[2] - self.spec.foot_radius
+                if stance[i] > 0.5 and foot_z < g.touchdown_height:
+                    tau[i] = stance_leg_torques(leg, q[i], qd[i], forces[i], rot, q_ref[i], qd_ref[i], g.kp_posture,
+                                                g.kd_posture, g.kd_stance, g.kd_abduction)
+                    continue
+                ref = q_ref[i].copy()
+                if stance[i] <= 0.5:
+                    # ramped in over the swing so the lift-off does not jump
+                    sigma = min(max((float(phases[i]) % (2.0 * math.pi) - math.pi) / math.pi, 0.0), 1.0)
+                    ref[0] += sigma * sagittal_foothold_offset(leg, ref, k * v_err[0], g.max_foothold_shift)
+                tau[i] = swing_leg_torques(q[i], qd[i], ref, qd_ref[i], float(ab_ref[i]), g.kp_swing, g.kd_swing,
+                                           g.kp_abduction, g.kd_abduction)
+            return to_actuator_order(tau)
+
+        def solve_counts(self, context) -> tuple[int, int]:
+            """(MPC solves, OSQP failures) so far in ``context``."""
+            n = context.get_discrete_state(self.groups["solves"]).value()
+            return int(n[0]), int(n[1])
+
+    return Stack3dController
+
+
+Stack3dController = _make_system()
+
+__all__ = ["PlantLayout", "Stack3dController", "Stack3dGains", "abduction_reference", "body_state", "height_from_references",
+           "quat_to_rotation", "rpy_from_rotation", "sagittal_foothold_offset", "schedule_from_generator",
+           "stance_leg_torques", "swing_leg_torques"]
