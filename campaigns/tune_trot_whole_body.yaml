@@ -7,9 +7,9 @@ grid:
   profile: ["constant:1.19", "constant:2.69"]
   plant.friction: [0.8, 1.0]
 space:
-  plant.whole_body.kp_stance: {low: 200, high: 5000, log: true}
-  plant.whole_body.kd_stance: {low: 5, high: 80, log: true}
-  plant.whole_body.kp_swing: {low: 1000, high: 8000, log: true}
-  plant.stance_sweep: {low: 0.30, high: 0.44}
-  plant.stance_hold_pitch: {low: 0.0, high: 0.8}
+  controller.joints.kp_stance: {low: 200, high: 5000, log: true}
+  controller.joints.kd_stance: {low: 5, high: 80, log: true}
+  controller.joints.kp_swing: {low: 1000, high: 8000, log: true}
+  controller.gains.sweep: {low: 0.30, high: 0.44}
+  controller.gains.hold_pitch: {low: 0.0, high: 0.8}
 sampler: {kind: tpe, seed: 0}

@@ -5,4 +5,4 @@ duration: 8.0
 generator: python
 plant:
   base: planar
-  stance_layer: true
+controller: !StanceLayer {}

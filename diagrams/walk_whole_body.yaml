@@ -10,36 +10,33 @@ duration: 8.0
 generator: python
 plant:
   base: planar
-  stance_layer: true
-  controller: whole_body
-  stance_hold_height: 0.2551
-  stance_hold_pitch: 0.08169
-  stance_hold_pitch_front: 0.08622
-  stance_catch_up: 36.49
-  stance_catch_up_stance: 2.638
-  stance_min_force: 30.42
-  stance_min_force_front: 25.36
-  stance_ramp_in: 0.04516
-  stance_ramp_out: 0.1349
-  stance_kz: 3440
-  stance_dz: 1018
-  stance_kpitch: 999.7
-  stance_dpitch: 435.9
-  stance_ipitch: 3235
-  stance_landing: 0.06513
-  stance_landing_height: 0.01
-  stance_clearance: 0.02461
-  stance_height: 0.4453
-  stance_sweep: 0.356
-  stance_damp_height: 1
-  stance_damp_pitch: 0.9868
-  stance_sweep_fast: 0.34
-  whole_body:
+controller: !WholeBody
+  gains:
+    hold_height: 0.2551
+    hold_pitch: 0.08169
+    hold_pitch_front: 0.08622
+    catch_up: 36.49
+    catch_up_stance: 2.638
+    min_force: 30.42
+    min_force_front: 25.36
+    ramp_in: 0.04516
+    ramp_out: 0.1349
+    kz: 3440
+    dz: 1018
+    kpitch: 999.7
+    dpitch: 435.9
+    ipitch: 3235
+    landing: 0.06513
+    landing_height: 0.01
+    clearance: 0.02461
+    height: 0.4453
+    sweep: 0.356
+    damp_pitch: 0.9868
+  joints:
     kp_swing: 3197
     kd_swing: 12.39
     kp_stance: 1042
     kd_stance: 5
     kp_stance_front: 435.5
     kd_stance_front: 8.257
-    swing_moment_ff: 0
     moment_weight: 1384

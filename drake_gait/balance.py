@@ -11,7 +11,7 @@ the stance references by foot positions that are consistent with flat ground:
   sweeping backward relative to its shoulder/hip linearly in the stance phase from ``+sweep/2`` to
   ``-sweep/2`` (the same for all legs, so no foot has to slip). The trunk then moves at
   ``sweep / T_st = (sweep / stance_stride) * v``: the stride geometry of these legs, not the dog's.
-  At gallop speeds the sweep shrinks (``sweep_fast``, ``StanceGains.sweep_at``): where one foot or
+  At gallop speeds the sweep shrinks (a :class:`StanceBand`'s ``sweep``): where one foot or
   none is down, feet nearer their joints pitch the trunk less (the ramp then no longer falls).
   The foot is commanded ``delta_i`` *below* the ground: with stiff joints a commanded penetration
   is a commanded force (``F_i ~ k_eff * delta_i``), so the layer is a virtual-force controller on
@@ -31,15 +31,13 @@ docs/locomotion.md (finding 15) gives each choice with the numbers before and af
 
 Options beyond those (findings 17-18; off by default): a landing blend at the end of the paper's
 swing (``landing``: the swing meets the ground at rest in the world) and gallop-speed gains
-(``gallop_gains``, blended in on the gallop sweep's schedule, :func:`blend_gains`).
+(a :class:`StanceBand`, blended in linearly in the commanded speed, :func:`blend_gains`).
 :class:`drake_gait.whole_body.WholeBodyController` is this layer in torque mode; it overrides the
 load split (``_load_split``) and the touchdown depth.
 
 One Python callback per plant step (a periodic unrestricted update); the output is a state output
 port, so evaluating it runs no Python. Planar base only (the law reads the planar joint).
 """
-
-from __future__ import annotations
 
 import dataclasses
 import math
@@ -76,7 +74,8 @@ def _model_limits() -> np.ndarray:
 
 @dataclass
 class StanceGains:
-    """Parameters of the stance layer (PlantConfig carries them as ``stance_*`` fields)."""
+    """Parameters of the stance layer below its speed bands (:class:`StanceBand`; the scenario's
+    ``controller: !StanceLayer {gains: ...}`` or ``!WholeBody``)."""
 
     #: trunk-frame height target above the ground, m
     height: float = 0.44
@@ -125,29 +124,88 @@ class StanceGains:
     ipitch: float = 8000.0
     #: a stance foot's load is capped at min_force + ramp weight * landing_cap * weight (0: no cap)
     landing_cap: float = 0.0
-    #: at gallop speeds the sweep shrinks to sweep_fast (0: never), linearly in the commanded speed
-    #: from sweep_fast_from to sweep_fast_to (m/s): a shorter sweep keeps the feet nearer their
-    #: joints, so propulsion and the landings pitch the trunk less where few feet are down
-    sweep_fast: float = 0.34
-    sweep_fast_from: float = 2.8
-    sweep_fast_to: float = 3.2
     #: the swing: fraction of it over which it blends into a landing path that meets the
     #: ground at rest in the world (0: none), and the landing path's height above the ground at the
     #: blend's start, m
     landing: float = 0.0
     landing_height: float = 0.03
 
-    def gallop_blend(self, v: float) -> float:
-        """0 below ``sweep_fast_from``, 1 above ``sweep_fast_to``, linear in the commanded speed between
-        (the schedule of the gallop sweep and of a layer's gallop gains)."""
-        span = max(self.sweep_fast_to - self.sweep_fast_from, 1e-9)
-        return min(max((v - self.sweep_fast_from) / span, 0.0), 1.0)
+    def validate(self, where: str = "StanceGains") -> None:
+        """Raise ValueError ``"<where>.<field> = <value> must ..."`` for the first value out of its range."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            # every value is a finite number; all but the sweep-centre shift and the pitch target are >= 0
+            signed = f.name in ("shift", "pitch")
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or (value < 0.0 and not signed):
+                raise ValueError(f"{where}.{f.name} = {value!r} must be a finite number" + ("" if signed else " >= 0"))
+        if abs(self.pitch) > 0.3:
+            raise ValueError(f"{where}.pitch = {self.pitch!r} must be within +-0.3 rad (the fall criterion's 0.7 rad "
+                             "less the gait's own pitching)")
+        for name in ("height", "sweep"):
+            if not getattr(self, name) > 0.0:
+                raise ValueError(f"{where}.{name} = {getattr(self, name)!r} must be > 0 m")
+        if not 0.0 <= self.landing < 1.0:
+            raise ValueError(f"{where}.landing = {self.landing!r} must be in [0, 1) (a fraction of the swing)")
 
-    def sweep_at(self, v: float) -> float:
-        """The stance sweep (m) at commanded speed ``v`` (m/s)."""
-        if self.sweep_fast <= 0.0:
-            return self.sweep
-        return self.sweep + self.gallop_blend(v) * (self.sweep_fast - self.sweep)
+
+def partial_gains(cls, name: str, doc: str):
+    """A dataclass named ``name`` with every field of the dataclass ``cls`` as ``float | None``, default
+    None (left out): the values a speed band changes, the others staying the base gains'."""
+    return dataclasses.make_dataclass(name, [(f.name, float | None, dataclasses.field(default=None))
+                                             for f in dataclasses.fields(cls)],
+                                      namespace={"__doc__": doc, "__module__": __name__})
+
+
+#: the stance gains a :class:`StanceBand` sets (None: the base value)
+StanceBandGains = partial_gains(StanceGains, "StanceBandGains", "StanceGains' fields a speed band sets (None: the base value).")
+
+
+def _given(partial) -> dict[str, float]:
+    return {f.name: float(getattr(partial, f.name)) for f in dataclasses.fields(partial) if getattr(partial, f.name) is not None}
+
+
+@dataclass
+class StanceBand:
+    """A speed band: above the commanded speed ``start`` (m/s) the stance gains move linearly in the speed
+    from the base gains to these, reached at ``full`` and kept above it. A value left out (None) stays the
+    base's. The band's ``sweep`` moves the stance sweep on the same schedule (left out: one sweep at
+    every speed)."""
+
+    start: float = 2.8
+    full: float = 3.2
+    gains: StanceBandGains = dataclasses.field(default_factory=StanceBandGains)
+
+    def blend(self, v: float) -> float:
+        """0 below ``start``, 1 above ``full``, linear in the commanded speed ``v`` between."""
+        span = max(self.full - self.start, 1e-9)
+        return min(max((v - self.start) / span, 0.0), 1.0)
+
+    def stance(self, base: StanceGains) -> StanceGains | None:
+        """``base`` with this band's values in place, the sweep excepted (it has its own schedule,
+        :meth:`sweep_at`); None when the band sets nothing but the sweep."""
+        values = _given(self.gains)
+        values.pop("sweep", None)
+        return dataclasses.replace(base, **values) if values else None
+
+    def sweep_at(self, base: StanceGains, v: float) -> float:
+        """The stance sweep (m) at commanded speed ``v`` (m/s) with ``base``'s sweep below the band."""
+        fast = self.gains.sweep
+        if fast is None or fast <= 0.0:
+            return base.sweep
+        return base.sweep + self.blend(v) * (fast - base.sweep)
+
+    def validate(self, base: StanceGains, where: str = "StanceBand") -> None:
+        """The band's speeds in order, its values (with ``base``'s in the rest) in StanceGains' ranges."""
+        if not self.full > self.start:
+            raise ValueError(f"{where}.full = {self.full!r} must be > {where}.start = {self.start!r} (m/s)")
+        dataclasses.replace(base, **_given(self.gains)).validate(f"{where}.gains")
+
+
+def default_stance_bands() -> list[StanceBand]:
+    """The stance layer's default bands: the sweep shortens from 0.42 to 0.34 m between 2.8 and 3.2 m/s
+    (docs/locomotion.md finding 17: the paper ramp then runs its 20 s without a fall)."""
+    return [StanceBand(start=2.8, full=3.2, gains=StanceBandGains(sweep=0.34))]
 
 
 def blend_gains(slow, fast, u: float):
@@ -268,16 +326,19 @@ class StanceLayer(LeafSystem):
     (4, rad), ``speed`` (1, the speed the generator used, m/s), ``plant_state`` (the plant's
     multibody state). Output: ``desired_state`` (24, model coordinates, the plant's
     desired-state layout). State output ``forces`` (4): the vertical force asked of each foot, N.
+    ``band`` (default: none, one set of gains and one sweep at every speed) is the speed band the gains
+    and the sweep move to.
     """
 
     def __init__(self, plant, model, gains: StanceGains | None = None, params: GaitParams | None = None,
                  joint_map: JointMap = QUADRUPED_JOINT_MAP, time_step: float = 0.001, mass: float | None = None,
-                 com_x: float = -0.08, gallop_gains: StanceGains | None = None):
+                 com_x: float = -0.08, band: StanceBand | None = None):
         super().__init__()
         self._g = gains or StanceGains()
-        # the gains at gallop speeds, reached on the sweep's schedule (StanceGains.gallop_blend); the
-        # sweep itself stays ``gains``' (its own schedule), the sweep centres follow the blended shift
-        self._schedule = GainSchedule(self._g, gallop_gains, self._g.gallop_blend)
+        # the band's gains are reached on its schedule; the sweep has its own (StanceBand.sweep_at), the
+        # sweep centres follow the blended shift
+        self._band = band or StanceBand(gains=StanceBandGains())
+        self._schedule = GainSchedule(self._g, self._band.stance(self._g), self._band.blend)
         self._params = params or GaitParams()
         self._c = CompiledParams.build(self._params)
         self._map = joint_map
@@ -400,9 +461,17 @@ class StanceLayer(LeafSystem):
         (the torque mode's; none here)."""
         return np.zeros(len(w))
 
+    def sweep_at(self, v: float) -> float:
+        """The stance sweep (m) at commanded speed ``v`` (m/s), on the band's schedule."""
+        return self._band.sweep_at(self._g, v)
+
+    @property
+    def band(self) -> StanceBand:
+        return self._band
+
     def gains_at(self, v: float) -> StanceGains:
-        """The gains in force at commanded speed ``v`` (m/s): ``gains``, moved toward the gallop gains
-        on the sweep's schedule."""
+        """The gains in force at commanded speed ``v`` (m/s): ``gains``, moved toward the band's on its
+        schedule."""
         return self._schedule.at(v)
 
     def compute(self, q_paper, qdot_paper, stance, phases, v, x_state, mem, swing_moment: float = 0.0,
@@ -413,7 +482,7 @@ class StanceLayer(LeafSystem):
         :meth:`_fore_aft` (zero here: only the torque mode applies one)."""
         g = self.gains_at(v)
         # (the sweep moves with the speed only on a ramp, at most ~0.02 m/s: its rate is left out)
-        sweep = self._g.sweep_at(v)
+        sweep = self.sweep_at(v)
         # each sweep's centre relative to its joint (the gallop gains may move it toward the COM)
         centre = self._centres(g)
         q_ref, qd_ref = self._map.to_model(q_paper, qdot_paper)
@@ -587,7 +656,7 @@ class StanceLayer(LeafSystem):
         """Model joint angles (12) and trunk height that put every stance foot on the ground
         (unloaded) at the layer's stance positions, trunk level at ``gains.height``."""
         g = self._g
-        sweep, centre = g.sweep_at(v), self._centres(g)
+        sweep, centre = self.sweep_at(v), self._centres(g)
         q_ref = self._map.to_model(q_paper)
         q = np.empty(12)
         sigma = np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0)
@@ -610,4 +679,4 @@ class StanceLayer(LeafSystem):
         ctx.get_mutable_discrete_state(self._mem).set_value(mem)
 
 
-__all__ = ["StanceGains", "StanceLayer"]
+__all__ = ["StanceBand", "StanceBandGains", "StanceGains", "StanceLayer", "default_stance_bands"]

@@ -51,7 +51,7 @@ import numpy as np
 import yaml
 
 from .core.params import GAITS, LEGS
-from .scenario import ScenarioError, apply_overrides, load_scenario
+from .scenario import ScenarioError, check_override_path, load_scenario
 
 #: seconds to wait for a running scheduler (--scheduler) before giving up
 CONNECT_TIMEOUT = 5.0
@@ -187,7 +187,7 @@ def load_spec(path: str | Path, extra_keys: tuple[str, ...] = (), require_variat
             if key == "duration" and duration is not None:
                 raise CampaignError(f"{where}: grid key 'duration' and key 'duration' both set the duration")
             # the path alone, so a misspelt key is named as such (its values are checked per variant in plan())
-            apply_overrides({}, {key: None}, where=f"{where}: grid key")
+            check_override_path(key, scenario, where=f"{where}: grid key")
             grid[str(key)] = list(values)
     rnd = None
     if "random" in raw:

@@ -13,7 +13,6 @@ These are the parts; the one way to build, run and log a whole scenario is ``dra
 the loop; its history is in experiments/locomotion/findings.md.
 """
 
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -33,6 +32,8 @@ from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, Even
 from pydrake.systems.primitives import Adder, Demultiplexer, MatrixGain, Saturation, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from .controllers import Controller, ExplicitPd, PitchBalance, PlantPd, WholeBody, stance_band
+from .controllers import StanceLayer as StanceLayerConfig
 from .core.generator import GaitTrajectory
 from .core.params import JOINT_NAMES, LEGS, GaitParams
 from .joint_map import JointMap
@@ -48,15 +49,12 @@ from .model import (
     set_leg_positions,
     standing_height,
 )
-from .whole_body import WholeBodyGains
-
-#: PlantConfig.controller's choices
-CONTROLLERS = ("plant_pd", "explicit_pd", "whole_body")
 
 
 @dataclass
 class PlantConfig:
-    """Physics and low-level control of the closed loop (loadable with pydrake's yaml_load_typed)."""
+    """The plant of the closed loop: physics, contact, base and pose (loadable with pydrake's
+    yaml_load_typed). The controller is the scenario's ``controller`` (:mod:`drake_gait.controllers`)."""
 
     #: "planar" (x, z, pitch: the paper's sagittal model) or "free" (6 dof)
     base: str = "planar"
@@ -68,17 +66,6 @@ class PlantConfig:
     #: physics. True (Drake's default) delays the reference one sample, which alone moved the
     #: paper-faithful trot.yaml's pitch-over from none (8 s) to 2.1 s
     sampled_output_ports: bool = False
-    #: "plant_pd" (implicit PD inside SAP, the paper's gains), "explicit_pd" (a PidController block)
-    #: or "whole_body" (the stance layer's torque mode, drake_gait.whole_body, beyond the paper: the
-    #: layer drives the actuation input with per-phase joint impedances and its foot forces as
-    #: torques; needs stance_layer; its joint gains in ``whole_body``)
-    controller: str = "plant_pd"
-    #: eq (27) gains of the plant PD, N m/rad and N m s/rad
-    kp: float = 15000.0
-    kd: float = 2500.0
-    #: gains of the explicit PD block (explicit at time_step: must satisfy kd*dt/I << 2)
-    explicit_kp: float = 300.0
-    explicit_kd: float = 6.0
     #: scales every actuator's effort limit (models/quadruped.sdf holds the nominal values)
     effort_scale: float = 1.0
     #: Coulomb friction of feet and ground
@@ -97,67 +84,6 @@ class PlantConfig:
     initial_speed_from_command: bool = True
     #: a foot counts as in contact above this normal force, N
     contact_force_threshold: float = 1.0
-    #: trunk-pitch balance layer beyond the paper (planar base); off = paper-faithful
-    balance: bool = False
-    #: balance gains: shoulder/hip reference change per rad of trunk pitch (rad/rad) and per rad/s
-    balance_kp: float = 0.5
-    balance_kd: float = 0.05
-    #: stance layer beyond the paper (drake_gait.balance.StanceLayer, planar base): ground-consistent
-    #: stance by inverse kinematics with force-regulating penetration, clearance-enforced swing;
-    #: off = paper-faithful
-    stance_layer: bool = False
-    #: its parameters (drake_gait.balance.StanceGains): trunk height target (m), stance sweep (m),
-    #: swing clearance (m), height PD (N/m, N s/m), pitch PD (N m/rad, N m s/rad), force-to-
-    #: penetration stiffness (N/m)
-    stance_height: float = 0.44
-    stance_sweep: float = 0.42
-    stance_clearance: float = 0.04
-    stance_kz: float = 4000.0
-    stance_dz: float = 600.0
-    stance_kpitch: float = 1500.0
-    stance_dpitch: float = 200.0
-    #: the trunk pitch target, rad, nose up positive (StanceGains.pitch)
-    stance_pitch: float = 0.0
-    stance_k_eff: float = 3.0e4
-    stance_hold_height: float = 0.1
-    stance_hold_pitch: float = 0.3
-    #: the front legs' pitch hold (StanceGains.hold_pitch_front; 0: they follow the measured pitch)
-    stance_hold_pitch_front: float = 0.3
-    stance_damp_height: float = 1.0
-    stance_damp_pitch: float = 1.0
-    stance_catch_up: float = 30.0
-    stance_catch_up_stance: float = 10.0
-    stance_ipitch: float = 8000.0
-    stance_min_force: float = 40.0
-    #: the front feet's force floor, N (the hind feet keep stance_min_force)
-    stance_min_force_front: float = 40.0
-    stance_landing_cap: float = 0.0
-    #: fractions of stance over which a foot's load ramps in after touchdown / out before lift-off
-    stance_ramp_in: float = 0.08
-    stance_ramp_out: float = 0.12
-    stance_shift: float = 0.0
-    #: the hind feet's share of stance_shift (StanceGains.shift_hind)
-    stance_shift_hind: float = 1.0
-    #: the sweep at gallop speeds (0: stance_sweep at every speed), m, reached linearly in the
-    #: commanded speed between stance_sweep_fast_from and stance_sweep_fast_to, m/s
-    stance_sweep_fast: float = 0.34
-    stance_sweep_fast_from: float = 2.8
-    stance_sweep_fast_to: float = 3.2
-    #: the paper swing's landing blend: fraction of the swing, and its start height above the ground (m)
-    stance_landing: float = 0.0
-    stance_landing_height: float = 0.03
-    #: the torque mode's joint-level parameters (controller = "whole_body")
-    whole_body: WholeBodyGains = field(default_factory=WholeBodyGains)
-    #: the stance layer's (and torque mode's) values at gallop speeds, reached linearly in the
-    #: commanded speed on the gallop sweep's schedule (stance_sweep_fast_from -> _to): field names
-    #: (``stance_kz``) or ``whole_body.<field>`` (``whole_body.kp_swing``) mapped to values
-    gallop: dict[str, float] = field(default_factory=dict)
-
-    def gallop_config(self) -> "PlantConfig":
-        """This configuration with the ``gallop`` values in place."""
-        stance = {k: float(v) for k, v in self.gallop.items() if not k.startswith("whole_body.")}
-        wb = {k.split(".", 1)[1]: float(v) for k, v in self.gallop.items() if k.startswith("whole_body.")}
-        return dataclasses.replace(self, gallop={}, whole_body=dataclasses.replace(self.whole_body, **wb), **stance)
 
     def contact_params(self) -> ContactParams:
         # (float(): SceneGraph's proximity properties are typed; an int from Python code would be
@@ -169,76 +95,18 @@ class PlantConfig:
     def validate(self) -> None:
         if self.base not in ("planar", "free"):
             raise ValueError(f"PlantConfig.base = {self.base!r} must be 'planar' or 'free'")
-        if self.controller not in CONTROLLERS:
-            raise ValueError(f"PlantConfig.controller = {self.controller!r} must be one of {', '.join(CONTROLLERS)}")
-        for f in dataclasses.fields(self):
-            value = getattr(self, f.name)
-            if not f.name.startswith("stance_") or not isinstance(value, (int, float)) or isinstance(value, bool):
-                continue
-            # every stance parameter is a finite number; all but the sweep-centre shift and the pitch
-            # target are >= 0
-            signed = f.name in ("stance_shift", "stance_pitch")
-            if not math.isfinite(value) or (value < 0.0 and not signed):
-                raise ValueError(f"PlantConfig.{f.name} = {value!r} must be a finite number" + ("" if signed else " >= 0"))
-        if abs(self.stance_pitch) > 0.3:
-            raise ValueError(f"PlantConfig.stance_pitch = {self.stance_pitch!r} must be within +-0.3 rad (the fall "
-                             "criterion's 0.7 rad less the gait's own pitching)")
-        for name in ("stance_height", "stance_sweep"):
-            if not getattr(self, name) > 0.0:
-                raise ValueError(f"PlantConfig.{name} = {getattr(self, name)!r} must be > 0 m")
-        if not 0.0 <= self.stance_landing < 1.0:
-            raise ValueError(f"PlantConfig.stance_landing = {self.stance_landing!r} must be in [0, 1) (a fraction of "
-                             "the swing)")
-        if not self.stance_sweep_fast_to > self.stance_sweep_fast_from:
-            raise ValueError(f"PlantConfig.stance_sweep_fast_to = {self.stance_sweep_fast_to!r} must be > "
-                             f"stance_sweep_fast_from = {self.stance_sweep_fast_from!r} (the gallop schedule's band, m/s)")
-        if self.gallop:
-            wb_names = {f.name for f in dataclasses.fields(WholeBodyGains)}
-            fixed = ("stance_sweep", "stance_sweep_fast", "stance_sweep_fast_from", "stance_sweep_fast_to")
-            for key, value in self.gallop.items():
-                if key.startswith("whole_body."):
-                    ok = key.split(".", 1)[1] in wb_names
-                else:
-                    ok = key.startswith("stance_") and key in {f.name for f in dataclasses.fields(self)}
-                if not ok or key in fixed:
-                    raise ValueError(f"PlantConfig.gallop: key {key!r} is not a gallop-schedulable field (stance_* but "
-                                     f"not {', '.join(fixed)}; or whole_body.<field>)")
-                if not (isinstance(value, (int, float)) and math.isfinite(value)):
-                    raise ValueError(f"PlantConfig.gallop[{key!r}] = {value!r} must be a finite number")
-            if not self.stance_layer:
-                raise ValueError("PlantConfig.gallop needs stance_layer = true (it schedules the stance layer's gains)")
-            try:  # the values at gallop speeds obey the same rules
-                self.gallop_config().validate()
-            except ValueError as err:
-                raise ValueError(f"PlantConfig.gallop (the values at gallop speeds): {err}") from None
-        if self.controller == "whole_body":
-            if not self.stance_layer:
-                raise ValueError("PlantConfig.controller = 'whole_body' needs stance_layer = true (it is the stance "
-                                 "layer's torque mode)")
-            self.whole_body.validate()
         if not self.time_step > 0.0:
             raise ValueError(f"PlantConfig.time_step = {self.time_step!r} must be > 0 s (SAP is discrete)")
-        if self.stance_layer and self.base != "planar":
-            raise ValueError("PlantConfig.stance_layer needs base = 'planar' (the layer reads the planar joint)")
-        if self.stance_layer and self.balance:
-            raise ValueError("PlantConfig.stance_layer and PlantConfig.balance are alternatives; set one")
 
-    def stance_gains(self):
-        from .balance import StanceGains
 
-        return StanceGains(height=self.stance_height, sweep=self.stance_sweep, clearance=self.stance_clearance,
-                           kz=self.stance_kz, dz=self.stance_dz, kpitch=self.stance_kpitch,
-                           dpitch=self.stance_dpitch, pitch=self.stance_pitch, k_eff=self.stance_k_eff, hold_height=self.stance_hold_height,
-                           hold_pitch=self.stance_hold_pitch, hold_pitch_front=self.stance_hold_pitch_front,
-                           damp_height=self.stance_damp_height,
-                           damp_pitch=self.stance_damp_pitch, catch_up=self.stance_catch_up, catch_up_stance=self.stance_catch_up_stance,
-                           ipitch=self.stance_ipitch, min_force=self.stance_min_force,
-                           min_force_front=self.stance_min_force_front,
-                           landing_cap=self.stance_landing_cap, ramp_in=self.stance_ramp_in, ramp_out=self.stance_ramp_out,
-                           shift=self.stance_shift, shift_hind=self.stance_shift_hind,
-                           sweep_fast=self.stance_sweep_fast, sweep_fast_from=self.stance_sweep_fast_from,
-                           sweep_fast_to=self.stance_sweep_fast_to, landing=self.stance_landing,
-                           landing_height=self.stance_landing_height)
+def validate_controller(controller: Controller, config: PlantConfig) -> None:
+    """Raise ValueError ``"controller.<key> = <value> must ..."`` (or naming the plant key) when ``controller``
+    is out of its ranges or does not fit the plant ``config``."""
+    controller.validate("controller")
+    # (PitchBalance's planar base is checked when the diagram is built, _apply_pitch_balance)
+    if isinstance(controller, (StanceLayerConfig, WholeBody)) and config.base != "planar":
+        raise ValueError(f"PlantConfig.base = {config.base!r} must be 'planar' under controller "
+                         f"!{type(controller).__name__} (the stance layer reads the planar joint)")
 
 
 @dataclass
@@ -248,14 +116,15 @@ class ClosedLoop:
     plant: MultibodyPlant
     scene_graph: SceneGraph
     model: object  # ModelInstanceIndex
-    controller: object  # PidController (explicit_pd) or None (plant_pd)
+    controller: object  # the PidController (ExplicitPd) or None
     foot_contact: "FootContactSensor"
     foot_height: "FootHeightSensor"
     trunk_state: "TrunkStateSensor"
     generator: object
     config: PlantConfig
-    balance: object = None  # the balance Adder (its output feeds the plant) when config.balance
-    stance_layer: object = None  # the StanceLayer (its output feeds the plant) when config.stance_layer
+    balance: object = None  # the balance Adder (its output feeds the plant) under PitchBalance
+    stance_layer: object = None  # the StanceLayer (its output feeds the plant) under StanceLayer or WholeBody
+    controller_config: Controller = field(default_factory=PlantPd)
     joint_map: JointMap = field(default_factory=lambda: QUADRUPED_JOINT_MAP)
 
 
@@ -440,27 +309,58 @@ def _add_ground(plant: MultibodyPlant, config: PlantConfig) -> None:
                                  np.array([0.75, 0.8, 0.7, 1.0]))
 
 
-def _add_pitch_balance(builder: DiagramBuilder, plant: MultibodyPlant, model, config: PlantConfig, desired):
-    """Trunk-pitch feedback onto the shoulder and hip references (beyond the paper; C++ blocks).
+def _apply_plant_pd(builder: DiagramBuilder, loop: ClosedLoop, controller: PlantPd, desired, actuators, params) -> None:
+    """The references go to the plant's own implicit PD (its gains are set on the actuators before Finalize)."""
+    if desired is not None:
+        builder.Connect(desired, loop.plant.get_desired_state_input_port(loop.model))
+
+
+def _apply_explicit_pd(builder: DiagramBuilder, loop: ClosedLoop, controller: ExplicitPd, desired, actuators,
+                       params) -> None:
+    """A PidController on the plant state (the 12 joints' [q; v]) drives the actuation input through the
+    effort limits."""
+    plant, model = loop.plant, loop.model
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    proj = np.zeros((24, nq + nv))
+    for k, j in enumerate(plant.GetJointByName(n, model) for n in JOINT_NAMES):
+        proj[k, j.position_start()] = 1.0
+        proj[12 + k, nq + j.velocity_start()] = 1.0
+    gains = np.full(12, 1.0)
+    pid = builder.AddSystem(PidController(proj, controller.kp * gains, 0.0 * gains, controller.kd * gains))
+    pid.set_name("explicit_pd")
+    builder.Connect(plant.get_state_output_port(), pid.get_input_port_estimated_state())
+    if desired is not None:
+        builder.Connect(desired, pid.get_input_port_desired_state())
+    _connect_through_effort_limits(builder, plant, model, actuators, pid.get_output_port_control())
+    loop.controller = pid
+
+
+def _apply_pitch_balance(builder: DiagramBuilder, loop: ClosedLoop, controller: PitchBalance, desired, actuators,
+                         params) -> None:
+    """Trunk-pitch feedback onto the shoulder and hip references (beyond the paper; C++ blocks), then the
+    plant PD.
 
     With RPY pitch p (nose down positive) and rate w, every shoulder and hip reference gets
-    ``dq_model = balance_kp * p + balance_kd * w`` and its rate ``balance_kp * w``. A stance leg
-    whose hip is driven forward (dq < 0: foot forward) pushes the trunk nose-down through the
-    planted foot, so a nose-up trunk (p < 0) is answered by dq < 0. Planar base only: there the
-    pitch is the PlanarJoint's angle theta (nose up positive), p = -theta, and the whole law is
-    one MatrixGain on the plant state plus an Adder, no Python in the loop.
+    ``dq_model = kp * p + kd * w`` and its rate ``kp * w``. A stance leg whose hip is driven forward
+    (dq < 0: foot forward) pushes the trunk nose-down through the planted foot, so a nose-up trunk
+    (p < 0) is answered by dq < 0. Planar base only: there the pitch is the PlanarJoint's angle theta
+    (nose up positive), p = -theta, and the whole law is one MatrixGain on the plant state plus an
+    Adder, no Python in the loop.
     """
-    if config.base != "planar":
-        raise ValueError("PlantConfig.balance needs base = 'planar' (the law reads the planar joint's pitch)")
+    if loop.config.base != "planar":
+        raise ValueError("PitchBalance needs PlantConfig.base = 'planar' (the law reads the planar joint's pitch)")
+    if desired is None:
+        return
+    plant, model = loop.plant, loop.model
     base = plant.GetJointByName("planar_base", model)
     nq = plant.num_positions()
     th, thd = base.position_start() + 2, nq + base.velocity_start() + 2
     gain = np.zeros((24, plant.num_multibody_states()))
     for k, name in enumerate(JOINT_NAMES):
         if name.endswith(("shoulder", "hip")):
-            gain[k, th] = -config.balance_kp
-            gain[k, thd] = -config.balance_kd
-            gain[12 + k, thd] = -config.balance_kp
+            gain[k, th] = -controller.kp
+            gain[k, thd] = -controller.kd
+            gain[12 + k, thd] = -controller.kp
     fb = builder.AddSystem(MatrixGain(gain))
     fb.set_name("pitch_balance_gain")
     add = builder.AddSystem(Adder(2, 24))
@@ -468,38 +368,72 @@ def _add_pitch_balance(builder: DiagramBuilder, plant: MultibodyPlant, model, co
     builder.Connect(plant.get_state_output_port(), fb.get_input_port())
     builder.Connect(desired, add.get_input_port(0))
     builder.Connect(fb.get_output_port(), add.get_input_port(1))
-    return add
+    loop.balance = add
+    builder.Connect(add.get_output_port(), plant.get_desired_state_input_port(model))
 
 
-def _add_stance_layer(builder: DiagramBuilder, plant: MultibodyPlant, model, config: PlantConfig, generator,
-                      params: GaitParams | None):
-    from .balance import StanceLayer
+def _whole_body_com_x(plant: MultibodyPlant, model) -> float:
+    """The whole-body centre of mass ahead of the trunk frame, legs hanging straight (the lever arms of the
+    load split are measured from it)."""
     from .model import set_leg_positions as _set_legs
-    from .whole_body import WholeBodyController
 
-    # whole-body centre of mass ahead of the trunk frame, legs hanging straight (the lever arms of
-    # the load split are measured from it)
     ctx = plant.CreateDefaultContext()
     _set_legs(plant, ctx, model, np.zeros(12))
-    com_x = float(plant.CalcCenterOfMassPositionInWorld(ctx, [model])[0]
-                  - plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("trunk", model)).translation()[0])
-    fast = config.gallop_config() if config.gallop else None
-    if config.controller == "whole_body":
-        layer = builder.AddSystem(WholeBodyController(
-            plant, model, config.stance_gains(), config.whole_body,
-            gallop_gains=fast.stance_gains() if fast else None, gallop_whole_body=fast.whole_body if fast else None,
-            params=params, time_step=config.time_step, com_x=com_x))
-    else:
-        layer = builder.AddSystem(StanceLayer(plant, model, config.stance_gains(), params,
-                                              time_step=config.time_step, com_x=com_x,
-                                              gallop_gains=fast.stance_gains() if fast else None))
+    return float(plant.CalcCenterOfMassPositionInWorld(ctx, [model])[0]
+                 - plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("trunk", model)).translation()[0])
+
+
+def _connect_layer_inputs(builder: DiagramBuilder, loop: ClosedLoop, layer) -> None:
     layer.set_name("stance_layer")
     for name in ("q_desired", "qdot_desired", "stance", "leg_phases"):
-        builder.Connect(generator.GetOutputPort(name), layer.GetInputPort(name))
-    if generator.HasOutputPort("speed"):
-        builder.Connect(generator.GetOutputPort("speed"), layer.GetInputPort("speed"))
-    builder.Connect(plant.get_state_output_port(), layer.GetInputPort("plant_state"))
-    return layer
+        builder.Connect(loop.generator.GetOutputPort(name), layer.GetInputPort(name))
+    if loop.generator.HasOutputPort("speed"):
+        builder.Connect(loop.generator.GetOutputPort("speed"), layer.GetInputPort("speed"))
+    builder.Connect(loop.plant.get_state_output_port(), layer.GetInputPort("plant_state"))
+    loop.stance_layer = layer
+
+
+def _apply_stance_layer(builder: DiagramBuilder, loop: ClosedLoop, controller: StanceLayerConfig, desired, actuators,
+                        params) -> None:
+    """The stance layer (position mode) between the generator and the plant PD."""
+    from .balance import StanceLayer
+
+    if loop.generator is None:
+        return
+    plant, model = loop.plant, loop.model
+    layer = builder.AddSystem(StanceLayer(plant, model, controller.gains, params, time_step=loop.config.time_step,
+                                          com_x=_whole_body_com_x(plant, model), band=stance_band(controller)))
+    _connect_layer_inputs(builder, loop, layer)
+    builder.Connect(layer.GetOutputPort("desired_state"), plant.get_desired_state_input_port(model))
+
+
+def _apply_whole_body(builder: DiagramBuilder, loop: ClosedLoop, controller: WholeBody, desired, actuators,
+                      params) -> None:
+    """The stance layer in torque mode drives the actuation input through the effort limits."""
+    from .whole_body import WholeBodyController
+
+    if loop.generator is None:
+        return
+    plant, model = loop.plant, loop.model
+    layer = builder.AddSystem(WholeBodyController(
+        plant, model, controller.gains, controller.joints, band=stance_band(controller), params=params,
+        time_step=loop.config.time_step, com_x=_whole_body_com_x(plant, model)))
+    _connect_layer_inputs(builder, loop, layer)
+    _connect_through_effort_limits(builder, plant, model, actuators, layer.GetOutputPort("actuation"))
+
+
+#: how each controller choice is put into the diagram (after the plant and the sensors)
+_APPLY = {PlantPd: _apply_plant_pd, ExplicitPd: _apply_explicit_pd, PitchBalance: _apply_pitch_balance,
+          StanceLayerConfig: _apply_stance_layer, WholeBody: _apply_whole_body}
+
+
+def _implicit_pd(controller: Controller) -> PlantPd | None:
+    """The plant PD (set on the actuators, solved inside SAP) a controller choice drives, if any."""
+    if isinstance(controller, PlantPd):
+        return controller
+    if isinstance(controller, (PitchBalance, StanceLayerConfig)):
+        return controller.pd
+    return None
 
 
 def _connect_through_effort_limits(builder: DiagramBuilder, plant: MultibodyPlant, model, actuators, torque_port):
@@ -512,15 +446,17 @@ def _connect_through_effort_limits(builder: DiagramBuilder, plant: MultibodyPlan
 
 
 def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
-                      params: GaitParams | None = None) -> ClosedLoop:
-    """Add plant + scene graph + ground + quadruped + control into ``builder`` and connect
-    ``generator``'s ``desired_state`` output (the generator is added if it is not yet in
-    ``builder``). ``params`` is accepted for symmetry with the generator and kept for callers; the
-    physics does not depend on it, the stance layer (``config.stance_layer``) reads its stance
-    stride and swing time. A generator without a ``speed`` output (the GaitGenerator) leaves the
-    layer's ``speed`` input for the caller to connect (``drake_gait.run.build`` does)."""
+                      params: GaitParams | None = None, controller: Controller | None = None) -> ClosedLoop:
+    """Add plant + scene graph + ground + quadruped + sensors + ``controller`` (default :class:`PlantPd`,
+    eq 27) into ``builder`` and connect ``generator``'s outputs to it (the generator is added if it is not
+    yet in ``builder``). ``params`` is the generator's: the stance layer reads its stance stride and swing
+    time. A generator without a ``speed`` output (the GaitGenerator) leaves a stance layer's ``speed``
+    input for the caller to connect (``drake_gait.run.build`` does). Raises ValueError naming the key when
+    ``config`` or ``controller`` is out of range."""
     config = config or PlantConfig()
+    controller = controller if controller is not None else PlantPd()
     config.validate()
+    validate_controller(controller, config)
     plant, scene_graph = AddMultibodyPlant(
         MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
                              contact_model="point", sap_near_rigid_threshold=config.sap_near_rigid_threshold,
@@ -532,10 +468,11 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     actuators = [plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(plant.num_actuators())]
     actuators = [a for a in actuators if a.model_instance() == model]
     assert [a.name() for a in actuators] == list(JOINT_NAMES), "actuators must be declared in JOINT_NAMES order"
+    pd = _implicit_pd(controller)
     for a in actuators:
         a.set_effort_limit(EFFORT_LIMITS[a.name().split("_", 1)[1]] * config.effort_scale)
-        if config.controller == "plant_pd":
-            a.set_controller_gains(PdControllerGains(p=config.kp, d=config.kd))
+        if pd is not None:
+            a.set_controller_gains(PdControllerGains(p=pd.kp, d=pd.kd))
     plant.Finalize()
 
     if generator is not None and generator not in builder.GetSystems():
@@ -553,40 +490,11 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     builder.Connect(plant.get_body_poses_output_port(), trunk.get_input_port(0))
     builder.Connect(plant.get_body_spatial_velocities_output_port(), trunk.get_input_port(1))
 
-    balance = None
-    if config.balance and desired is not None:
-        balance = _add_pitch_balance(builder, plant, model, config, desired)
-        desired = balance.get_output_port()
-    layer = None
-    if config.stance_layer and generator is not None:
-        layer = _add_stance_layer(builder, plant, model, config, generator, params)
-        desired = layer.GetOutputPort("desired_state")
-
-    controller = None
-    if config.controller == "plant_pd":
-        if desired is not None:
-            builder.Connect(desired, plant.get_desired_state_input_port(model))
-    elif config.controller == "whole_body":
-        if layer is not None:
-            _connect_through_effort_limits(builder, plant, model, actuators, layer.GetOutputPort("actuation"))
-    else:
-        nq, nv = plant.num_positions(), plant.num_velocities()
-        proj = np.zeros((24, nq + nv))
-        for k, j in enumerate(plant.GetJointByName(n, model) for n in JOINT_NAMES):
-            proj[k, j.position_start()] = 1.0
-            proj[12 + k, nq + j.velocity_start()] = 1.0
-        gains = np.full(12, 1.0)
-        controller = builder.AddSystem(PidController(proj, config.explicit_kp * gains, 0.0 * gains,
-                                                     config.explicit_kd * gains))
-        controller.set_name("explicit_pd")
-        builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
-        if desired is not None:
-            builder.Connect(desired, controller.get_input_port_desired_state())
-        _connect_through_effort_limits(builder, plant, model, actuators, controller.get_output_port_control())
-
-    return ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=controller,
-                      foot_contact=feet, foot_height=heights, trunk_state=trunk, generator=generator, config=config,
-                      balance=balance, stance_layer=layer)
+    loop = ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=None, foot_contact=feet,
+                      foot_height=heights, trunk_state=trunk, generator=generator, config=config,
+                      controller_config=controller)
+    _APPLY[type(controller)](builder, loop, controller, desired, actuators, params)
+    return loop
 
 
 def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float | None = None,

@@ -154,7 +154,7 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     builder.AddSystem(generator)
     if generator.HasInputPort("speed"):  # a playback stand-in has no input
         builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
-    loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params)
+    loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params, loaded.scenario.controller)
     if loop.stance_layer is not None and not generator.HasOutputPort("speed"):
         # the GaitGenerator has no speed output; the stance layer reads the command (the speed the
         # generator uses unless its speed smoother is on; the layer only uses it for eq 9's s_H)

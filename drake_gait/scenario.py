@@ -6,7 +6,7 @@ the robot (the Python :class:`~drake_gait.systems.GaitGenerator` or the FMU), th
 physics (:class:`~drake_gait.closed_loop.PlantConfig`), the fall criterion and what to record.
 
 Relative paths (``csv:PATH`` profiles, params files, FMUs) are resolved against the scenario file's
-folder. Every error names the offending key (``plant.time_step``) or path.
+folder. Every error names the offending key (``plant.time_step``, ``controller.bands[0].gains.kz``) or path.
 
 (No ``from __future__ import annotations`` here: ``yaml_load_typed`` reads the dataclass field types,
 which must be real types, not strings.)
@@ -28,13 +28,16 @@ from typing import Any
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-from .closed_loop import FallCriterion, PlantConfig
-from .core.params import GaitParams, ParameterError, yaml_error_line, yaml_load
+from .closed_loop import FallCriterion, PlantConfig, validate_controller
+from .controllers import Controller, PlantPd
+from .core.params import GaitParams, ParameterError, YamlLoader, yaml_error_line
 from .core.profiles import ProfileError, SpeedProfile, check_length, parse_profile
 from .disturbance import PushConfig
 from .systems.gait_generator import UPDATE_KINDS
 
 GENERATORS = ("python", "fmu")
+#: the robots a scenario may name (drake_gait.robots; the planar loop's)
+ROBOTS = ("table3",)
 
 
 class ScenarioError(ValueError):
@@ -71,8 +74,13 @@ class Scenario:
     #: generator parameters: a partial GaitParams mapping, or the path of a params file (YAML/JSON);
     #: checked by GaitParams.from_dict / GaitParams.load (yaml_load_typed never sees this key)
     params: Any = None
-    #: physics and low-level control
+    #: the robot (a :mod:`drake_gait.robots` spec by name)
+    robot: str = "table3"
+    #: the plant: physics, contact, base, pose
     plant: PlantConfig = field(default_factory=PlantConfig)
+    #: what drives the joints: a tagged choice (:mod:`drake_gait.controllers`), ``!PlantPd`` (default),
+    #: ``!ExplicitPd``, ``!PitchBalance``, ``!StanceLayer`` or ``!WholeBody``
+    controller: Controller = field(default_factory=PlantPd)
     #: when the run counts as a fall (the run stops there)
     fall: FallCriterion = field(default_factory=FallCriterion)
     #: period of the logs behind the plots and metrics, s
@@ -102,6 +110,16 @@ def _type_name(tp) -> str:
 def _check_value(key: str, value: Any, tp) -> None:
     """Raise ScenarioError when ``value`` does not fit the annotation ``tp`` (the subset the schema uses)."""
     origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType) and any(dataclasses.is_dataclass(o) for o in typing.get_args(tp)):
+        _check_mapping(key, value, union_option(key, value, tp))
+        return
+    if origin is list:
+        (item_type,) = typing.get_args(tp)
+        if not isinstance(value, list):
+            raise ScenarioError(f"key '{key}' = {value!r} must be a list")
+        for i, item in enumerate(value):
+            _check_value(f"{key}[{i}]", item, item_type)
+        return
     if origin in (typing.Union, types.UnionType):
         options = typing.get_args(tp)
         if value is None and type(None) in options:
@@ -146,19 +164,80 @@ def _check_value(key: str, value: Any, tp) -> None:
         raise ScenarioError(f"key '{key}' = {value!r} must be finite")
 
 
+#: the key of a mapping that holds its YAML tag (pydrake.common.yaml's representation of ``!Tag {...}``)
+TAG = "_tag"
+
+
+def union_option(key: str, value: Any, tp):
+    """The dataclass of the Union ``tp`` that ``value`` (a mapping) selects by its tag, as yaml_load_typed
+    picks it: the tag's class, or the first option when the mapping has no tag."""
+    options = [o for o in typing.get_args(tp) if o is not type(None)]
+    if not isinstance(value, Mapping):
+        raise ScenarioError(f"key '{key}' = {value!r} must be a mapping, tagged with one of "
+                            f"{', '.join('!' + o.__name__ for o in options)}")
+    tag = value.get(TAG)
+    if tag is None:
+        return options[0]
+    for o in options:
+        if f"!{o.__name__}" == tag:
+            return o
+    raise ScenarioError(f"key '{key}' has tag {tag} but must be one of {', '.join('!' + o.__name__ for o in options)}")
+
+
+class ScenarioLoader(YamlLoader):
+    """:class:`~drake_gait.core.params.YamlLoader` that reads a local tag (``!WholeBody {...}``) as a mapping
+    with a ``_tag`` key, as ``pydrake.common.yaml`` does."""
+
+
+def _tagged(loader, suffix, node):
+    tag = "!" + suffix
+    if not isinstance(node, yaml.MappingNode):
+        raise yaml.constructor.ConstructorError(None, None, f"the tag {tag} must tag a mapping ({tag} {{...}})",
+                                                node.start_mark)
+    out = loader.construct_mapping(node, deep=True)
+    out[TAG] = tag
+    return out
+
+
+ScenarioLoader.add_multi_constructor("!", _tagged)
+
+
+def yaml_load_scenario(text: str) -> Any:
+    """A scenario file's YAML as plain data, each ``!Tag {...}`` a mapping with a ``_tag`` key."""
+    return yaml.load(text, Loader=ScenarioLoader)  # a SafeLoader subclass: no arbitrary objects
+
+
+class _ScenarioDumper(yaml.SafeDumper):
+    pass
+
+
+def _represent_dict(dumper, data):
+    if TAG in data:
+        return dumper.represent_mapping(data[TAG], {k: v for k, v in data.items() if k != TAG})
+    return dumper.represent_dict(data)
+
+
+_ScenarioDumper.add_representer(dict, _represent_dict)
+
+
+def yaml_dump_scenario(raw: Any) -> str:
+    """``raw`` (as :func:`yaml_load_scenario` reads it) as YAML text, each ``_tag`` written as its tag."""
+    return yaml.dump(raw, Dumper=_ScenarioDumper, sort_keys=False)
+
+
 #: schemas with more keys than this name the closest matches instead of listing every key
 _LIST_KEYS_UP_TO = 12
 
 
 def unknown_key(full: str, key: str, prefix: str, names: list[str]) -> str:
     """The one-line message for an unknown ``key`` (at dotted path ``full``) among the ``names`` of the
-    schema at ``prefix``: every known key when there are few, else the closest matches and where to
-    see them all."""
+    schema at ``prefix``: the closest matches and where to see every key, or, with no close match
+    among few keys, every known key."""
     where = f" in {prefix}" if prefix else ""
-    if len(names) <= _LIST_KEYS_UP_TO:
-        return f"unknown key '{full}' (known{where}: {', '.join(names)})"
     close = difflib.get_close_matches(str(key), names, n=3, cutoff=0.6)
     hint = f"did you mean {' or '.join(close)}? " if close else ""
+    if len(names) <= _LIST_KEYS_UP_TO and not close:
+        return f"unknown key '{full}' (known{where}: {', '.join(names)})"
     return (f"unknown key '{full}' ({hint}{len(names)} keys{where}; `drake-gait run --help-keys` lists every "
             "scenario key)")
 
@@ -175,9 +254,25 @@ def scenario_keys(schema=None, prefix: str = "") -> list[tuple[str, str, Any]]:
         tp = hints[f.name]
         if dataclasses.is_dataclass(tp):
             out += scenario_keys(tp, key + ".")
+        elif _is_tagged_union(tp):
+            # each choice's keys, under its tag: "controller (!WholeBody).gains.kz"
+            for option in typing.get_args(tp):
+                out += scenario_keys(option, f"{key} (!{option.__name__}).")
         else:
             out.append((key, _type_name(tp), getattr(default, f.name)))
     return out
+
+
+def _is_tagged_union(tp) -> bool:
+    return typing.get_origin(tp) in (typing.Union, types.UnionType) and \
+        all(dataclasses.is_dataclass(o) for o in typing.get_args(tp))
+
+
+def _list_item(tp):
+    """The item dataclass of ``list[X]`` (X a dataclass), else None."""
+    if typing.get_origin(tp) is list and dataclasses.is_dataclass(typing.get_args(tp)[0]):
+        return typing.get_args(tp)[0]
+    return None
 
 
 def _check_mapping(prefix: str, data: Any, schema) -> None:
@@ -188,15 +283,16 @@ def _check_mapping(prefix: str, data: Any, schema) -> None:
     names = [f.name for f in dataclasses.fields(schema)]
     for key, value in data.items():
         full = f"{prefix}.{key}" if prefix else str(key)
+        if key == TAG:
+            continue  # (union_option checked it)
         if key not in hints:
             raise ScenarioError(unknown_key(full, key, prefix, names))
         _check_value(full, value, hints[key])
 
 
-#: PlantConfig's physical fields that PlantConfig.validate leaves to Drake (it checks the stance_* ones
-#: and time_step): name -> (lower bound, whether the bound itself is allowed)
+#: PlantConfig's physical fields that PlantConfig.validate leaves to Drake (it checks base and time_step):
+#: name -> (lower bound, whether the bound itself is allowed)
 _PHYSICS_BOUNDS = {
-    "kp": (0.0, True), "kd": (0.0, True), "explicit_kp": (0.0, True), "explicit_kd": (0.0, True),
     "effort_scale": (0.0, False), "friction": (0.0, True), "contact_stiffness": (0.0, False),
     "contact_dissipation": (0.0, True), "contact_relaxation_time": (0.0, True),
     "sap_near_rigid_threshold": (0.0, True), "contact_force_threshold": (0.0, True),
@@ -266,10 +362,14 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any],
     Keys are paths into :class:`Scenario`: ``profile``, ``duration``, ``plant.friction``,
     ``params.max_speed`` (below a field that is no dataclass, such as the inline ``params`` mapping,
     sub-keys are set as given and checked by that field's own validation; a params *file* is
-    replaced only whole, by ``params``). Values are taken as given (YAML scalars from the command line are parsed by the
-    caller). The result is validated like the file itself by :func:`parse_scenario`; a path that names
-    no scenario field fails here with the path and the known keys, ``where`` naming the source (one
-    name for all, or per dotted path: ``{"profile": "--profile", "plant.friction": "--set"}``).
+    replaced only whole, by ``params``). Into the tagged ``controller`` a path follows the type the
+    file's tag names (the first choice, ``PlantPd``, when it names none): ``controller.kp``,
+    ``controller.gains.kz``, ``controller.bands.0.gains.kz`` (a list entry by its index, which must
+    exist). The tag itself changes only with the whole value: ``controller`` set to
+    ``{_tag: "!WholeBody", ...}``. Values are taken as given (YAML scalars from the command line are
+    parsed by the caller). The result is validated like the file itself by :func:`parse_scenario`; a
+    path that names no scenario field fails here with the path and the known keys, ``where`` naming the
+    source (one name for all, or per dotted path: ``{"profile": "--profile", "plant.friction": "--set"}``).
     """
     out = copy.deepcopy(dict(raw))
     for dotted, value in overrides.items():
@@ -278,16 +378,43 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any],
         if not all(parts):
             raise ScenarioError(f"{where_from} '{dotted}': empty key in the path")
         schema: Any = Scenario
-        node = out
+        node: Any = out
         for i, part in enumerate(parts):
             last = i == len(parts) - 1
+            here = ".".join(parts[:i + 1])
+            if isinstance(node, list):
+                # a list of dataclasses (a controller's bands): an existing entry by its index
+                if not (part.isdigit() and int(part) < len(node)):
+                    raise ScenarioError(f"{where_from} '{dotted}': '{part}' is not an index of "
+                                        f"'{'.'.join(parts[:i])}' (it has {len(node)} entries: 0 to {len(node) - 1})")
+                index = int(part)
+                if last:
+                    node[index] = value
+                    break
+                if not isinstance(node[index], Mapping):
+                    raise ScenarioError(f"{where_from} '{dotted}': '{here}' is {node[index]!r}, not a mapping")
+                node[index] = dict(node[index])
+                node = node[index]
+                continue
             if schema is not None:
                 names = [f.name for f in dataclasses.fields(schema)]
                 if part not in names:
                     prefix = ".".join(parts[:i])
-                    raise ScenarioError(f"{where_from} '{dotted}': " + unknown_key(".".join(parts[:i + 1]), part, prefix, names))
+                    raise ScenarioError(f"{where_from} '{dotted}': " + unknown_key(here, part, prefix, names))
                 hint = typing.get_type_hints(schema)[part]
-                schema = hint if dataclasses.is_dataclass(hint) else None
+                if _is_tagged_union(hint) and not last:
+                    child = node.get(part)
+                    schema = union_option(here, child if child is not None else {}, hint)
+                elif _list_item(hint) is not None and not last:
+                    schema = _list_item(hint)
+                    if not isinstance(node.get(part), list):
+                        raise ScenarioError(f"{where_from} '{dotted}': '{here}' is not given as a list in the file "
+                                            "(set it whole instead)")
+                    node[part] = list(node[part])
+                    node = node[part]
+                    continue
+                else:
+                    schema = hint if dataclasses.is_dataclass(hint) else None
             if last:
                 node[part] = value
             else:
@@ -295,11 +422,21 @@ def apply_overrides(raw: Mapping[str, Any], overrides: Mapping[str, Any],
                 if child is None:
                     child = {}
                 elif not isinstance(child, Mapping):
-                    raise ScenarioError(f"{where_from} '{dotted}': '{'.'.join(parts[:i + 1])}' is {child!r}, not a mapping "
+                    raise ScenarioError(f"{where_from} '{dotted}': '{here}' is {child!r}, not a mapping "
                                         "(set it whole instead)")
                 node[part] = dict(child)
                 node = node[part]
     return out
+
+
+def check_override_path(dotted: str, scenario: Path, where: str) -> None:
+    """Raise ScenarioError when ``dotted`` names no key of the scenario file ``scenario`` (its tagged
+    ``controller`` read as the file tags it); the value is left to :func:`load_scenario`."""
+    try:
+        raw = yaml_load_scenario(Path(scenario).read_text()) or {}
+    except (OSError, yaml.YAMLError):
+        raw = {}  # (load_scenario names what is wrong with the file itself)
+    apply_overrides(raw if isinstance(raw, Mapping) else {}, {dotted: None}, where=where)
 
 
 def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = None,
@@ -309,7 +446,7 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
     path = Path(path)
     base = path.resolve().parent
     try:
-        raw = yaml_load(text)  # 1e9 is a number, as people write it
+        raw = yaml_load_scenario(text)  # 1e9 is a number, as people write it; !Tag {...} a tagged mapping
     except yaml.YAMLError as exc:
         raise ScenarioError(f"scenario '{path}' is not valid YAML ({yaml_error_line(exc)})") from None
     raw = {} if raw is None else raw
@@ -341,6 +478,16 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
             # "PlantConfig.friction = ..." -> "key 'plant.friction' = ...": the key as the file writes it
             m = re.match(r"PlantConfig\.(\w+) (.*)", str(exc))
             raise ScenarioError(f"key 'plant.{m[1]}' {m[2]}" if m else f"key 'plant': {exc}") from None
+        try:
+            validate_controller(scenario.controller, scenario.plant)
+        except ValueError as exc:
+            # "controller.gains.kz = ..." -> "key 'controller.gains.kz' = ...", as for the plant's keys
+            m = re.match(r"(controller[\w.\[\]]*) (.*)", str(exc))
+            p = re.match(r"PlantConfig\.(\w+) (.*)", str(exc))
+            raise ScenarioError(f"key '{m[1]}' {m[2]}" if m else f"key 'plant.{p[1]}' {p[2]}" if p
+                                else f"key 'controller': {exc}") from None
+        if scenario.robot not in ROBOTS:
+            raise ScenarioError(f"key 'robot' = {scenario.robot!r} must be one of {', '.join(ROBOTS)}")
         try:
             scenario.push.validate()
         except ValueError as exc:

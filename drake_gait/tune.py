@@ -5,11 +5,11 @@ neither ``grid`` nor ``random`` is needed, a trial is then one run of the base) 
 scenario paths like the grid::
 
     space:
-      plant.kd: {low: 1000, high: 4000, log: true}     # float; log: sample log-uniformly; step: a grid
-      plant.stance_sweep: {low: 0.30, high: 0.44}
+      controller.kd: {low: 1000, high: 4000, log: true}     # float; log: sample log-uniformly; step: a grid
+      controller.gains.sweep: {low: 0.30, high: 0.44}       # (a key of the type the base file's tag names)
       params.swing_time: {low: 0.1, high: 0.3}
-      plant.controller: {choices: [plant_pd, explicit_pd]}
-      plant.whole_body.kp_swing: {low: 1000, high: 8000, type: int}
+      plant.friction: {choices: [0.6, 0.8, 1.0]}
+      controller.joints.kp_swing: {low: 1000, high: 8000, type: int}
     sampler: {kind: tpe, seed: 0}                      # tpe (default) or random
 
 **Score** (maximized): each run of a trial's campaign scores the lowest per-foot contact agreement of its run
@@ -38,8 +38,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from .campaign import (
     CONNECT_TIMEOUT,
     CampaignError,
@@ -57,7 +55,7 @@ from .campaign import (
     worker_count,
     write_profile,
 )
-from .scenario import ScenarioError, apply_overrides, load_scenario
+from .scenario import ScenarioError, apply_overrides, check_override_path, load_scenario, yaml_dump_scenario, yaml_load_scenario
 
 SPACE_RANGE_KEYS = ("low", "high", "log", "step", "type")
 SAMPLERS = ("tpe", "random")
@@ -132,7 +130,7 @@ def load_tune_spec(path: str | Path) -> TuneSpec:
             raise CampaignError(f"{where}: '{key}' is both a grid key and a space key")
         if key == "duration" or (key == "profile" and spec.random is not None):
             raise CampaignError(f"{where}: space key '{key}' is set by the campaign itself")
-        apply_overrides({}, {key: None}, where=f"{where}: space key")
+        check_override_path(key, spec.scenario, where=f"{where}: space key")
         dist, probes = _space_entry(f"{where}: space key '{key}'", entry)
         for value in probes:  # the bounds (every choice) must load, so no trial is wasted on a refused value
             try:
@@ -367,7 +365,7 @@ def write_point(tspec: TuneSpec, trial, dest: Path, name: str, storage: str) -> 
     base = tspec.campaign.scenario
     text = base.read_text()
     header = "".join(line for line in text.splitlines(keepends=True)[:50] if line.startswith("#"))
-    raw = yaml.safe_load(text) or {}
+    raw = yaml_load_scenario(text) or {}
     raw = apply_overrides(raw, trial.params, where="--write-best")
     src, to = base.resolve().parent, dest.parent
     if isinstance(raw.get("profile"), str) and raw["profile"].startswith("csv:"):
@@ -378,6 +376,6 @@ def write_point(tspec: TuneSpec, trial, dest: Path, name: str, storage: str) -> 
     dest.parent.mkdir(parents=True, exist_ok=True)
     note = (f"# drake-gait tune: the best point of study '{name}' ({storage}), trial {trial.number}, score "
             f"{trial.value:.4f}: {', '.join(f'{k} = {v!r}' for k, v in trial.params.items())}\n")
-    dest.write_text(header + note + yaml.safe_dump(raw, sort_keys=False))
+    dest.write_text(header + note + yaml_dump_scenario(raw))
     load_scenario(dest)
     return dest

@@ -30,7 +30,7 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
   swing PD, docs/locomotion.md finding 18);
 * ``paw_fold`` > 0 turns a swing leg's paw where its knee/elbow would pass the joint limit, so the
   foot stays on its path instead of being clipped toward the ground (default 0: finding 22);
-* every value may follow a gallop-speed schedule (``gallop_gains``, ``gallop_whole_body``).
+* every value may follow a speed band (:class:`WholeBodyBand`: ``gains`` and ``joints`` at gallop speeds).
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads WholeBodyGains' field types.)
 
@@ -44,7 +44,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .balance import GRAVITY, GainSchedule, StanceGains, StanceLayer
+from .balance import GRAVITY, GainSchedule, StanceBand, StanceGains, StanceLayer, partial_gains
 from .model import BODY_LENGTH
 from .stride_plan import PlanWeights, StridePlanner, leg_schedule
 
@@ -73,7 +73,7 @@ def _pitch_inertia(plant, model) -> float:
 
 @dataclass
 class WholeBodyGains:
-    """Joint-level parameters of the torque mode (``PlantConfig.whole_body``)."""
+    """Joint-level parameters of the torque mode (the scenario's ``controller: !WholeBody {joints: ...}``)."""
 
     #: swing legs' joint PD, N m/rad and N m s/rad (explicit at the plant step: kd dt / I << 2)
     kp_swing: float = 3000.0
@@ -153,6 +153,25 @@ class WholeBodyGains:
                              f"{self.plan_dt!r} s (one knot)")
 
 
+#: the joint-level gains a :class:`WholeBodyBand` sets (None: the base value)
+WholeBodyBandGains = partial_gains(WholeBodyGains, "WholeBodyBandGains",
+                                   "WholeBodyGains' fields a speed band sets (None: the base value).")
+
+
+@dataclass
+class WholeBodyBand(StanceBand):
+    """A :class:`~drake_gait.balance.StanceBand` of the torque mode: its stance ``gains`` and its joint-level
+    gains ``joints`` are reached on the same schedule."""
+
+    joints: WholeBodyBandGains = dataclasses.field(default_factory=WholeBodyBandGains)
+
+    def whole_body(self, base: WholeBodyGains) -> WholeBodyGains | None:
+        """``base`` with this band's joint-level values in place; None when it sets none."""
+        values = {f.name: float(getattr(self.joints, f.name)) for f in dataclasses.fields(self.joints)
+                  if getattr(self.joints, f.name) is not None}
+        return dataclasses.replace(base, **values) if values else None
+
+
 def distribute(x_feet, w, fz, my, f_min, moment_weight: float = 1.0e3) -> np.ndarray:
     """Vertical forces of the stance feet: ``sum F = fz`` exactly (the weight first), the moment
     ``sum F x = my`` as closely as ``moment_weight`` asks, each ``F_i`` near its share
@@ -216,20 +235,21 @@ class WholeBodyController(StanceLayer):
     ``desired_state`` stays the layer's references (the impedances' set points), ``forces`` the
     vertical force asked of each foot (N). One periodic unrestricted update per plant step computes
     all three from the plant state at that step, so the plant's step at ``t_k`` uses torques of
-    ``t_k``. ``gallop_gains`` / ``gallop_whole_body`` are the values at gallop speeds
-    (``PlantConfig.gallop``), blended in on the gallop sweep's schedule. ``pitch_inertia`` (kg m^2,
+    ``t_k``. ``band`` (:class:`WholeBodyBand`, default none) holds the stance and joint-level values the
+    gains move to with the commanded speed. ``pitch_inertia`` (kg m^2,
     about the COM) is the stride plan's; by default the plant's, legs at zero.
     """
 
     def __init__(self, plant, model, gains: StanceGains | None = None, whole_body: WholeBodyGains | None = None,
-                 gallop_gains: StanceGains | None = None, gallop_whole_body: WholeBodyGains | None = None,
-                 pitch_inertia: float | None = None, **kwargs):
-        super().__init__(plant, model, gains or StanceGains(), gallop_gains=gallop_gains, **kwargs)
+                 band: WholeBodyBand | None = None, pitch_inertia: float | None = None, **kwargs):
+        band = band or WholeBodyBand()
+        super().__init__(plant, model, gains or StanceGains(), band=band, **kwargs)
         self._wb = whole_body or WholeBodyGains()
         self._wb.validate()
-        if gallop_whole_body is not None:
-            gallop_whole_body.validate()
-        self._wb_schedule = GainSchedule(self._wb, gallop_whole_body, self._g.gallop_blend)
+        fast = band.whole_body(self._wb)
+        if fast is not None:
+            fast.validate()
+        self._wb_schedule = GainSchedule(self._wb, fast, band.blend)
         self._tau = self.DeclareDiscreteState(12)
         self.DeclareStateOutputPort("actuation", self._tau)
         # the stride plan's state (PLAN_* above)
@@ -329,7 +349,7 @@ class WholeBodyController(StanceLayer):
         sched, sigma = leg_schedule(phases, v / self._params.stance_stride, 1.0 / self._params.swing_time, times)
         sched[0] = stance
         sigma[0] = np.where(stance, np.clip(np.asarray(phases, dtype=float) / math.pi, 0.0, 1.0), 0.0)
-        levers = self._levers(sigma, math.cos(th), self._g.sweep_at(v), self._centres(g))
+        levers = self._levers(sigma, math.cos(th), self.sweep_at(v), self._centres(g))
         w = self._load_weights(sched, sigma, g)
         share = weight * w / np.maximum(w.sum(axis=1, keepdims=True), 1e-9)
         height = z + self._com_x * math.sin(th)
@@ -376,4 +396,4 @@ class WholeBodyController(StanceLayer):
         state.get_mutable_discrete_state(self._mem).set_value(mem)
 
 
-__all__ = ["WholeBodyGains", "WholeBodyController", "distribute"]
+__all__ = ["WholeBodyBand", "WholeBodyBandGains", "WholeBodyGains", "WholeBodyController", "distribute"]

@@ -125,16 +125,18 @@ def test_grid_campaign_rows_equal_drake_gait_run_and_a_second_call_runs_nothing(
 
 def test_a_run_that_raises_is_recorded_and_the_others_finish(tmp_path, capsys):
     # the trunk-pitch balance law on a free base passes the scenario's checks and is refused when the diagram is
-    # built (closed_loop._add_pitch_balance): a run that raises, without a test hook
-    bad = {"duration": 1.0, "plant.base": "free", "plant.balance": True}
-    assert load_scenario(TROT, bad).scenario.plant.balance, "the scenario now refuses this at load: pick another"
-    spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid={"plant.base": ["planar", "free"], "plant.balance": [True, False]})
+    # built (closed_loop._apply_pitch_balance): a run that raises, without a test hook
+    balance, pd = {"_tag": "!PitchBalance"}, {"_tag": "!PlantPd"}
+    bad = {"duration": 1.0, "plant.base": "free", "controller": balance}
+    assert type(load_scenario(TROT, bad).scenario.controller).__name__ == "PitchBalance", \
+        "the scenario now refuses this at load: pick another"
+    spec = _spec(tmp_path / "spec.yaml", duration=1.0, grid={"plant.base": ["planar", "free"], "controller": [balance, pd]})
     out = tmp_path / "out"
     assert main(["campaign", str(spec), "--out", str(out), "--workers", "2", "--quiet"]) == 0
     rows = _rows(out)
     assert [r["status"] for r in rows] == ["ok", "ok", "error", "ok"]
     error = rows[2]["error"]
-    assert error == "ValueError: PlantConfig.balance needs base = 'planar' (the law reads the planar joint's pitch)"
+    assert error == "ValueError: PitchBalance needs PlantConfig.base = 'planar' (the law reads the planar joint's pitch)"
     assert all(r["fell"] in ("True", "False") and (out / "runs" / r["id"] / "metrics.json").is_file()
                for r in rows if r["status"] == "ok")
     assert rows[2]["fell"] == "" and not (out / "runs" / rows[2]["id"] / "metrics.json").exists()
@@ -259,8 +261,8 @@ def _trials(storage: Path, name: str):
 def test_a_study_resumes_without_repeating_trials_and_writes_its_best_point(tmp_path, capsys):
     spec = _spec(tmp_path / "study.yaml", scenario=os.path.relpath(WALK, tmp_path), duration=0.5, space={
         "plant.friction": {"low": 0.5, "high": 1.0},
-        "plant.kd": {"low": 1500, "high": 3500, "log": True},
-        "plant.kp": {"choices": [12000.0, 15000.0]}}, sampler={"kind": "tpe", "seed": 3})
+        "controller.kd": {"low": 1500, "high": 3500, "log": True},
+        "controller.kp": {"choices": [12000.0, 15000.0]}}, sampler={"kind": "tpe", "seed": 3})
     out = tmp_path / "out"
     assert main(["tune", str(spec), "--out", str(out), "--trials", "6", "--workers", "2", "--quiet"]) == 0
     first = _trials(out / "study.log", "study")
@@ -283,6 +285,7 @@ def test_a_study_resumes_without_repeating_trials_and_writes_its_best_point(tmp_
     best = max(trials, key=lambda t: t.value)
     loaded = load_scenario(best_file)
     assert loaded.scenario.plant == load_scenario(WALK, best.params).scenario.plant
+    assert loaded.scenario.controller == load_scenario(WALK, best.params).scenario.controller
     assert loaded.scenario.plant.friction == best.params["plant.friction"]
     assert loaded.duration == load_scenario(WALK).duration  # the point, not the campaign's short runs
     assert best_file.read_text().startswith("# Constant walk")  # the base's header is kept
@@ -296,17 +299,18 @@ def test_write_best_keeps_the_header_and_gives_the_plant_the_trial_scored(tmp_pa
     # file is the base scenario with exactly the scored values (no rounding), its header comment kept
     ramp = ROOT / "diagrams" / "paper_ramp_whole_body.yaml"
     spec = _spec(tmp_path / "s.yaml", scenario=str(ramp), space={
-        "plant.whole_body.traction_moment": {"low": 0.0, "high": 1.0}, "plant.stance_kz": {"low": 1000, "high": 8000}})
+        "controller.joints.traction_moment": {"low": 0.0, "high": 1.0}, "controller.gains.kz": {"low": 1000, "high": 8000}})
 
     class Trial:
         number, value = 7, 0.5
-        params = {"plant.whole_body.traction_moment": 0.123456, "plant.stance_kz": 2999.97}
+        params = {"controller.joints.traction_moment": 0.123456, "controller.gains.kz": 2999.97}
 
     out = write_point(load_tune_spec(spec), Trial, tmp_path / "sub" / "best.yaml", "s", "study.log")
-    written = load_scenario(out).scenario.plant
-    assert written == load_scenario(ramp, Trial.params).scenario.plant
-    assert written.whole_body.traction_moment == 0.123456 and written.stance_kz == 2999.97
-    assert written.gallop == load_scenario(ramp).scenario.plant.gallop
+    written = load_scenario(out).scenario.controller
+    assert written == load_scenario(ramp, Trial.params).scenario.controller
+    assert written.joints.traction_moment == 0.123456 and written.gains.kz == 2999.97
+    assert written.bands == load_scenario(ramp).scenario.controller.bands
+    assert "controller: !WholeBody" in out.read_text()  # the tag is written as a tag
     assert out.read_text().startswith("# paper_ramp.yaml")
 
 
@@ -343,8 +347,11 @@ def test_a_bad_spec_is_one_line_before_any_work(tmp_path, capsys, body, message)
 
 BAD_SPACE = [
     ({"plant.kdd": {"low": 1, "high": 2}}, "space key 'plant.kdd': unknown key"),
-    ({"plant.kd": {"low": 0, "high": 2, "log": True}}, "log = true needs low > 0"),
-    ({"plant.kd": {"low": 3, "high": 2}}, "low = 3 must be < high = 2"),
+    ({"controller.kd": {"low": 0, "high": 2, "log": True}}, "log = true needs low > 0"),
+    ({"controller.kd": {"low": 3, "high": 2}}, "low = 3 must be < high = 2"),
+    # the base file (trot.yaml) names no controller: its keys are PlantPd's
+    ({"controller.joints.kp_swing": {"low": 1, "high": 2}}, "space key 'controller.joints.kp_swing': unknown key "
+                                                            "'controller.joints' (known in controller: kp, kd)"),
     ({"plant.base": {"choices": ["planar", "wobbly"]}}, "space key 'plant.base' = 'wobbly'"),
     ({}, "key 'space' = {} must be a non-empty mapping"),
 ]

@@ -1,4 +1,4 @@
-"""The stance layer beyond the paper (drake_gait.balance, PlantConfig.stance_layer) on the planar base.
+"""The stance layer beyond the paper (drake_gait.balance, ``controller: !StanceLayer``) on the planar base.
 
 Every number is measured from the plant's contact results and trunk pose, through the report
 pipeline (``drake_gait.run.simulate``: the scenario file -> GaitGenerator -> stance layer -> plant),
@@ -14,8 +14,10 @@ import numpy as np
 import pytest
 
 from drake_gait import metrics as M
-from drake_gait.balance import StanceGains, StanceLayer, _fk, _ik, _rates
-from drake_gait.closed_loop import PlantConfig
+from drake_gait.balance import StanceBand, StanceBandGains, StanceGains, StanceLayer, _fk, _ik, _rates, default_stance_bands
+from drake_gait.closed_loop import PlantConfig, validate_controller
+from drake_gait.controllers import PitchBalance, PlantPd, WholeBody
+from drake_gait.controllers import StanceLayer as StanceLayerConfig
 from drake_gait.core.params import GaitParams
 from drake_gait.run import simulate
 from drake_gait.scenario import load_scenario
@@ -90,16 +92,17 @@ def test_load_split_meets_the_total_shifts_load_with_the_moment_and_keeps_every_
 
 def test_scenario_files_turn_the_layer_on_only_in_the_balanced_and_whole_body_scenarios():
     for path in DIAGRAMS.glob("*.yaml"):
-        plant = load_scenario(path).scenario.plant
-        assert plant.stance_layer == path.stem.endswith(("_balanced", "_whole_body")), path.name
-        assert (plant.controller == "whole_body") == path.stem.endswith("_whole_body"), path.name
+        controller = load_scenario(path).scenario.controller
+        assert isinstance(controller, StanceLayerConfig) == path.stem.endswith("_balanced"), path.name
+        assert isinstance(controller, WholeBody) == path.stem.endswith("_whole_body"), path.name
+        assert isinstance(controller, PlantPd) == (not path.stem.endswith(("_balanced", "_whole_body"))), path.name
 
 
-def test_stance_layer_refuses_the_free_base_and_the_pitch_balance_together():
-    with pytest.raises(ValueError, match="planar"):
-        PlantConfig(stance_layer=True, base="free").validate()
-    with pytest.raises(ValueError, match="alternatives"):
-        PlantConfig(stance_layer=True, balance=True).validate()
+def test_stance_layer_refuses_the_free_base():
+    for controller in (StanceLayerConfig(), WholeBody()):
+        with pytest.raises(ValueError, match="PlantConfig.base = 'free' must be 'planar' under controller"):
+            validate_controller(controller, PlantConfig(base="free"))
+    validate_controller(PitchBalance(), PlantConfig(base="free"))  # (refused when the diagram is built)
 
 
 # ---- constant walk and trot (issue 3 with the layer on) ----------------------------------------
@@ -150,12 +153,12 @@ def test_layer_beats_the_paper_faithful_loop_side_by_side():
 def _stride_ratio(v):
     """The stride geometry's speed ratio at commanded speed ``v``: the layer's sweep there (it shrinks
     from 0.42 to 0.34 m between 2.8 and 3.2 m/s) over eq 19's stance stride."""
-    return StanceGains().sweep_at(v) / PARAMS.stance_stride
+    return default_stance_bands()[0].sweep_at(StanceGains(), v) / PARAMS.stance_stride
 
 
 def test_balanced_ramp_never_falls(ramp_b):
     # measured: no fall over the 20 s (with a constant 0.42 m sweep: pitch-over at 14.69 s, 3.7 m/s).
-    # A sensitive point: sweep_fast 0.33 or 0.35 m, or reaching it at 3.1 / 3.3 m/s, fall at
+    # A sensitive point: the band's sweep 0.33 or 0.35 m, or reaching it at 3.1 / 3.3 m/s, fall at
     # 14.65-16.3 s (experiments/locomotion/findings.md, finding 17)
     run, _ = ramp_b
     assert not run.fall.fallen, run.fall.reason
@@ -202,8 +205,8 @@ def test_balanced_ramp_reaches_ninety_percent_agreement(ramp_b):
 
 
 def test_gallop_sweep_shrinks_only_above_the_trot():
-    g = StanceGains()
-    assert g.sweep_at(1.19) == g.sweep_at(2.69) == g.sweep == pytest.approx(0.42)
-    assert g.sweep_at(3.0) == pytest.approx(0.38)
-    assert g.sweep_at(3.2) == g.sweep_at(4.5) == pytest.approx(0.34)
-    assert StanceGains(sweep_fast=0.0).sweep_at(4.5) == pytest.approx(0.42)
+    g, (band,) = StanceGains(), StanceLayerConfig().bands
+    assert band.sweep_at(g, 1.19) == band.sweep_at(g, 2.69) == g.sweep == pytest.approx(0.42)
+    assert band.sweep_at(g, 3.0) == pytest.approx(0.38)
+    assert band.sweep_at(g, 3.2) == band.sweep_at(g, 4.5) == pytest.approx(0.34)
+    assert StanceBand(gains=StanceBandGains()).sweep_at(g, 4.5) == pytest.approx(0.42)

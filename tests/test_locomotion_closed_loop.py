@@ -7,7 +7,7 @@ plant's contact results (FootContactSensor) and the trunk pose; the generator's 
 the reference the measured contact is compared with. The bounds are measured values rounded down, not
 targets: the paper's open-loop references hop on Table 3's segments (experiments/locomotion/findings.md,
 findings 1-3, explains why), and the tests marked xfail state the brief's targets this configuration
-does not reach. The stance layer beyond the paper (PlantConfig.stance_layer) is tested in
+does not reach. The stance layer beyond the paper (``controller: !StanceLayer``) is tested in
 tests/test_locomotion_balanced.py.
 """
 
@@ -148,7 +148,7 @@ def test_free_base_rolls_over_early():
 
 
 def test_explicit_pd_block_walks():
-    run = _run("walk", 2.0, {"plant.controller": "explicit_pd"})
+    run = _run("walk", 2.0, {"controller": {"_tag": "!ExplicitPd"}})
     assert not run.fall.fallen, run.fall.reason
     _, v = _steady(run)
     assert v > 0.2  # measured 0.37 m/s with the default explicit gains
@@ -157,7 +157,7 @@ def test_explicit_pd_block_walks():
 def test_explicit_pd_at_the_paper_gains_diverges_and_the_monitor_says_so():
     # eq (27)'s gains as an explicit block at 1 ms (effort limits lifted so that saturation does
     # not hide it): kd * dt / I = 2500 * 0.001 / 0.1 >> 2, the explicit update is unstable
-    run = _run("walk", 0.5, {"plant.controller": "explicit_pd", "plant.explicit_kp": 15000.0, "plant.explicit_kd": 2500.0,
+    run = _run("walk", 0.5, {"controller": {"_tag": "!ExplicitPd", "kp": 15000.0, "kd": 2500.0},
                              "plant.effort_scale": 1000.0})
     assert run.fall.fallen
     assert "diverged" in run.fall.reason

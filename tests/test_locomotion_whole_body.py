@@ -1,4 +1,4 @@
-"""The stance layer's whole-body torque mode (drake_gait.whole_body, PlantConfig.controller = "whole_body").
+"""The stance layer's whole-body torque mode (drake_gait.whole_body, ``controller: !WholeBody``).
 
 Every number is measured from the plant's contact results and trunk pose through the report pipeline
 (``drake_gait.run.simulate``: scenario file -> GaitGenerator -> layer -> actuation input), the path
@@ -53,8 +53,8 @@ def test_whole_body_walk_and_trot_agree_ninety_percent_per_foot_in_table2_order(
 def test_whole_body_walk_and_trot_move_forward_at_the_stride_geometry(gait, request):
     run = request.getfixturevalue(f"{gait}_wb")
     sel = run.t >= SETTLE
-    plant = load_scenario(DIAGRAMS / f"{gait}_whole_body.yaml").scenario.plant
-    geometry = plant.stance_sweep / PARAMS.stance_stride  # 0.356 / 0.66 = 0.54
+    controller = load_scenario(DIAGRAMS / f"{gait}_whole_body.yaml").scenario.controller
+    geometry = controller.gains.sweep / PARAMS.stance_stride  # 0.356 / 0.66 = 0.54
     ratio = M.mean_speed(run.t[sel], run.trunk[sel, 0]) / run.command[sel].mean()
     # measured 0.58 (0.687 of 1.19 m/s) and 0.61 (1.647 of 2.69 m/s)
     assert abs(ratio - geometry) < 0.1, (ratio, geometry)
@@ -95,11 +95,11 @@ def test_whole_body_ramp_never_falls(ramp_wb):
 @pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
 def test_whole_body_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp_wb, gait):
     run, bands = ramp_wb
-    plant = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml").scenario.plant
+    controller = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml").scenario.controller
     b = bands[gait]
     assert b is not None, gait
     ratio = b["mean_speed"] / b["mean_command"]
-    geometry = plant.stance_gains().sweep_at(b["mean_command"]) / PARAMS.stance_stride
+    geometry = controller.bands[0].sweep_at(controller.gains, b["mean_command"]) / PARAMS.stance_stride
     # measured 0.52, 0.56, 0.40, 0.39, 0.36 of the command; geometry 0.47, 0.47 and, with the gallop sweep of
     # 0.22 m, 0.33
     assert ratio > 0.2 and abs(ratio - geometry) < 0.12, (gait, ratio, geometry)
@@ -171,14 +171,14 @@ def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb)
 
 
 @pytest.mark.parametrize("change", [
-    pytest.param({"friction": 0.6}, marks=pytest.mark.xfail(strict=True, reason=CHAOTIC.format("falls at 17.281 s"))),
-    {"friction": 0.8},
-    pytest.param({"stance_sweep_fast": 0.24}, marks=pytest.mark.xfail(
+    pytest.param({"plant.friction": 0.6}, marks=pytest.mark.xfail(strict=True, reason=CHAOTIC.format("falls at 17.281 s"))),
+    {"plant.friction": 0.8},
+    pytest.param({"controller.bands.0.gains.sweep": 0.24}, marks=pytest.mark.xfail(
         strict=True, reason=CHAOTIC.format("no fall, overall agreement 0.912 < 0.92")))])
 def test_whole_body_ramp_no_fall_survives_friction_and_sweep_changes(change):
     # the values were searched for this (friction 0.8 in the score, the kept point checked at the others);
     # measured on session 6's machine: no fall with friction 0.6 (overall 0.921), 0.8 (0.924), or a 0.24 m gallop
     # sweep (0.925); on this one friction 0.6 falls at 17.281 s and the 0.24 m sweep agrees 0.912 (strict xfails)
-    run = _run("paper_ramp_whole_body", {f"plant.{key}": value for key, value in change.items()})
+    run = _run("paper_ramp_whole_body", change)
     assert not run.fall.fallen, (change, run.fall.time, run.fall.reason)
     assert M.contact_agreement(run.contact, run.stance)["overall"] >= 0.92

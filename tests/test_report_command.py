@@ -67,7 +67,7 @@ def test_run_command_compares_scenarios_side_by_side(tmp_path, capsys):
     paper.write_text("description: paper walk\nprofile: constant:1.19\nduration: 1.2\nmeshcat: {record: false}\n")
     layer = tmp_path / "walk_layer.yaml"
     layer.write_text("description: walk with the stance layer\nprofile: constant:1.19\nduration: 1.2\n"
-                     "meshcat: {record: false}\nplant: {stance_layer: true, controller: whole_body}\n")
+                     "meshcat: {record: false}\ncontroller: !WholeBody {}\n")
     out = tmp_path / "report"
     assert main(["run", str(paper), "--compare", str(layer), "--out", str(out), "--quiet"]) == 0
     side = json.loads((out / "comparison.json").read_text())

@@ -172,11 +172,12 @@ def test_the_controller_re_solves_every_period_and_learns_a_constant_disturbance
     from pydrake.systems.framework import DiagramBuilder
 
     from drake_gait.closed_loop import PlantConfig, build_closed_loop, trajectory_generator
+    from drake_gait.controllers import WholeBody
     from drake_gait.core.generator import generate
 
     wb = WholeBodyGains(plan=1.0, plan_period=0.005, plan_disturbance=0.3)
-    loop = build_closed_loop(DiagramBuilder(), PlantConfig(stance_layer=True, controller="whole_body", whole_body=wb),
-                             trajectory_generator(generate(np.full(10, 1.19))))
+    loop = build_closed_loop(DiagramBuilder(), PlantConfig(), trajectory_generator(generate(np.full(10, 1.19))),
+                             controller=WholeBody(joints=wb))
     layer, plant = loop.stance_layer, loop.plant
     ctx = plant.CreateDefaultContext()
     base = plant.GetJointByName("planar_base", loop.model)

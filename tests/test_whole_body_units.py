@@ -9,11 +9,12 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_gait.balance import FOOT_RADIUS
-from drake_gait.closed_loop import PlantConfig, build_closed_loop
+from drake_gait.balance import FOOT_RADIUS, StanceBand, StanceBandGains, StanceGains
+from drake_gait.closed_loop import PlantConfig, build_closed_loop, validate_controller
+from drake_gait.controllers import WholeBody
 from drake_gait.core.params import JOINT_NAMES, LEGS
 from drake_gait.model import foot_link_names, leg_lengths
-from drake_gait.whole_body import WholeBodyController, WholeBodyGains, distribute
+from drake_gait.whole_body import WholeBodyBand, WholeBodyBandGains, WholeBodyController, WholeBodyGains, distribute
 
 
 def test_distribute_meets_the_total_exactly_and_the_moment_as_far_as_the_floors_allow():
@@ -48,13 +49,11 @@ def test_whole_body_gains_reject_negative_or_non_finite_values():
         WholeBodyGains(moment_weight=math.nan).validate()
 
 
-def test_whole_body_needs_the_stance_layer_and_a_known_controller_name():
-    with pytest.raises(ValueError, match="stance_layer"):
-        PlantConfig(controller="whole_body").validate()
-    with pytest.raises(ValueError, match="whole_body"):
-        PlantConfig(controller="torque").validate()
-    with pytest.raises(ValueError, match="WholeBodyGains.kd_stance"):
-        PlantConfig(stance_layer=True, controller="whole_body", whole_body=WholeBodyGains(kd_stance=-2.0)).validate()
+def test_whole_body_needs_the_planar_base_and_names_its_keys():
+    with pytest.raises(ValueError, match=r"PlantConfig.base = 'free' must be 'planar' under controller !WholeBody"):
+        validate_controller(WholeBody(), PlantConfig(base="free"))
+    with pytest.raises(ValueError, match=r"controller.joints.kd_stance = -2.0 must be a finite number >= 0"):
+        validate_controller(WholeBody(joints=WholeBodyGains(kd_stance=-2.0)), PlantConfig())
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +63,7 @@ def loop():
     from drake_gait.core.generator import generate
 
     gen = trajectory_generator(generate(np.full(10, 1.19)))
-    lp = build_closed_loop(builder, PlantConfig(stance_layer=True, controller="whole_body"), gen)
+    lp = build_closed_loop(builder, PlantConfig(), gen, controller=WholeBody())
     return lp
 
 
@@ -112,12 +111,15 @@ def test_stance_torques_are_minus_j_transpose_f_with_the_plants_own_foot_jacobia
 
 
 def test_gallop_schedule_blends_every_float_linearly_in_the_commanded_speed_and_keeps_infinities():
-    from drake_gait.balance import StanceGains, blend_gains
+    from drake_gait.balance import blend_gains
 
-    slow, fast = StanceGains(kz=1000.0, k_eff=math.inf), StanceGains(kz=3000.0, k_eff=math.inf)
-    assert slow.gallop_blend(2.0) == 0.0 and slow.gallop_blend(3.0) == pytest.approx(0.5)
-    assert slow.gallop_blend(5.0) == 1.0
-    mid = blend_gains(slow, fast, slow.gallop_blend(3.0))
+    slow = StanceGains(kz=1000.0, k_eff=math.inf)
+    band = StanceBand(start=2.8, full=3.2, gains=StanceBandGains(kz=3000.0))
+    fast = band.stance(slow)
+    assert (fast.kz, fast.k_eff) == (3000.0, math.inf)
+    assert band.blend(2.0) == 0.0 and band.blend(3.0) == pytest.approx(0.5)
+    assert band.blend(5.0) == 1.0
+    mid = blend_gains(slow, fast, band.blend(3.0))
     assert mid.kz == pytest.approx(2000.0)
     assert mid.k_eff == math.inf  # inf + 0.5 (inf - inf) would be nan
 
@@ -131,20 +133,20 @@ def test_gallop_schedule_blends_every_float_linearly_in_the_commanded_speed_and_
     assert blend_gains(slow, None, 0.7) is slow
 
 
-def test_plant_config_gallop_values_name_schedulable_fields_only():
-    cfg = PlantConfig(stance_layer=True, controller="whole_body",
-                      gallop={"stance_kz": 5000.0, "whole_body.kp_swing": 2000.0})
-    cfg.validate()
-    fast = cfg.gallop_config()
-    assert (fast.stance_kz, fast.whole_body.kp_swing, fast.gallop) == (5000.0, 2000.0, {})
-    assert (cfg.stance_kz, cfg.whole_body.kp_swing) == (4000.0, 3000.0)  # the slow set is untouched
-    for bad in ({"stance_sweep": 0.3}, {"whole_body.kp_swingx": 1.0}, {"kp": 10.0}):
-        with pytest.raises(ValueError, match="not a gallop-schedulable field"):
-            PlantConfig(stance_layer=True, gallop=bad).validate()
-    with pytest.raises(ValueError, match="must be a finite number"):
-        PlantConfig(stance_layer=True, gallop={"stance_kz": math.inf}).validate()
-    with pytest.raises(ValueError, match="needs stance_layer"):
-        PlantConfig(gallop={"stance_kz": 1.0}).validate()
+def test_a_band_sets_only_the_values_it_names():
+    base, joints = StanceGains(), WholeBodyGains()
+    band = WholeBodyBand(gains=StanceBandGains(kz=5000.0), joints=WholeBodyBandGains(kp_swing=2000.0))
+    assert (band.stance(base).kz, band.whole_body(joints).kp_swing) == (5000.0, 2000.0)
+    assert band.stance(base).height == base.height and band.whole_body(joints).kd_swing == joints.kd_swing
+    assert (base.kz, joints.kp_swing) == (4000.0, 3000.0)  # the base set is untouched
+    # a band that names no gains but the sweep leaves one set of gains (and a sweep on its own schedule)
+    sweep_only = WholeBodyBand(gains=StanceBandGains(sweep=0.3))
+    assert sweep_only.stance(base) is None and sweep_only.whole_body(joints) is None
+    assert sweep_only.sweep_at(base, 2.0) == base.sweep and sweep_only.sweep_at(base, 4.0) == pytest.approx(0.3)
+    with pytest.raises(ValueError, match=r"controller.bands\[0\].gains.kz = inf must be a finite number >= 0"):
+        validate_controller(WholeBody(bands=[WholeBodyBand(gains=StanceBandGains(kz=math.inf))]), PlantConfig())
+    with pytest.raises(ValueError, match=r"controller.bands\[0\].joints.kp_swing = -1.0 must be a finite number >= 0"):
+        validate_controller(WholeBody(bands=[WholeBodyBand(joints=WholeBodyBandGains(kp_swing=-1.0))]), PlantConfig())
 
 
 def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_speeds():
@@ -153,11 +155,11 @@ def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_spee
     from drake_gait.core.generator import generate
 
     layers = []
-    for gallop in ({}, {"stance_shift": 0.1}, {"stance_shift": 0.1, "stance_shift_hind": 0.5}):
+    for gallop in ({}, {"shift": 0.1}, {"shift": 0.1, "shift_hind": 0.5}):
         builder = DiagramBuilder()
         gen = trajectory_generator(generate(np.full(10, 4.0)))
-        cfg = PlantConfig(stance_layer=True, controller="whole_body", gallop=gallop)
-        layers.append(build_closed_loop(builder, cfg, gen))
+        band = WholeBodyBand(gains=StanceBandGains(sweep=0.34, **gallop))
+        layers.append(build_closed_loop(builder, PlantConfig(), gen, controller=WholeBody(bands=[band])))
     plant = layers[0].plant
     x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
     base = plant.GetJointByName("planar_base", layers[0].model)
@@ -173,35 +175,38 @@ def test_a_gallop_shift_moves_the_stance_feet_toward_the_com_only_at_gallop_spee
     np.testing.assert_allclose(feet[1.0, 1], feet[1.0, 0], atol=1e-12)  # below the gallop: unchanged
     # at gallop speed: front feet (LF, RF) 0.1 m back, hind feet (LH, RH) 0.1 m forward, relative to their joints
     np.testing.assert_allclose(feet[4.0, 1] - feet[4.0, 0], [-0.1, 0.1, -0.1, 0.1], atol=2e-3)
-    # stance_shift_hind 0.5: the hind feet move half as far
+    # shift_hind 0.5: the hind feet move half as far
     np.testing.assert_allclose(feet[4.0, 2] - feet[4.0, 0], [-0.1, 0.05, -0.1, 0.05], atol=2e-3)
 
 
 def test_stance_options_name_their_limits():
-    with pytest.raises(ValueError, match=r"stance_landing = 1.2 must be in \[0, 1\)"):
-        PlantConfig(stance_layer=True, stance_landing=1.2).validate()
-    with pytest.raises(ValueError, match=r"stance_sweep_fast_to = 2.0 must be > stance_sweep_fast_from = 2.8"):
-        PlantConfig(stance_layer=True, stance_sweep_fast_to=2.0).validate()
-    with pytest.raises(ValueError, match=r"stance_kz = -1.0 must be a finite number >= 0"):
-        PlantConfig(stance_layer=True, stance_kz=-1.0).validate()
-    with pytest.raises(ValueError, match=r"stance_shift = nan must be a finite number"):
-        PlantConfig(stance_layer=True, stance_shift=math.nan).validate()
-    with pytest.raises(ValueError, match=r"stance_height = 0.0 must be > 0 m"):
-        PlantConfig(stance_layer=True, stance_height=0.0).validate()
-    PlantConfig(stance_layer=True, stance_pitch=-0.05).validate()  # a pitch target may be nose down
-    with pytest.raises(ValueError, match=r"stance_pitch = 0.5 must be within \+-0.3 rad"):
-        PlantConfig(stance_layer=True, stance_pitch=0.5).validate()
-    with pytest.raises(ValueError, match=r"PlantConfig.gallop .*stance_pitch = 0.5 must be within"):
-        PlantConfig(stance_layer=True, gallop={"stance_pitch": 0.5}).validate()
-    with pytest.raises(ValueError, match=r"PlantConfig.gallop .*stance_shift_hind = -1.0 must be a finite number >= 0"):
-        PlantConfig(stance_layer=True, gallop={"stance_shift_hind": -1.0}).validate()
+    def check(**gains):
+        validate_controller(WholeBody(gains=StanceGains(**gains)), PlantConfig())
+
+    with pytest.raises(ValueError, match=r"controller.gains.landing = 1.2 must be in \[0, 1\)"):
+        check(landing=1.2)
+    with pytest.raises(ValueError, match=r"controller.bands\[0\].full = 2.0 must be > controller.bands\[0\].start = 2.8"):
+        validate_controller(WholeBody(bands=[WholeBodyBand(full=2.0)]), PlantConfig())
+    with pytest.raises(ValueError, match=r"controller.gains.kz = -1.0 must be a finite number >= 0"):
+        check(kz=-1.0)
+    with pytest.raises(ValueError, match=r"controller.gains.shift = nan must be a finite number"):
+        check(shift=math.nan)
+    with pytest.raises(ValueError, match=r"controller.gains.height = 0.0 must be > 0 m"):
+        check(height=0.0)
+    check(pitch=-0.05)  # a pitch target may be nose down
+    with pytest.raises(ValueError, match=r"controller.gains.pitch = 0.5 must be within \+-0.3 rad"):
+        check(pitch=0.5)
+    with pytest.raises(ValueError, match=r"controller.bands\[0\].gains.pitch = 0.5 must be within"):
+        validate_controller(WholeBody(bands=[WholeBodyBand(gains=StanceBandGains(pitch=0.5))]), PlantConfig())
+    with pytest.raises(ValueError, match=r"controller.bands\[0\].gains.shift_hind = -1.0 must be a finite number >= 0"):
+        validate_controller(WholeBody(bands=[WholeBodyBand(gains=StanceBandGains(shift_hind=-1.0))]), PlantConfig())
     with pytest.raises(ValueError, match=r"WholeBodyGains.paw_fold = 2.0 must be in \[0, 1\]"):
         WholeBodyGains(paw_fold=2.0).validate()
 
 
 def test_landing_blend_brings_the_swing_foot_to_the_ground_at_rest_in_the_world():
     """At the end of the swing the paper's path still moves the foot over the ground; the landing
-    blend (stance_landing) meets the ground at the planned touchdown point with zero world velocity."""
+    blend (StanceGains.landing) meets the ground at the planned touchdown point with zero world velocity."""
     from drake_gait.balance import _fk
     from drake_gait.closed_loop import trajectory_generator
     from drake_gait.core.generator import generate
@@ -213,8 +218,8 @@ def test_landing_blend_brings_the_swing_foot_to_the_ground_at_rest_in_the_world(
     for landing in (0.0, 0.1):
         builder = DiagramBuilder()
         # (no catch-up: the rate references are then the path's own, not a pull toward the measured joints)
-        cfg = PlantConfig(stance_layer=True, controller="whole_body", stance_landing=landing, stance_catch_up=0.0)
-        lp = build_closed_loop(builder, cfg, trajectory_generator(traj))
+        cfg = WholeBody(gains=StanceGains(landing=landing, catch_up=0.0))
+        lp = build_closed_loop(builder, PlantConfig(), trajectory_generator(traj), controller=cfg)
         plant, layer = lp.plant, lp.stance_layer
         x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
         base = plant.GetJointByName("planar_base", lp.model)
@@ -276,14 +281,14 @@ def _task_wrenches(loop, ctx, tau):
 
 @contextlib.contextmanager
 def _whole_body(layer, **changes):
-    """The layer with these WholeBodyGains changes (no gallop schedule) inside the block, the defaults after."""
+    """The layer with these WholeBodyGains changes (no band) inside the block, the defaults after."""
     layer._wb = dataclasses.replace(WholeBodyGains(), **changes)
-    layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+    layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.band.blend)
     try:
         yield layer
     finally:
         layer._wb = WholeBodyGains()
-        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.gains.gallop_blend)
+        layer._wb_schedule = type(layer._wb_schedule)(layer._wb, None, layer.band.blend)
 
 
 def test_vertical_impedance_scales_only_the_vertical_force_the_stance_impedance_makes(loop):
@@ -408,9 +413,8 @@ def test_paw_fold_keeps_a_swing_foot_above_its_clearance_where_the_knee_limit_wo
     k = int(np.flatnonzero(traj.phases[:, i] > 1.4 * math.pi)[0])  # LH 40 % into its swing
     heights, knees = {}, {}
     for fold in (0.0, 1.0):
-        cfg = PlantConfig(stance_layer=True, controller="whole_body", stance_clearance=clearance,
-                          whole_body=WholeBodyGains(paw_fold=fold))
-        lp = build_closed_loop(DiagramBuilder(), cfg, trajectory_generator(traj))
+        cfg = WholeBody(gains=StanceGains(clearance=clearance), joints=WholeBodyGains(paw_fold=fold))
+        lp = build_closed_loop(DiagramBuilder(), PlantConfig(), trajectory_generator(traj), controller=cfg)
         plant = lp.plant
         x = plant.GetPositionsAndVelocities(plant.CreateDefaultContext())
         x[plant.GetJointByName("planar_base", lp.model).position_start() + 1] = z

@@ -5,7 +5,8 @@ For every gait band, per foot: the fraction of samples with desired stance but n
 (median and 90th percentile, mm above the ground) and how many separate stretches they form; and the
 contact-only footfall order beside the order of footfalls that were steps (metrics.touchdowns).
 
-usage: .venv/bin/python experiments/locomotion/misses.py diagrams/paper_ramp_whole_body.yaml [plant.<field>=value ...]
+usage: .venv/bin/python experiments/locomotion/misses.py diagrams/paper_ramp_whole_body.yaml [KEY=value ...]
+       (KEY a dotted scenario key: plant.friction, controller.gains.kz, controller.bands.0.joints.plan, ...)
 """
 import sys
 
@@ -21,11 +22,9 @@ def stretches(mask: np.ndarray) -> int:
 
 
 def main() -> None:
-    over = {a.split("=")[0][len("plant."):]: float(a.split("=")[1]) for a in sys.argv[1:] if a.startswith("plant.")}
-    for path in (a for a in sys.argv[1:] if not a.startswith("plant.")):
-        loaded = load_scenario(path)
-        for k, v in over.items():
-            setattr(loaded.scenario.plant, k, v)
+    over = {a.split("=")[0]: float(a.split("=")[1]) for a in sys.argv[1:] if "=" in a}
+    for path in (a for a in sys.argv[1:] if "=" not in a):
+        loaded = load_scenario(path, over)
         r = simulate(loaded, record=False)
         c, d, h = r.contact > 0.5, r.stance > 0.5, r.foot_height
         print(f"{loaded.name} {over}: fall {r.fall.fallen} {r.fall.time:.3f}")

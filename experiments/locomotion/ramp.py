@@ -1,7 +1,8 @@
 """Run the paper's ramp (0 -> 4.5 m/s over 20 s) through the closed loop and print per-band metrics.
 
-usage: .venv/bin/python experiments/locomotion/ramp.py [planar|free] [balance] [balance_kp=0.5 ...] [p.circular_blend=1 ...]
-       (FIELD=VALUE sets plant.FIELD of diagrams/paper_ramp.yaml, p.FIELD=VALUE a GaitParams field)
+usage: .venv/bin/python experiments/locomotion/ramp.py [planar|free] [balance] [kp=0.5 ...] [p.circular_blend=1 ...]
+       (balance: the !PitchBalance controller, FIELD=VALUE then sets controller.FIELD; otherwise FIELD=VALUE sets
+       plant.FIELD of diagrams/paper_ramp.yaml; p.FIELD=VALUE a GaitParams field)
 """
 import sys
 from pathlib import Path
@@ -16,14 +17,18 @@ DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 
 base = sys.argv[1] if len(sys.argv) > 1 else "planar"
 kw = dict(a.split("=") for a in sys.argv[2:] if "=" in a)
-overrides = {"plant.base": base, "plant.balance": "balance" in sys.argv[2:]}
-overrides |= {f"plant.{k}": float(v) for k, v in kw.items() if not k.startswith("p.")}
+balance = "balance" in sys.argv[2:]
+overrides = {"plant.base": base}
+if balance:
+    overrides["controller"] = {"_tag": "!PitchBalance", **{k: float(v) for k, v in kw.items() if not k.startswith("p.")}}
+else:
+    overrides |= {f"plant.{k}": float(v) for k, v in kw.items() if not k.startswith("p.")}
 # p.<field>=value sets a GaitParams field (p.circular_blend=1, p.speed_filter_time_constant=0.5)
 overrides |= {f"params.{k[2:]}": (v == "1" if k[2:] in ("circular_blend", "smooth_kernel") else float(v))
               for k, v in kw.items() if k.startswith("p.")}
 loaded = load_scenario(DIAGRAMS / "paper_ramp.yaml", overrides)
 run = simulate(loaded, record=False)
-print(f"base {base} balance {loaded.scenario.plant.balance}: fallen {run.fall.fallen} at {run.fall.time:.2f} s "
+print(f"base {base} controller {loaded.scenario.controller}: fallen {run.fall.fallen} at {run.fall.time:.2f} s "
       f"({run.fall.reason}); realtime factor {run.realtime_factor:.2f}; distance {M.distance(run.column('x')):.2f} m")
 print("overall", M.contact_agreement(run.contact, run.stance))
 for g, s in M.band_summary(run.t, run.command, run.column("x"), run.contact, run.stance,

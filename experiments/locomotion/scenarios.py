@@ -3,7 +3,7 @@ recording and print fall, speed, contact agreement and the measured footfall ord
 (and, for a constant profile, the order after the first second, as the tests measure it).
 
 usage: .venv/bin/python experiments/locomotion/scenarios.py diagrams/trot.yaml [diagrams/walk_balanced.yaml ...]
-       [plant.stance_min_force_front=60 ...]   (overrides of the files' PlantConfig fields)
+       [controller.gains.min_force_front=60 ...]   (dotted scenario keys: load_scenario's overrides)
 """
 import sys
 
@@ -15,11 +15,9 @@ from drake_gait.scenario import load_scenario
 
 
 def main() -> None:
-    over = {a.split("=")[0][len("plant."):]: float(a.split("=")[1]) for a in sys.argv[1:] if a.startswith("plant.")}
-    for path in (a for a in sys.argv[1:] if not a.startswith("plant.")):
-        loaded = load_scenario(path)
-        for k, v in over.items():
-            setattr(loaded.scenario.plant, k, v)
+    over = {a.split("=")[0]: float(a.split("=")[1]) for a in sys.argv[1:] if "=" in a}
+    for path in (a for a in sys.argv[1:] if "=" not in a):
+        loaded = load_scenario(path, over)
         r = simulate(loaded, record=False)
         x = r.trunk[:, 0]
         sel = r.t >= min(1.0, r.t[-1] / 2)

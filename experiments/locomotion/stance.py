@@ -1,7 +1,7 @@
 """Short closed-loop runs with the stance layer (drake_gait.balance) while tuning it.
 
-usage: .venv/bin/python experiments/locomotion/stance.py SPEED|ramp [DURATION] [stance_height=0.38 ...] [t0=T]
-       (FIELD=VALUE sets plant.FIELD of diagrams/walk_balanced.yaml at the constant SPEED, or of
+usage: .venv/bin/python experiments/locomotion/stance.py SPEED|ramp [DURATION] [gains.height=0.38 ...] [t0=T]
+       (KEY=VALUE sets controller.KEY of diagrams/walk_balanced.yaml at the constant SPEED, or of
        diagrams/paper_ramp_balanced.yaml for "ramp"; t0: start of the metrics window, constant-speed
        runs default to 1 s)
 """
@@ -23,7 +23,7 @@ def main() -> None:
     duration = float(sys.argv[2]) if len(sys.argv) > 2 and "=" not in sys.argv[2] else 3.0
     kw = dict(a.split("=") for a in sys.argv[2:] if "=" in a)
     t0 = float(kw.pop("t0", 0.0 if speed == "ramp" else 1.0))
-    overrides = {f"plant.{k}": float(v) for k, v in kw.items()}
+    overrides = {f"controller.{k}": float(v) for k, v in kw.items()}
     if speed == "ramp":
         loaded = load_scenario(DIAGRAMS / "paper_ramp_balanced.yaml", overrides)
         if duration != 3.0:  # the first DURATION s of the 20 s ramp

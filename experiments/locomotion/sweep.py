@@ -1,7 +1,7 @@
-"""Short walk/trot windows with the stance layer for several PlantConfig overrides, two at a time.
+"""Short walk/trot windows with the stance layer for several controller overrides, two at a time.
 
-usage: .venv/bin/python experiments/locomotion/sweep.py [DURATION] "kp=3000 kd=100 stance_k_eff=1.5e4" "kp=..." ...
-Each argument is one configuration (space-separated fields of diagrams/walk_balanced.yaml's plant);
+usage: .venv/bin/python experiments/locomotion/sweep.py [DURATION] "pd.kp=3000 pd.kd=100 gains.k_eff=1.5e4" "pd.kp=..." ...
+Each argument is one configuration (space-separated keys of diagrams/walk_balanced.yaml's !StanceLayer controller);
 prints walk (1.19 m/s) and trot (2.69 m/s) agreement overall and per foot (LF LH RF RH) over
 1 s..DURATION, speed, peak pitch. (A grid of whole scenarios, with a results table: ``drake-gait
 campaign``.)
@@ -21,7 +21,7 @@ DIAGRAMS = Path(__file__).resolve().parents[2] / "diagrams"
 
 def one(job):
     spec, speed, duration = job
-    overrides = {f"plant.{k}": float(v) for k, v in (a.split("=") for a in spec.split())}
+    overrides = {f"controller.{k}": float(v) for k, v in (a.split("=") for a in spec.split())}
     loaded = load_scenario(DIAGRAMS / "walk_balanced.yaml",
                            {**overrides, "profile": f"constant:{speed}", "duration": duration})
     run = simulate(loaded, record=False)

@@ -1,0 +1,133 @@
+"""The closed loop's controller choice, in the scenario's ``controller`` key: a tagged union in Drake's style
+(``pydrake.common.yaml``; drake/examples/hardware_sim's ``model_drivers``), one small dataclass per choice::
+
+    controller: !PlantPd {kp: 15000, kd: 2500}          # eq 27's PD, implicit in SAP (the paper's; default)
+    controller: !ExplicitPd {kp: 300, kd: 6}            # the same PD as a PidController block
+    controller: !PitchBalance {kp: 0.5, kd: 0.05}       # trunk-pitch feedback on the references, then the plant PD
+    controller: !StanceLayer {gains: {height: 0.44}}    # the stance layer (position mode), then the plant PD
+    controller: !WholeBody {gains: {...}, joints: {...}, bands: [{start: 2.8, full: 3.2, gains: {...}}]}
+
+Each is applied to the diagram by its own ``closed_loop._apply_<name>`` function. A dotted override
+(``--set controller.kp=12000``, a campaign grid key, a ``drake-gait tune`` space) sets a field of the type
+the file's tag names (the first, ``PlantPd``, when the file names none); the tag itself is changed by
+setting the whole value, e.g. ``--set 'controller={_tag: "!WholeBody"}'`` (pydrake's own spelling of a tag
+in a mapping).
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads the field types.)
+"""
+
+from dataclasses import dataclass, field
+
+from .balance import StanceBand, StanceGains, default_stance_bands
+from .whole_body import WholeBodyBand, WholeBodyGains
+
+
+@dataclass
+class PlantPd:
+    """Eq (27)'s PD on the generator's references as the plant's own implicit PD (``PdControllerGains``
+    on the actuators, solved inside SAP): stable at the paper's gains at a 1 ms step."""
+
+    #: N m/rad and N m s/rad
+    kp: float = 15000.0
+    kd: float = 2500.0
+
+    def validate(self, where: str = "controller") -> None:
+        _non_negative(self, ("kp", "kd"), where)
+
+
+@dataclass
+class ExplicitPd:
+    """The PD as an explicit PidController block driving the actuation input (through the effort limits);
+    explicit at the plant step, so ``kd * dt / I << 2`` (the paper's gains diverge here)."""
+
+    kp: float = 300.0
+    kd: float = 6.0
+
+    def validate(self, where: str = "controller") -> None:
+        _non_negative(self, ("kp", "kd"), where)
+
+
+@dataclass
+class PitchBalance:
+    """Trunk-pitch feedback onto the shoulder and hip references (beyond the paper; planar base), then the
+    plant PD ``pd``: ``kp`` rad of reference per rad of trunk pitch, ``kd`` per rad/s."""
+
+    kp: float = 0.5
+    kd: float = 0.05
+    pd: PlantPd = field(default_factory=PlantPd)
+
+    def validate(self, where: str = "controller") -> None:
+        _non_negative(self, ("kp", "kd"), where)
+        self.pd.validate(f"{where}.pd")
+
+
+@dataclass
+class StanceLayer:
+    """The stance layer beyond the paper in position mode (:class:`drake_gait.balance.StanceLayer`; planar
+    base): ground-consistent stance references under the plant PD ``pd``. ``gains`` hold below the speed
+    bands; ``bands`` (at most one) the values the gains and the sweep move to with the commanded speed."""
+
+    pd: PlantPd = field(default_factory=PlantPd)
+    gains: StanceGains = field(default_factory=StanceGains)
+    bands: list[StanceBand] = field(default_factory=default_stance_bands)
+
+    def validate(self, where: str = "controller") -> None:
+        self.pd.validate(f"{where}.pd")
+        _validate_layer(self, where)
+
+
+@dataclass
+class WholeBody:
+    """The stance layer's whole-body torque mode (:class:`drake_gait.whole_body.WholeBodyController`;
+    planar base): per-phase joint impedances ``joints`` and the load split's foot forces as torques, the
+    stride plan when ``joints.plan`` > 0. ``gains`` and ``bands`` as :class:`StanceLayer`'s; a band's
+    ``joints`` are the joint-level values it moves to."""
+
+    gains: StanceGains = field(default_factory=StanceGains)
+    joints: WholeBodyGains = field(default_factory=WholeBodyGains)
+    bands: list[WholeBodyBand] = field(default_factory=lambda: [WholeBodyBand(start=b.start, full=b.full, gains=b.gains)
+                                                                for b in default_stance_bands()])
+
+    def validate(self, where: str = "controller") -> None:
+        _validate_layer(self, where)
+        _renamed(self.joints.validate, f"{where}.joints")
+        for i, band in enumerate(self.bands):
+            joints = band.whole_body(self.joints)
+            if joints is not None:
+                _renamed(joints.validate, f"{where}.bands[{i}].joints")
+
+
+#: the controller choices (the scenario's ``controller`` tags); the first is the default
+Controller = PlantPd | ExplicitPd | PitchBalance | StanceLayer | WholeBody
+
+
+def _non_negative(config, names, where: str) -> None:
+    for name in names:
+        value = getattr(config, name)
+        if not value >= 0.0:
+            raise ValueError(f"{where}.{name} = {value!r} must be >= 0")
+
+
+def _renamed(check, where: str) -> None:
+    """Run ``check`` (a WholeBodyGains.validate) with its messages naming the key at ``where``."""
+    try:
+        check()
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("WholeBodyGains.", f"{where}.")) from None
+
+
+def _validate_layer(config, where: str) -> None:
+    config.gains.validate(f"{where}.gains")
+    if len(config.bands) > 1:
+        raise ValueError(f"{where}.bands has {len(config.bands)} entries; the layer blends its gains into one band "
+                         "(give at most one)")
+    for i, band in enumerate(config.bands):
+        band.validate(config.gains, f"{where}.bands[{i}]")
+
+
+def stance_band(config) -> StanceBand | None:
+    """The band a stance-layer configuration's system blends into (None: one set of gains at every speed)."""
+    return config.bands[0] if config.bands else None
+
+
+__all__ = ["Controller", "ExplicitPd", "PitchBalance", "PlantPd", "StanceLayer", "WholeBody", "stance_band"]
