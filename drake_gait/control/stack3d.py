@@ -17,14 +17,16 @@ Composition (every step a pure function below; :class:`Stack3dController` only w
    PD toward the generator's joint references projected onto the null space of the foot Jacobian (the
    sagittal chain has three joints for two foot coordinates, so without it the leg's internal shape drifts;
    the projection keeps it from changing the foot force), plus a light joint damping.
-4. **Swing torques** (:func:`swing_leg_torques`): joint PD on the generator's sagittal swing references,
-   with the proximal joint shifted by the Raibert feedback step ``k (v - v_des)`` (Raibert 1986, "Legged
-   Robots That Balance"; in the form of Bledt et al. 2018) turned into a hip angle
-   (:func:`sagittal_foothold_offset`), ramped in over the swing; the ab/adduction joint tracks the angle that
-   puts the foot over the Raibert foothold's lateral coordinate (:func:`abduction_reference`), which is
-   what balances roll on a trot's diagonal pairs.
-5. A leg that the schedule puts in stance while its foot is still above ``touchdown_height`` keeps its
-   swing PD (a force on a foot in the air only accelerates the leg).
+4. **Swing torques** (:func:`swing_leg_torques`): a joint PD toward the generator's sagittal swing
+   reference moved by one minimum-norm step (:func:`swing_joint_targets`) to a foot target
+   (:func:`swing_foot_target`): the reference's foot shifted forward by the Raibert feedback
+   step ``k (v - v_des)`` (Raibert 1986, "Legged Robots That Balance"; in the form of Bledt et al. 2018),
+   ramped in over the swing, lifted to a clearance, and rolled by the ab/adduction reference: the angle
+   that puts the foot over the Raibert foothold's lateral coordinate (:func:`abduction_reference`), which
+   is what balances roll on a trot's diagonal pairs.
+5. A leg that the schedule puts in stance gets its stance torques also while its foot is still in the air:
+   the planned force then drives the foot down onto the ground (the paper's stance references leave feet
+   off the ground, experiments/retarget).
 
 Contract of :class:`Stack3dController`:
 
@@ -37,9 +39,11 @@ Contract of :class:`Stack3dController`:
   LEGS order, the forces being applied); ``abduction_reference`` (4, rad, swing legs' targets, NaN in stance).
 * state, discrete, in named groups (:attr:`Stack3dController.groups`): ``forces`` (12, the held plan),
   ``height`` (1, m, the filtered COM height target), ``abduction_ref`` (4), ``solves`` (2: solves, OSQP
-  failures). All are updated at the MPC's period (and at initialization); the torques are computed from
-  them and the current inputs at every plant step (direct feedthrough from ``plant_state``; the plant's
-  state output does not depend on its actuation, so there is no algebraic loop).
+  failures), ``heading`` (1, rad) and ``path`` (2, m) of the commanded path (:func:`track_path`),
+  ``command_ref`` (2: the heading and lateral speed the plan is for). All are updated at the MPC's period
+  (and at initialization); the torques are computed from them and the current inputs at every plant step
+  (direct feedthrough from ``plant_state``; the plant's state output does not depend on its actuation, so
+  there is no algebraic loop).
 * legs LF, LH, RF, RH; world x forward, y left, z up; SI units, radians.
 """
 
@@ -77,23 +81,25 @@ class Stack3dGains:
     #: MPC re-solve period, s (33 Hz, [DC18]'s 20-30 Hz)
     mpc_period: float = 0.03
     mpc: MpcConfig = field(default_factory=MpcConfig)
-    #: swing joint PD per sagittal joint, proximal to distal, N m/rad and N m s/rad: about 0.8 of critical
-    #: damping on Table 3's segment inertias (~1, 0.3, 0.1 kg m^2 seen by the three joints)
-    kp_swing: tuple[float, float, float] = (1000.0, 600.0, 300.0)
-    kd_swing: tuple[float, float, float] = (50.0, 25.0, 8.0)
-    #: ab/adduction PD (swing: toward the foothold angle; stance: damping only), N m/rad, N m s/rad
-    kp_abduction: float = 600.0
-    kd_abduction: float = 40.0
+    #: swing joint PD (kinematic order: ab/adduction, then the sagittal joints proximal to distal), N m/rad and
+    #: N m s/rad: about 0.8 of critical damping on the inertias the joints see (~1, 1, 0.3, 0.1 kg m^2)
+    kp_swing: tuple[float, float, float, float] = (600.0, 1000.0, 600.0, 300.0)
+    kd_swing: tuple[float, float, float, float] = (40.0, 50.0, 25.0, 8.0)
+    #: swing foot clearance at mid-swing above the ground, m
+    clearance: float = 0.06
+    #: ab/adduction damping in stance, N m s/rad
+    kd_abduction: float = 5.0
     #: stance posture PD in the foot Jacobian's null space, and the stance legs' joint damping
     kp_posture: float = 300.0
     kd_posture: float = 10.0
     kd_stance: float = 1.0
-    #: a scheduled-stance foot higher than this above the ground (m, sphere bottom) is still swinging
-    touchdown_height: float = 0.02
     #: Raibert feedback gain k, s; None = sqrt(h / g) (centroidal_mpc.raibert_foothold)
     foothold_gain: float | None = None
     #: the largest sagittal foothold shift, m (a clip: the swing reference stays the generator's shape)
     max_foothold_shift: float = 0.15
+    #: lateral path feedback: m/s of lateral speed per m off the commanded path, and its largest value (track_path)
+    k_lateral: float = 1.0
+    max_lateral_correction: float = 0.3
     #: time constant of the height target's low-pass, s
     height_filter: float = 0.3
     #: COM height target, m; None = from the generator's stance legs (height_from_references)
@@ -104,10 +110,11 @@ class Stack3dGains:
             raise ValueError(f"mpc_period = {self.mpc_period!r} must be > 0 s (Stack3dGains)")
         for name in ("kp_swing", "kd_swing"):
             v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0.0):
-                raise ValueError(f"{name} = {getattr(self, name)!r} must be 3 finite gains >= 0, proximal to distal (Stack3dGains)")
-        for name in ("kp_abduction", "kd_abduction", "kp_posture", "kd_posture", "kd_stance", "touchdown_height",
-                     "max_foothold_shift", "height_filter"):
+            if v.shape != (4,) or not np.all(np.isfinite(v)) or np.any(v < 0.0):
+                raise ValueError(f"{name} = {getattr(self, name)!r} must be 4 finite gains >= 0: ab/adduction, then proximal "
+                                 "to distal (Stack3dGains)")
+        for name in ("clearance", "kd_abduction", "kp_posture", "kd_posture", "kd_stance",
+                     "max_foothold_shift", "height_filter", "k_lateral", "max_lateral_correction"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} = {v!r} must be a finite number >= 0 (Stack3dGains)")
@@ -195,26 +202,48 @@ def stance_leg_torques(leg: LegSpec, q, qd, force_world, rotation, q_ref, qd_ref
     return tau
 
 
-def swing_leg_torques(q, qd, q_ref, qd_ref, q_ab_ref: float, kp, kd, kp_ab: float, kd_ab: float) -> np.ndarray:
-    """Torques (4, kinematic order) of a swing leg: joint PD on the sagittal references (3, model
-    convention) and on the ab/adduction reference (its rate reference is zero)."""
-    q = np.asarray(q, dtype=float)
-    qd = np.asarray(qd, dtype=float)
-    tau = np.empty(4)
-    tau[1:] = np.asarray(kp) * (np.asarray(q_ref) - q[1:]) + np.asarray(kd) * (np.asarray(qd_ref) - qd[1:])
-    tau[0] = kp_ab * (q_ab_ref - q[0]) - kd_ab * qd[0]
-    return tau
+def swing_foot_target(leg: LegSpec, q_ref, q_ab_ref: float, rotation, p_trunk, sigma: float, clearance: float,
+                      dx: float, ground_z: float) -> np.ndarray:
+    """The swing foot's target (3, trunk frame): the generator's sagittal reference pose rolled by the
+    ab/adduction reference (leg3d.foot_position_3d), moved ``dx`` forward (the Raibert feedback step) and
+    lifted in the world's z where it would pass lower than ``ground_z + clearance sin(pi sigma)`` (``sigma``
+    in [0, 1]: the swing's progress). The lift is there because the paper's swing references are not
+    ground-consistent (experiments/retarget: the hind feet sit centimetres off in stance, so some swing
+    feet scrape), and a scraping swing foot carries load the plan gave to the stance feet."""
+    rot = np.asarray(rotation, dtype=float)
+    p_des = foot_position_3d(leg, np.concatenate([[q_ab_ref], q_ref])) + np.array([dx, 0.0, 0.0])
+    z_world = float((rot @ p_des)[2] + p_trunk[2])
+    z_min = ground_z + clearance * math.sin(math.pi * min(max(sigma, 0.0), 1.0))
+    if z_world < z_min:
+        p_des = p_des + rot.T @ np.array([0.0, 0.0, z_min - z_world])
+    return p_des
 
 
-def sagittal_foothold_offset(leg: LegSpec, q_ref, dx: float, max_shift: float) -> float:
-    """The proximal joint's angle change (rad, model convention) that moves the reference foot ``dx`` (m)
-    forward in the leg plane: ``-dx / r`` with ``r`` the hip-to-foot distance of the reference pose (a
-    positive model angle swings the leg backward, docs/model.md). ``dx`` is clipped to ``+-max_shift``."""
-    a = np.cumsum(np.asarray(q_ref, dtype=float))
-    seg = np.asarray(leg.segments)
-    sx, sz = -np.sum(seg * np.sin(a)), -np.sum(seg * np.cos(a))
-    r = max(math.hypot(sx, sz), 0.1 * leg.length)
-    return -float(np.clip(dx, -max_shift, max_shift)) / r
+def swing_joint_targets(leg: LegSpec, q_ref, q_ab_ref: float, p_des, iterations: int = 6, damping: float = 0.05) -> np.ndarray:
+    """Joint targets (4, kinematic order) of a swing leg: the references ``(q_ab_ref, q_ref)`` moved toward the
+    foot target ``p_des`` (trunk frame) by damped least-squares steps ``J^T (J J^T + lambda^2 I)^-1 e``
+    (Wampler 1986; Nakamura & Hanafusa 1986): starting at the references, each step is a minimum-norm one, so
+    the leg keeps the generator's shape as far as the target allows, and the damping ``lambda`` (m) bounds the
+    step near the straight leg's singularity (one undamped pseudo-inverse step folded the hock by 3 rad for
+    an 11 cm lift). The result stays inside the joints' limits."""
+    q = np.concatenate([[q_ab_ref], np.asarray(q_ref, dtype=float)])
+    target = np.asarray(p_des, dtype=float)
+    lo = np.concatenate([[leg.abduction.lower], leg.lower])
+    hi = np.concatenate([[leg.abduction.upper], leg.upper])
+    for _ in range(iterations):
+        err = target - foot_position_3d(leg, q)
+        if float(err @ err) < 1.0e-8:
+            break
+        j = foot_jacobian_3d(leg, q)
+        q = np.clip(q + j.T @ np.linalg.solve(j @ j.T + damping * damping * np.eye(3), err), lo, hi)
+    return q
+
+
+def swing_leg_torques(q, qd, q_target, qd_ref, kp, kd) -> np.ndarray:
+    """Torques (4, kinematic order) of a swing leg: joint PD toward ``q_target`` (swing_joint_targets) with
+    the sagittal reference rates ``qd_ref`` (3; the roll's rate target is zero), gains ``kp``/``kd`` (4)."""
+    qd_r = np.concatenate([[0.0], np.asarray(qd_ref, dtype=float)])
+    return np.asarray(kp) * (np.asarray(q_target) - np.asarray(q)) + np.asarray(kd) * (qd_r - np.asarray(qd))
 
 
 def abduction_reference(leg: LegSpec, rotation, p_trunk, target_world) -> float:
@@ -223,6 +252,26 @@ def abduction_reference(leg: LegSpec, rotation, p_trunk, target_world) -> float:
     the trunk frame, then leg3d.abduction_angle (so a trunk roll is compensated)."""
     foot_trunk = np.asarray(rotation, dtype=float).T @ (np.asarray(target_world, dtype=float) - np.asarray(p_trunk, dtype=float))
     return float(abduction_angle(leg, foot_trunk))
+
+
+def track_path(heading: float, path_xy, yaw: float, p_xy, vx: float, vy: float, yaw_rate: float, period: float,
+               k_lateral: float, max_correction: float) -> tuple[float, np.ndarray, float, float]:
+    """One step of the commanded path: the commanded heading advances at ``yaw_rate`` and the path point at
+    the commanded velocity (heading frame) over ``period``. The point is then slid along the heading to the
+    robot's own longitudinal position (no position feedback along the path: the speed stays the command's),
+    and the lateral offset ``e`` becomes a lateral-speed correction ``-k_lateral e`` (clipped to
+    ``+-max_correction``, m/s). [DC18]'s reference restarts from the measured yaw and position, so it
+    never undoes a heading or sideways drift; this puts the command's heading and path back into it.
+    Returns (heading, path point, lateral speed to plan for, the heading unwrapped next to ``yaw``)."""
+    heading = float(heading) + yaw_rate * period
+    c, s = math.cos(heading), math.sin(heading)
+    path = np.asarray(path_xy, dtype=float) + period * np.array([c * vx - s * vy, s * vx + c * vy])
+    e = np.asarray(p_xy, dtype=float) - path
+    path = path + (c * e[0] + s * e[1]) * np.array([c, s])
+    e_lat = -s * e[0] + c * e[1]
+    vy_ref = vy - float(np.clip(k_lateral * e_lat, -max_correction, max_correction))
+    yaw_ref = yaw + math.remainder(heading - yaw, 2.0 * math.pi)
+    return heading, path, vy_ref, yaw_ref
 
 
 @dataclass(frozen=True)
@@ -289,6 +338,11 @@ def _make_system():
                 "height": self.DeclareDiscreteState([h0]),
                 "abduction_ref": self.DeclareDiscreteState(np.zeros(N_LEGS)),
                 "solves": self.DeclareDiscreteState(np.zeros(2)),
+                # the commanded heading (rad) and path point (world x, y, m): track_path
+                "heading": self.DeclareDiscreteState(np.zeros(1)),
+                "path": self.DeclareDiscreteState(np.zeros(2)),
+                # what the plan is for now: the heading (unwrapped next to the measured yaw) and lateral speed
+                "command_ref": self.DeclareDiscreteState(np.zeros(2)),
             }
             self.DeclarePeriodicDiscreteUpdateEvent(self.gains.mpc_period, 0.0, self._solve)
             self.DeclareInitializationDiscreteUpdateEvent(self._initialize)
@@ -332,30 +386,43 @@ def _make_system():
             else:
                 h = h_old + (h_gen - h_old) * min(1.0, g.mpc_period / g.height_filter)
             cfg = self.mpc.config
+            yaw = state.rpy[2]
+            if initial:
+                heading, path = yaw, p[:2]
+            else:
+                heading = float(context.get_discrete_state(self.groups["heading"]).value()[0])
+                path = context.get_discrete_state(self.groups["path"]).value()
+            heading, path, vy, yaw_ref = track_path(heading, path, yaw, p[:2], vx, vy, wz, 0.0 if initial else g.mpc_period,
+                                                    g.k_lateral, g.max_lateral_correction)
             sched = schedule_from_generator(self._in(context, "leg_phases"), stance, vx, self.params, cfg.horizon, cfg.dt)
             feet = rot @ np.array([foot_position_3d(leg, q[i]) for i, leg in enumerate(self.spec.legs)]).T
             feet = feet.T + p
-            targets = self._footholds(rot, p, w, v, vx, vy, wz, h, self._in(context, "leg_phases"))
+            targets = self._footholds(rot, p, w, v, vx, vy, wz, h, yaw_ref, self._in(context, "leg_phases"))
             feet_h = np.broadcast_to(feet, (cfg.horizon, N_LEGS, 3)).copy()
             # a swing foot's force only counts once it has landed: at its foothold
             feet_h[:, ~sched[0]] = targets[~sched[0]]
-            ref = reference_from_command(state, VelocityCommand(vx=vx, vy=vy, yaw_rate=wz, height=h), cfg.horizon, cfg.dt)
+            # the reference starts from the commanded heading, not the measured yaw
+            ref_from = BodyState(rpy=(state.rpy[0], state.rpy[1], yaw_ref), position=state.position, omega=state.omega,
+                                 velocity=state.velocity)
+            ref = reference_from_command(ref_from, VelocityCommand(vx=vx, vy=vy, yaw_rate=wz, height=h), cfg.horizon, cfg.dt)
             plan = self.mpc.solve(state, ref, sched, feet_h)
             forces = plan.first
             discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(forces.ravel())
             discrete.get_mutable_vector(self.groups["height"]).SetFromVector([h])
+            discrete.get_mutable_vector(self.groups["heading"]).SetFromVector([heading])
+            discrete.get_mutable_vector(self.groups["path"]).SetFromVector(path)
+            discrete.get_mutable_vector(self.groups["command_ref"]).SetFromVector([yaw_ref, vy])
             ab = np.array([abduction_reference(leg, rot, p, targets[i]) for i, leg in enumerate(self.spec.legs)])
             discrete.get_mutable_vector(self.groups["abduction_ref"]).SetFromVector(ab)
             n = context.get_discrete_state(self.groups["solves"]).value()
             discrete.get_mutable_vector(self.groups["solves"]).SetFromVector([n[0] + 1, n[1] + (0 if plan.success else 1)])
 
-        def _footholds(self, rot, p, w, v, vx, vy, wz, h, phases):
+        def _footholds(self, rot, p, w, v, vx, vy, wz, h, heading, phases):
             """(4, 3) world touchdown points: Raibert's heuristic at each hip, with the hip's own velocity
             (the COM's plus omega x r, so a turn moves the neutral point of the front and hind feet apart)."""
-            yaw = rpy_from_rotation(rot)[2]
             hips = p + self._hips @ rot.T
             out = np.empty((N_LEGS, 3))
-            v_des_body = rot_z(yaw) @ np.array([vx, vy, 0.0])
+            v_des_body = rot_z(heading) @ np.array([vx, vy, 0.0])
             t_st = float(eq19_stance_time(max(vx, 0.0), self.params))
             t_st = min(t_st, 1.0) if math.isfinite(t_st) else 1.0
             t_sw = self.params.swing_time
@@ -386,26 +453,25 @@ def _make_system():
             phases = self._in(context, "leg_phases")
             forces = context.get_discrete_state(self.groups["forces"]).value().reshape(N_LEGS, 3)
             ab_ref = context.get_discrete_state(self.groups["abduction_ref"]).value()
-            vx, vy, _ = self._commands(context)
-            yaw = rpy_from_rotation(rot)[2]
+            vx = self._commands(context)[0]
+            yaw, vy = context.get_discrete_state(self.groups["command_ref"]).value()
             # the Raibert feedback step k (v - v_des), forward in the heading frame
             h = float(context.get_discrete_state(self.groups["height"]).value()[0])
             k = math.sqrt(h / GRAVITY) if g.foothold_gain is None else g.foothold_gain
             v_err = rot_z(yaw).T @ v - np.array([vx, vy, 0.0])
             tau = np.zeros((N_LEGS, 4))
             for i, leg in enumerate(self.spec.legs):
-                foot_z = (rot @ foot_position_3d(leg, q[i]) + p)[2] - self.spec.foot_radius
-                if stance[i] > 0.5 and foot_z < g.touchdown_height:
+                if stance[i] > 0.5:
+                    # also a foot still above the ground: the force drives it down onto it
                     tau[i] = stance_leg_torques(leg, q[i], qd[i], forces[i], rot, q_ref[i], qd_ref[i], g.kp_posture,
                                                 g.kd_posture, g.kd_stance, g.kd_abduction)
                     continue
-                ref = q_ref[i].copy()
-                if stance[i] <= 0.5:
-                    # ramped in over the swing so the lift-off does not jump
-                    sigma = min(max((float(phases[i]) % (2.0 * math.pi) - math.pi) / math.pi, 0.0), 1.0)
-                    ref[0] += sigma * sagittal_foothold_offset(leg, ref, k * v_err[0], g.max_foothold_shift)
-                tau[i] = swing_leg_torques(q[i], qd[i], ref, qd_ref[i], float(ab_ref[i]), g.kp_swing, g.kd_swing,
-                                           g.kp_abduction, g.kd_abduction)
+                sigma = min(max((float(phases[i]) % (2.0 * math.pi) - math.pi) / math.pi, 0.0), 1.0)
+                # the Raibert step, ramped in over the swing so the lift-off does not jump
+                dx = sigma * float(np.clip(k * v_err[0], -g.max_foothold_shift, g.max_foothold_shift))
+                p_des = swing_foot_target(leg, q_ref[i], float(ab_ref[i]), rot, p, sigma, g.clearance, dx, self.spec.foot_radius)
+                q_target = swing_joint_targets(leg, q_ref[i], float(ab_ref[i]), p_des)
+                tau[i] = swing_leg_torques(q[i], qd[i], q_target, qd_ref[i], g.kp_swing, g.kd_swing)
             return to_actuator_order(tau)
 
         def solve_counts(self, context) -> tuple[int, int]:
@@ -419,5 +485,5 @@ def _make_system():
 Stack3dController = _make_system()
 
 __all__ = ["PlantLayout", "Stack3dController", "Stack3dGains", "abduction_reference", "body_state", "height_from_references",
-           "quat_to_rotation", "rpy_from_rotation", "sagittal_foothold_offset", "schedule_from_generator",
-           "stance_leg_torques", "swing_leg_torques"]
+           "quat_to_rotation", "rpy_from_rotation", "schedule_from_generator", "track_path",
+           "stance_leg_torques", "swing_foot_target", "swing_joint_targets", "swing_leg_torques"]
