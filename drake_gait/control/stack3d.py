@@ -24,9 +24,9 @@ Composition (every step a pure function below; :class:`Stack3dController` only w
    ramped in over the swing, lifted to a clearance, and rolled by the ab/adduction reference: the angle
    that puts the foot over the Raibert foothold's lateral coordinate (:func:`abduction_reference`), which
    is what balances roll on a trot's diagonal pairs.
-5. A leg that the schedule puts in stance gets its stance torques also while its foot is still in the air:
-   the planned force then drives the foot down onto the ground (the paper's stance references leave feet
-   off the ground, experiments/retarget).
+5. A leg that the schedule puts in stance while its foot is more than ``touchdown_height`` above the
+   ground gets no force in the plan's first knot and tracks the generator's joint references, which at the
+   planned height reach below the ground (a flying trot's bounce lifts feet out of their scheduled stance).
 
 Contract of :class:`Stack3dController`:
 
@@ -69,7 +69,7 @@ from .centroidal_mpc import (
     reference_from_command,
     rot_z,
 )
-from .leg3d import abduction_angle, foot_jacobian_3d, foot_position_3d, stance_torques, to_actuator_order
+from .leg3d import abduction_angle, foot_position_3d, to_actuator_order
 
 N_LEGS = 4
 
@@ -80,7 +80,11 @@ class Stack3dGains:
 
     #: MPC re-solve period, s (33 Hz, [DC18]'s 20-30 Hz)
     mpc_period: float = 0.03
-    mpc: MpcConfig = field(default_factory=MpcConfig)
+    #: the plan's weights and bounds: MpcConfig's, with roll/pitch and the lateral position and speed weighed
+    #: heavier (a walk's lateral-pair supports tip the trunk within 0.2 s: measured, experiments/stack3d) and a
+    #: 15 N floor per stance foot (at 2 N the plan unloaded whole stance feet, which then lost contact)
+    mpc: MpcConfig = field(default_factory=lambda: MpcConfig(
+        weights=(50.0, 50.0, 10.0, 2.0, 20.0, 50.0, 2.0, 2.0, 0.3, 1.0, 2.0, 0.2), f_min=15.0))
     #: swing joint PD (kinematic order: ab/adduction, then the sagittal joints proximal to distal), N m/rad and
     #: N m s/rad: about 0.8 of critical damping on the inertias the joints see (~1, 1, 0.3, 0.1 kg m^2)
     kp_swing: tuple[float, float, float, float] = (600.0, 1000.0, 600.0, 300.0)
@@ -100,10 +104,15 @@ class Stack3dGains:
     #: lateral path feedback: m/s of lateral speed per m off the commanded path, and its largest value (track_path)
     k_lateral: float = 1.0
     max_lateral_correction: float = 0.3
+    #: a scheduled-stance foot higher than this above the ground (m, sphere bottom) is not yet (or no longer)
+    #: on it: the plan gives it no force and its leg reaches for the ground on the joint references
+    touchdown_height: float = 0.03
     #: time constant of the height target's low-pass, s
     height_filter: float = 0.3
-    #: COM height target, m; None = from the generator's stance legs (height_from_references)
-    height: float | None = None
+    #: COM height target, m (trunk at ~0.46 m); None = from the generator's stance legs
+    #: (height_from_references), which at a trot is the straight leg's: the stance feet then lose the ground
+    #: before their stance ends (measured: the trunk rose to 0.52 m, a leg's full reach)
+    height: float | None = 0.34
 
     def validate(self) -> None:
         if not (self.mpc_period > 0.0 and math.isfinite(self.mpc_period)):
@@ -114,7 +123,7 @@ class Stack3dGains:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be 4 finite gains >= 0: ab/adduction, then proximal "
                                  "to distal (Stack3dGains)")
         for name in ("clearance", "kd_abduction", "kp_posture", "kd_posture", "kd_stance",
-                     "max_foothold_shift", "height_filter", "k_lateral", "max_lateral_correction"):
+                     "max_foothold_shift", "height_filter", "k_lateral", "max_lateral_correction", "touchdown_height"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} = {v!r} must be a finite number >= 0 (Stack3dGains)")
@@ -182,6 +191,26 @@ def height_from_references(spec: QuadrupedSpec, q_model, stance) -> float | None
     return float(np.mean(depths)) + spec.foot_radius + float(spec.com[2])
 
 
+def leg_kinematics(leg: LegSpec, q) -> tuple[np.ndarray, np.ndarray]:
+    """(foot position (3), Jacobian (3, 4)) in the trunk frame for one leg at ``q`` (4, kinematic order):
+    leg3d.foot_position_3d and foot_jacobian_3d for a single pose in scalar arithmetic (the same formulas; the
+    torques are computed at every 1 ms plant step, where the vectorised forms cost ~10x more; tested equal)."""
+    q_ab, q1, q2, q3 = (float(v) for v in q)
+    l1, l2, l3 = leg.segments
+    a1, a2, a3 = q1, q1 + q2, q1 + q2 + q3
+    s1, s2, s3, c1, c2, c3 = math.sin(a1), math.sin(a2), math.sin(a3), math.cos(a1), math.cos(a2), math.cos(a3)
+    sx = -(l1 * s1 + l2 * s2 + l3 * s3)
+    sz = -(l1 * c1 + l2 * c2 + l3 * c3)
+    jx = (-(l1 * c1 + l2 * c2 + l3 * c3), -(l2 * c2 + l3 * c3), -l3 * c3)
+    jz = (l1 * s1 + l2 * s2 + l3 * s3, l2 * s2 + l3 * s3, l3 * s3)
+    ca, sa = math.cos(q_ab), math.sin(q_ab)
+    p = np.array([leg.hip_x + sx, leg.hip_y - sz * sa, sz * ca])
+    j = np.array([[0.0, jx[0], jx[1], jx[2]],
+                  [-sz * ca, -jz[0] * sa, -jz[1] * sa, -jz[2] * sa],
+                  [-sz * sa, jz[0] * ca, jz[1] * ca, jz[2] * ca]])
+    return p, j
+
+
 def stance_leg_torques(leg: LegSpec, q, qd, force_world, rotation, q_ref, qd_ref, kp_posture: float, kd_posture: float,
                        kd_damping: float, kd_abduction: float) -> np.ndarray:
     """Torques (4, kinematic order q_ab then sagittal) of a stance leg: ``-J^T f`` for the ground force
@@ -191,8 +220,8 @@ def stance_leg_torques(leg: LegSpec, q, qd, force_world, rotation, q_ref, qd_ref
     (``kd_damping`` on the sagittal joints, ``kd_abduction`` on the roll)."""
     q = np.asarray(q, dtype=float)
     qd = np.asarray(qd, dtype=float)
-    tau = stance_torques(leg, q, force_world, rotation)
-    j = foot_jacobian_3d(leg, q)
+    _, j = leg_kinematics(leg, q)
+    tau = -j.T @ (np.asarray(rotation, dtype=float).T @ np.asarray(force_world, dtype=float))
     null = np.eye(4) - np.linalg.pinv(j) @ j
     err = np.zeros(4)
     err[1:] = kp_posture * (np.asarray(q_ref) - q[1:]) + kd_posture * (np.asarray(qd_ref) - qd[1:])
@@ -211,7 +240,7 @@ def swing_foot_target(leg: LegSpec, q_ref, q_ab_ref: float, rotation, p_trunk, s
     ground-consistent (experiments/retarget: the hind feet sit centimetres off in stance, so some swing
     feet scrape), and a scraping swing foot carries load the plan gave to the stance feet."""
     rot = np.asarray(rotation, dtype=float)
-    p_des = foot_position_3d(leg, np.concatenate([[q_ab_ref], q_ref])) + np.array([dx, 0.0, 0.0])
+    p_des = leg_kinematics(leg, np.concatenate([[q_ab_ref], q_ref]))[0] + np.array([dx, 0.0, 0.0])
     z_world = float((rot @ p_des)[2] + p_trunk[2])
     z_min = ground_z + clearance * math.sin(math.pi * min(max(sigma, 0.0), 1.0))
     if z_world < z_min:
@@ -231,10 +260,10 @@ def swing_joint_targets(leg: LegSpec, q_ref, q_ab_ref: float, p_des, iterations:
     lo = np.concatenate([[leg.abduction.lower], leg.lower])
     hi = np.concatenate([[leg.abduction.upper], leg.upper])
     for _ in range(iterations):
-        err = target - foot_position_3d(leg, q)
+        p, j = leg_kinematics(leg, q)
+        err = target - p
         if float(err @ err) < 1.0e-8:
             break
-        j = foot_jacobian_3d(leg, q)
         q = np.clip(q + j.T @ np.linalg.solve(j @ j.T + damping * damping * np.eye(3), err), lo, hi)
     return q
 
@@ -397,6 +426,8 @@ def _make_system():
             sched = schedule_from_generator(self._in(context, "leg_phases"), stance, vx, self.params, cfg.horizon, cfg.dt)
             feet = rot @ np.array([foot_position_3d(leg, q[i]) for i, leg in enumerate(self.spec.legs)]).T
             feet = feet.T + p
+            # a scheduled foot that is not on the ground carries nothing now (a trot's bounce lifts feet)
+            sched[0] &= feet[:, 2] - self.spec.foot_radius < g.touchdown_height
             targets = self._footholds(rot, p, w, v, vx, vy, wz, h, yaw_ref, self._in(context, "leg_phases"))
             feet_h = np.broadcast_to(feet, (cfg.horizon, N_LEGS, 3)).copy()
             # a swing foot's force only counts once it has landed: at its foothold
@@ -462,7 +493,12 @@ def _make_system():
             tau = np.zeros((N_LEGS, 4))
             for i, leg in enumerate(self.spec.legs):
                 if stance[i] > 0.5:
-                    # also a foot still above the ground: the force drives it down onto it
+                    p_foot, _ = leg_kinematics(leg, q[i])
+                    if (rot @ p_foot)[2] + p[2] - self.spec.foot_radius >= g.touchdown_height:
+                        # reach for the ground: the stance references sit below it at the planned height
+                        q_target = np.concatenate([[q[i, 0]], q_ref[i]])
+                        tau[i] = swing_leg_torques(q[i], qd[i], q_target, qd_ref[i], g.kp_swing, g.kd_swing)
+                        continue
                     tau[i] = stance_leg_torques(leg, q[i], qd[i], forces[i], rot, q_ref[i], qd_ref[i], g.kp_posture,
                                                 g.kd_posture, g.kd_stance, g.kd_abduction)
                     continue
@@ -485,5 +521,5 @@ def _make_system():
 Stack3dController = _make_system()
 
 __all__ = ["PlantLayout", "Stack3dController", "Stack3dGains", "abduction_reference", "body_state", "height_from_references",
-           "quat_to_rotation", "rpy_from_rotation", "schedule_from_generator", "track_path",
-           "stance_leg_torques", "swing_foot_target", "swing_joint_targets", "swing_leg_torques"]
+           "leg_kinematics", "quat_to_rotation", "rpy_from_rotation", "schedule_from_generator", "stance_leg_torques",
+           "swing_foot_target", "swing_joint_targets", "swing_leg_torques", "track_path"]
