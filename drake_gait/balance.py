@@ -47,9 +47,9 @@ import numpy as np
 from pydrake.systems.framework import LeafSystem
 
 from .core.equations import CompiledParams, basis, scaling_factors
-from .core.params import JOINT_NAMES, LEGS, GaitParams, leg_is_front
+from .core.params import GaitParams
 from .joint_map import JointMap
-from .model import BODY_LENGTH, FOOT_RADIUS, JOINT_SIGN, PAPER_LIMITS, QUADRUPED_JOINT_MAP, leg_lengths
+from .robots import QuadrupedSpec, table3
 
 GRAVITY = 9.81
 #: fraction of stance over which a touchdown's fore-aft error is blended out
@@ -63,13 +63,10 @@ MAX_RATE = 20.0
 LIMIT_MARGIN = 0.02
 
 
-def _model_limits() -> np.ndarray:
-    out = []
-    for name in JOINT_NAMES:
-        j = name.split("_", 1)[1]
-        lo, hi = PAPER_LIMITS[j]
-        out.append(sorted((JOINT_SIGN[j] * lo, JOINT_SIGN[j] * hi)))
-    return np.array(out) + np.array([LIMIT_MARGIN, -LIMIT_MARGIN])
+def joint_limits(robot: QuadrupedSpec) -> np.ndarray:
+    """(12, 2): each joint's (lower, upper) target bound, model convention, rad: the robot's limits less
+    LIMIT_MARGIN, in the robot's joint order."""
+    return np.column_stack([robot.lower, robot.upper]) + np.array([LIMIT_MARGIN, -LIMIT_MARGIN])
 
 
 @dataclass
@@ -326,14 +323,17 @@ class StanceLayer(LeafSystem):
     (4, rad), ``speed`` (1, the speed the generator used, m/s), ``plant_state`` (the plant's
     multibody state). Output: ``desired_state`` (24, model coordinates, the plant's
     desired-state layout). State output ``forces`` (4): the vertical force asked of each foot, N.
-    ``band`` (default: none, one set of gains and one sweep at every speed) is the speed band the gains
-    and the sweep move to.
+    ``robot`` (default :func:`~drake_gait.robots.table3`) gives the legs, joints, limits, foot, base
+    joint, mass and centre of mass (``mass`` / ``com_x`` override the last two). ``band`` (default:
+    none, one set of gains and one sweep at every speed) is the speed band the gains and the sweep
+    move to.
     """
 
     def __init__(self, plant, model, gains: StanceGains | None = None, params: GaitParams | None = None,
-                 joint_map: JointMap = QUADRUPED_JOINT_MAP, time_step: float = 0.001, mass: float | None = None,
-                 com_x: float = -0.08, band: StanceBand | None = None):
+                 joint_map: JointMap | None = None, time_step: float = 0.001, mass: float | None = None,
+                 com_x: float | None = None, band: StanceBand | None = None, robot: QuadrupedSpec | None = None):
         super().__init__()
+        self._robot = robot = robot or table3()
         self._g = gains or StanceGains()
         # the band's gains are reached on its schedule; the sweep has its own (StanceBand.sweep_at), the
         # sweep centres follow the blended shift
@@ -341,21 +341,22 @@ class StanceLayer(LeafSystem):
         self._schedule = GainSchedule(self._g, self._band.stance(self._g), self._band.blend)
         self._params = params or GaitParams()
         self._c = CompiledParams.build(self._params)
-        self._map = joint_map
-        base = plant.GetJointByName("planar_base", model)
+        self._map = joint_map or JointMap(sign=robot.sign)
+        base = plant.GetJointByName(robot.base_joint, model)
         nq = plant.num_positions()
         self._base_q = base.position_start()
         self._base_v = nq + base.velocity_start()
-        joints = [plant.GetJointByName(n, model) for n in JOINT_NAMES]
+        joints = [plant.GetJointByName(n, model) for n in robot.joint_names]
         self._jq = np.array([j.position_start() for j in joints])
         self._jv = np.array([nq + j.velocity_start() for j in joints])
-        self._mass = float(mass if mass is not None else plant.CalcTotalMass(plant.CreateDefaultContext(), [model]))
-        self._com_x = com_x
-        self._lengths = [leg_lengths(leg) for leg in LEGS]
-        self._front = [leg_is_front(leg) for leg in LEGS]
-        self._joint_x = [BODY_LENGTH / 2.0 if f else -BODY_LENGTH / 2.0 for f in self._front]
+        self._mass = float(mass if mass is not None else robot.mass)
+        self._com_x = float(com_x if com_x is not None else robot.com_x)
+        self._lengths = [leg.segments for leg in robot.legs]
+        self._front = [leg.front for leg in robot.legs]
+        self._joint_x = [leg.hip_x for leg in robot.legs]
+        self._foot_radius = robot.foot_radius
         self._dt = time_step
-        self._limits = _model_limits()
+        self._limits = joint_limits(robot)
         self._u = {name: self.DeclareVectorInputPort(name, size) for name, size in
                    (("q_desired", 12), ("qdot_desired", 12), ("stance", 4), ("leg_phases", 4), ("speed", 1))}
         self._u["plant_state"] = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
@@ -560,7 +561,7 @@ class StanceLayer(LeafSystem):
                 th_i = th_r_front if self._front[i] else th_r
                 zj = z_r + jx * math.sin(th_i)
                 zjd = zd_r + jx * math.cos(th_i) * thd_r
-                dz = FOOT_RADIUS - self._penetration(forces[i], g) - zj
+                dz = self._foot_radius - self._penetration(forces[i], g) - zj
                 ddz = -zjd
             else:
                 u = min(max((ph[i] - math.pi) / math.pi, 0.0), 1.0)
@@ -572,7 +573,7 @@ class StanceLayer(LeafSystem):
                     q_td = self._td_reference(v)
                 tx, tz = _fk(*q_td[j], lengths)
                 # planned touchdown point in the trunk frame: sweep/2 ahead of the joint, on the ground
-                gx, gz = sweep / 2.0 + centre[i], FOOT_RADIUS - depth - jwz
+                gx, gz = sweep / 2.0 + centre[i], self._foot_radius - depth - jwz
                 px, pz = c * gx + s * gz, -s * gx + c * gz
                 wgt, wdot = _smoothstep(u)
                 ex = (1.0 - wgt) * mem[8 + 2 * i] + wgt * (px - tx)
@@ -597,7 +598,7 @@ class StanceLayer(LeafSystem):
                     remaining = (1.0 - u) / max(rate[i], 1e-6)
                     lx = gx_w = sweep / 2.0 + centre[i] + jwx_v * remaining
                     ldx = -jwx_v
-                    lz = FOOT_RADIUS - jwz + g.landing_height * ((1.0 - u) / g.landing) ** 2
+                    lz = self._foot_radius - jwz + g.landing_height * ((1.0 - u) / g.landing) ** 2
                     ldz = -jwvz - 2.0 * g.landing_height * (1.0 - u) / g.landing ** 2 * rate[i]
                     b, bdot = _smoothstep((u - (1.0 - g.landing)) / g.landing)
                     bdot *= rate[i] / g.landing
@@ -610,8 +611,8 @@ class StanceLayer(LeafSystem):
                     e, edot = _smoothstep((u - 0.75) / 0.25)
                     lift -= depth * e
                     lift_rate -= depth * edot / 0.25
-                if jwz + dz < FOOT_RADIUS + lift:
-                    dz = FOOT_RADIUS + lift - jwz
+                if jwz + dz < self._foot_radius + lift:
+                    dz = self._foot_radius + lift - jwz
                     ddz = lift_rate * rate[i] - jwvz
             # back to the trunk frame (r = R^T d; r' = R^T d' + R^T' d)
             rx_, rz_ = c * dx + s * dz, -s * dx + c * dz
@@ -664,10 +665,10 @@ class StanceLayer(LeafSystem):
             j = slice(3 * i, 3 * i + 3)
             a3 = q_ref[3 * i] + q_ref[3 * i + 1] + q_ref[3 * i + 2]
             if stance[i] > 0.5:
-                x, z = sweep / 2.0 + centre[i] - sweep * sigma[i], FOOT_RADIUS - g.height
+                x, z = sweep / 2.0 + centre[i] - sweep * sigma[i], self._foot_radius - g.height
             else:
                 x, z = _fk(*q_ref[j], self._lengths[i])
-                z = max(z, FOOT_RADIUS + g.clearance - g.height)
+                z = max(z, self._foot_radius + g.clearance - g.height)
             q[j] = _ik(x, z, a3, self._lengths[i], self._front[i])[:3]
         return np.clip(q, self._limits[:, 0], self._limits[:, 1]), g.height
 

@@ -35,20 +35,10 @@ from pydrake.trajectories import PiecewisePolynomial
 from .controllers import Controller, ExplicitPd, PitchBalance, PlantPd, WholeBody, stance_band
 from .controllers import StanceLayer as StanceLayerConfig
 from .core.generator import GaitTrajectory
-from .core.params import JOINT_NAMES, LEGS, GaitParams
+from .core.params import LEGS, GaitParams
 from .joint_map import JointMap
-from .model import (
-    EFFORT_LIMITS,
-    FOOT_RADIUS,
-    QUADRUPED_JOINT_MAP,
-    ContactParams,
-    add_quadruped,
-    foot_link_names,
-    leg_lengths,
-    set_base_pose,
-    set_leg_positions,
-    standing_height,
-)
+from .model import QUADRUPED_JOINT_MAP, ContactParams, add_quadruped, set_base_pose, set_leg_positions, standing_height
+from .robots import ROBOTS, QuadrupedSpec, table3
 
 
 @dataclass
@@ -125,6 +115,7 @@ class ClosedLoop:
     balance: object = None  # the balance Adder (its output feeds the plant) under PitchBalance
     stance_layer: object = None  # the StanceLayer (its output feeds the plant) under StanceLayer or WholeBody
     controller_config: Controller = field(default_factory=PlantPd)
+    robot: QuadrupedSpec = field(default_factory=table3)
     joint_map: JointMap = field(default_factory=lambda: QUADRUPED_JOINT_MAP)
 
 
@@ -138,13 +129,15 @@ class FootContactSensor(LeafSystem):
 
     Input ``contact_results``. Outputs ``foot_contact`` (4: 1.0 when the foot's sphere presses on
     the ground with more than ``threshold`` N, LEGS order LF, LH, RF, RH) and
-    ``body_contact`` (1: 1.0 when any other body of the robot touches the ground: a fall).
+    ``body_contact`` (1: 1.0 when any other body of the robot touches the ground: a fall). The feet are
+    ``robot``'s (default :func:`~drake_gait.robots.table3`).
     """
 
-    def __init__(self, plant: MultibodyPlant, model, threshold: float = 1.0):
+    def __init__(self, plant: MultibodyPlant, model, threshold: float = 1.0, robot: QuadrupedSpec | None = None):
         super().__init__()
         self._threshold = float(threshold)
-        self._feet = {int(plant.GetBodyByName(n, model).index()): i for i, n in enumerate(foot_link_names())}
+        robot = robot or table3()
+        self._feet = {int(plant.GetBodyByName(n, model).index()): i for i, n in enumerate(robot.foot_names)}
         self._robot = {int(i) for i in plant.GetBodyIndices(model)}
         self._world = int(plant.world_body().index())
         self.DeclareAbstractInputPort("contact_results", plant.get_contact_results_output_port().Allocate())
@@ -181,19 +174,22 @@ class FootHeightSensor(LeafSystem):
     Input ``body_poses``. Output ``foot_height`` (4, m, LEGS order): the lowest point of each foot
     sphere above the ground plane z = 0 (negative while the compliant contact is pressed in). The
     footfall metrics use it to tell a step (the foot lifted) from a contact lost in place
-    (:func:`drake_gait.metrics.touchdowns`).
+    (:func:`drake_gait.metrics.touchdowns`). The feet, their spheres' centres (``segments[2]`` below the
+    foot body's origin) and radius are ``robot``'s (default :func:`~drake_gait.robots.table3`).
     """
 
-    def __init__(self, plant: MultibodyPlant, model):
+    def __init__(self, plant: MultibodyPlant, model, robot: QuadrupedSpec | None = None):
         super().__init__()
-        self._feet = [int(plant.GetBodyByName(n, model).index()) for n in foot_link_names()]
-        self._offset = [np.array([0.0, 0.0, -leg_lengths(leg)[2]]) for leg in LEGS]
+        robot = robot or table3()
+        self._feet = [int(plant.GetBodyByName(n, model).index()) for n in robot.foot_names]
+        self._offset = [np.array([0.0, 0.0, -leg.segments[2]]) for leg in robot.legs]
+        self._radius = robot.foot_radius
         self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
         self.DeclareVectorOutputPort("foot_height", 4, self._calc)
 
     def _calc(self, context, output: BasicVector) -> None:
         poses = self.get_input_port(0).Eval(context)
-        output.SetFromVector([poses[b].multiply(p)[2] - FOOT_RADIUS for b, p in zip(self._feet, self._offset)])
+        output.SetFromVector([poses[b].multiply(p)[2] - self._radius for b, p in zip(self._feet, self._offset)])
 
 
 #: layout of TrunkStateSensor's output
@@ -204,12 +200,13 @@ class TrunkStateSensor(LeafSystem):
     """Trunk pose and velocity in the world, for either base.
 
     Output ``trunk_state`` (12): position (m), roll-pitch-yaw (rad, Drake's body-fixed X-Y-Z
-    convention: pitch is about +y, so nose *down* is positive), linear and angular velocity.
+    convention: pitch is about +y, so nose *down* is positive), linear and angular velocity, of
+    ``robot``'s trunk (default :func:`~drake_gait.robots.table3`).
     """
 
-    def __init__(self, plant: MultibodyPlant, model):
+    def __init__(self, plant: MultibodyPlant, model, robot: QuadrupedSpec | None = None):
         super().__init__()
-        self._trunk = int(plant.GetBodyByName("trunk", model).index())
+        self._trunk = int(plant.GetBodyByName((robot or table3()).trunk, model).index())
         self.DeclareAbstractInputPort("body_poses", plant.get_body_poses_output_port().Allocate())
         self.DeclareAbstractInputPort("body_spatial_velocities",
                                       plant.get_body_spatial_velocities_output_port().Allocate())
@@ -322,7 +319,7 @@ def _apply_explicit_pd(builder: DiagramBuilder, loop: ClosedLoop, controller: Ex
     plant, model = loop.plant, loop.model
     nq, nv = plant.num_positions(), plant.num_velocities()
     proj = np.zeros((24, nq + nv))
-    for k, j in enumerate(plant.GetJointByName(n, model) for n in JOINT_NAMES):
+    for k, j in enumerate(plant.GetJointByName(n, model) for n in loop.robot.joint_names):
         proj[k, j.position_start()] = 1.0
         proj[12 + k, nq + j.velocity_start()] = 1.0
     gains = np.full(12, 1.0)
@@ -352,12 +349,12 @@ def _apply_pitch_balance(builder: DiagramBuilder, loop: ClosedLoop, controller: 
     if desired is None:
         return
     plant, model = loop.plant, loop.model
-    base = plant.GetJointByName("planar_base", model)
+    base = plant.GetJointByName(loop.robot.base_joint, model)
     nq = plant.num_positions()
     th, thd = base.position_start() + 2, nq + base.velocity_start() + 2
     gain = np.zeros((24, plant.num_multibody_states()))
-    for k, name in enumerate(JOINT_NAMES):
-        if name.endswith(("shoulder", "hip")):
+    for k, name in enumerate(loop.robot.joint_names):
+        if name in {leg.joints[0] for leg in loop.robot.legs}:  # the proximal joints (shoulders, hips)
             gain[k, th] = -controller.kp
             gain[k, thd] = -controller.kd
             gain[12 + k, thd] = -controller.kp
@@ -370,17 +367,6 @@ def _apply_pitch_balance(builder: DiagramBuilder, loop: ClosedLoop, controller: 
     builder.Connect(fb.get_output_port(), add.get_input_port(1))
     loop.balance = add
     builder.Connect(add.get_output_port(), plant.get_desired_state_input_port(model))
-
-
-def _whole_body_com_x(plant: MultibodyPlant, model) -> float:
-    """The whole-body centre of mass ahead of the trunk frame, legs hanging straight (the lever arms of the
-    load split are measured from it)."""
-    from .model import set_leg_positions as _set_legs
-
-    ctx = plant.CreateDefaultContext()
-    _set_legs(plant, ctx, model, np.zeros(12))
-    return float(plant.CalcCenterOfMassPositionInWorld(ctx, [model])[0]
-                 - plant.EvalBodyPoseInWorld(ctx, plant.GetBodyByName("trunk", model)).translation()[0])
 
 
 def _connect_layer_inputs(builder: DiagramBuilder, loop: ClosedLoop, layer) -> None:
@@ -402,7 +388,7 @@ def _apply_stance_layer(builder: DiagramBuilder, loop: ClosedLoop, controller: S
         return
     plant, model = loop.plant, loop.model
     layer = builder.AddSystem(StanceLayer(plant, model, controller.gains, params, time_step=loop.config.time_step,
-                                          com_x=_whole_body_com_x(plant, model), band=stance_band(controller)))
+                                          band=stance_band(controller), robot=loop.robot))
     _connect_layer_inputs(builder, loop, layer)
     builder.Connect(layer.GetOutputPort("desired_state"), plant.get_desired_state_input_port(model))
 
@@ -417,7 +403,7 @@ def _apply_whole_body(builder: DiagramBuilder, loop: ClosedLoop, controller: Who
     plant, model = loop.plant, loop.model
     layer = builder.AddSystem(WholeBodyController(
         plant, model, controller.gains, controller.joints, band=stance_band(controller), params=params,
-        time_step=loop.config.time_step, com_x=_whole_body_com_x(plant, model)))
+        time_step=loop.config.time_step, robot=loop.robot))
     _connect_layer_inputs(builder, loop, layer)
     _connect_through_effort_limits(builder, plant, model, actuators, layer.GetOutputPort("actuation"))
 
@@ -446,15 +432,22 @@ def _connect_through_effort_limits(builder: DiagramBuilder, plant: MultibodyPlan
 
 
 def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
-                      params: GaitParams | None = None, controller: Controller | None = None) -> ClosedLoop:
+                      params: GaitParams | None = None, controller: Controller | None = None,
+                      robot: QuadrupedSpec | None = None) -> ClosedLoop:
     """Add plant + scene graph + ground + quadruped + sensors + ``controller`` (default :class:`PlantPd`,
     eq 27) into ``builder`` and connect ``generator``'s outputs to it (the generator is added if it is not
     yet in ``builder``). ``params`` is the generator's: the stance layer reads its stance stride and swing
     time. A generator without a ``speed`` output (the GaitGenerator) leaves a stance layer's ``speed``
-    input for the caller to connect (``drake_gait.run.build`` does). Raises ValueError naming the key when
+    input for the caller to connect (``drake_gait.run.build`` does). ``robot`` (default
+    :func:`~drake_gait.robots.table3`, the only model built so far) is handed to the controller and the
+    sensors: its joints, effort limits, feet, trunk and base joint. Raises ValueError naming the key when
     ``config`` or ``controller`` is out of range."""
     config = config or PlantConfig()
     controller = controller if controller is not None else PlantPd()
+    robot = robot or table3()
+    if robot.name not in ROBOTS or robot != ROBOTS[robot.name]():
+        raise ValueError(f"robot = {robot.name!r} must be one of drake_gait.robots.ROBOTS ({', '.join(ROBOTS)}) as it stands: "
+                         "build_closed_loop builds only their models")
     config.validate()
     validate_controller(controller, config)
     plant, scene_graph = AddMultibodyPlant(
@@ -467,10 +460,10 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
     # (GetJointActuatorIndices(model) is empty before Finalize: scan all actuators)
     actuators = [plant.get_joint_actuator(JointActuatorIndex(i)) for i in range(plant.num_actuators())]
     actuators = [a for a in actuators if a.model_instance() == model]
-    assert [a.name() for a in actuators] == list(JOINT_NAMES), "actuators must be declared in JOINT_NAMES order"
+    assert tuple(a.name() for a in actuators) == robot.joint_names, "actuators must be declared in the robot's joint order"
     pd = _implicit_pd(controller)
-    for a in actuators:
-        a.set_effort_limit(EFFORT_LIMITS[a.name().split("_", 1)[1]] * config.effort_scale)
+    for a, effort in zip(actuators, robot.effort):
+        a.set_effort_limit(effort * config.effort_scale)
         if pd is not None:
             a.set_controller_gains(PdControllerGains(p=pd.kp, d=pd.kd))
     plant.Finalize()
@@ -479,20 +472,20 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
         builder.AddSystem(generator)
     desired = generator.GetOutputPort("desired_state") if generator is not None else None
 
-    feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold))
+    feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold, robot))
     feet.set_name("foot_contact_sensor")
     builder.Connect(plant.get_contact_results_output_port(), feet.get_input_port(0))
-    heights = builder.AddSystem(FootHeightSensor(plant, model))
+    heights = builder.AddSystem(FootHeightSensor(plant, model, robot))
     heights.set_name("foot_height_sensor")
     builder.Connect(plant.get_body_poses_output_port(), heights.get_input_port(0))
-    trunk = builder.AddSystem(TrunkStateSensor(plant, model))
+    trunk = builder.AddSystem(TrunkStateSensor(plant, model, robot))
     trunk.set_name("trunk_state_sensor")
     builder.Connect(plant.get_body_poses_output_port(), trunk.get_input_port(0))
     builder.Connect(plant.get_body_spatial_velocities_output_port(), trunk.get_input_port(1))
 
     loop = ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=None, foot_contact=feet,
                       foot_height=heights, trunk_state=trunk, generator=generator, config=config,
-                      controller_config=controller)
+                      controller_config=controller, robot=robot)
     _APPLY[type(controller)](builder, loop, controller, desired, actuators, params)
     return loop
 
@@ -525,7 +518,7 @@ def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float 
         desired_state = np.concatenate([q0, np.zeros(12)])
         loop.stance_layer.set_state(root_context, desired_state, reference.stance)
     set_leg_positions(plant, pctx, loop.model, desired_state[:12])
-    for joint, qd in zip((plant.GetJointByName(n, loop.model) for n in JOINT_NAMES), desired_state[12:]):
+    for joint, qd in zip((plant.GetJointByName(n, loop.model) for n in loop.robot.joint_names), desired_state[12:]):
         joint.set_angular_rate(pctx, float(qd))
     set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, 1.0)
     z0 = loop.config.initial_height or standing_height(plant, pctx, loop.model)
@@ -574,7 +567,7 @@ def add_fall_monitor(simulator: Simulator, loop: ClosedLoop, criterion: FallCrit
     and why."""
     mon = FallMonitor(criterion or FallCriterion())
     c = mon.criterion
-    plant, trunk_body = loop.plant, loop.plant.GetBodyByName("trunk", loop.model)
+    plant, trunk_body = loop.plant, loop.plant.GetBodyByName(loop.robot.trunk, loop.model)
     last = [-math.inf]
 
     def check(root_context):

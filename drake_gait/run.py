@@ -36,6 +36,7 @@ from .core.params import JOINT_NAMES
 from .disturbance import TrunkPush
 from .joint_map import JointMap
 from .model import QUADRUPED_JOINT_MAP
+from .robots import ROBOTS
 from .scenario import LoadedScenario
 from .systems import GaitGenerator
 
@@ -154,7 +155,8 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     builder.AddSystem(generator)
     if generator.HasInputPort("speed"):  # a playback stand-in has no input
         builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
-    loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params, loaded.scenario.controller)
+    loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params, loaded.scenario.controller,
+                             ROBOTS[loaded.scenario.robot]())
     if loop.stance_layer is not None and not generator.HasOutputPort("speed"):
         # the GaitGenerator has no speed output; the stance layer reads the command (the speed the
         # generator uses unless its speed smoother is on; the layer only uses it for eq 9's s_H)

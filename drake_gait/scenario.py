@@ -33,11 +33,11 @@ from .controllers import Controller, PlantPd
 from .core.params import GaitParams, ParameterError, YamlLoader, yaml_error_line
 from .core.profiles import ProfileError, SpeedProfile, check_length, parse_profile
 from .disturbance import PushConfig
+from .robots import ROBOTS
 from .systems.gait_generator import UPDATE_KINDS
 
 GENERATORS = ("python", "fmu")
-#: the robots a scenario may name (drake_gait.robots; the planar loop's)
-ROBOTS = ("table3",)
+
 
 
 class ScenarioError(ValueError):
@@ -74,7 +74,7 @@ class Scenario:
     #: generator parameters: a partial GaitParams mapping, or the path of a params file (YAML/JSON);
     #: checked by GaitParams.from_dict / GaitParams.load (yaml_load_typed never sees this key)
     params: Any = None
-    #: the robot (a :mod:`drake_gait.robots` spec by name)
+    #: the robot: a key of :data:`drake_gait.robots.ROBOTS` (its spec goes to the builder, controller and sensors)
     robot: str = "table3"
     #: the plant: physics, contact, base, pose
     plant: PlantConfig = field(default_factory=PlantConfig)

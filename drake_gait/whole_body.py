@@ -45,7 +45,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from .balance import GRAVITY, GainSchedule, StanceBand, StanceGains, StanceLayer, partial_gains
-from .model import BODY_LENGTH
 from .stride_plan import PlanWeights, StridePlanner, leg_schedule
 
 #: damping (m^2) of the task-wrench inverse behind ``WholeBodyGains.vertical_impedance``
@@ -61,14 +60,6 @@ PLAN_DISTURBANCE_LIMIT = 0.5
 PLAN_NEXT, PLAN_FZ, PLAN_FX, PLAN_DOWN = 0, slice(1, 5), slice(5, 9), slice(9, 13)
 PLAN_PREDICTED, PLAN_DISTURBANCE, PLAN_VALID = slice(13, 15), slice(15, 17), 17
 PLAN_STATE = 18
-
-
-def _pitch_inertia(plant, model) -> float:
-    """The whole model's pitch moment of inertia about its COM (kg m^2), legs at zero."""
-    ctx = plant.CreateDefaultContext()
-    com = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
-    inertia = plant.CalcSpatialInertia(ctx, plant.world_frame(), plant.GetBodyIndices(model))
-    return float(inertia.Shift(com).CalcRotationalInertia().CopyToFullMatrix3()[1, 1])
 
 
 @dataclass
@@ -230,14 +221,14 @@ class WholeBodyController(StanceLayer):
         - actuation
 
     Ports: those of :class:`~drake_gait.balance.StanceLayer` plus the state output ``actuation``
-    (12, N m, JOINT_NAMES order), which drives the plant's actuation input (the plant then has no
+    (12, N m, the robot's joint order), which drives the plant's actuation input (the plant then has no
     PD of its own; ``build_closed_loop`` puts a Saturation at the effort limits in between).
     ``desired_state`` stays the layer's references (the impedances' set points), ``forces`` the
     vertical force asked of each foot (N). One periodic unrestricted update per plant step computes
     all three from the plant state at that step, so the plant's step at ``t_k`` uses torques of
     ``t_k``. ``band`` (:class:`WholeBodyBand`, default none) holds the stance and joint-level values the
     gains move to with the commanded speed. ``pitch_inertia`` (kg m^2,
-    about the COM) is the stride plan's; by default the plant's, legs at zero.
+    about the COM) is the stride plan's; by default the robot spec's.
     """
 
     def __init__(self, plant, model, gains: StanceGains | None = None, whole_body: WholeBodyGains | None = None,
@@ -254,7 +245,7 @@ class WholeBodyController(StanceLayer):
         self.DeclareStateOutputPort("actuation", self._tau)
         # the stride plan's state (PLAN_* above)
         self._plan = self.DeclareDiscreteState(PLAN_STATE)
-        self._inertia = float(pitch_inertia if pitch_inertia is not None else _pitch_inertia(plant, model))
+        self._inertia = float(pitch_inertia if pitch_inertia is not None else self._robot.pitch_inertia)
         self._planner = StridePlanner(self._mass, self._inertia)
 
     @property
@@ -341,7 +332,7 @@ class WholeBodyController(StanceLayer):
             # the plan's blend with the split) is taken as a disturbance held over the next horizon
             err = np.array([self._mass, self._inertia]) * (np.array([vz, om]) - plan[PLAN_PREDICTED]) / wb.plan_period
             plan[PLAN_DISTURBANCE] += wb.plan_disturbance * err
-            limit = PLAN_DISTURBANCE_LIMIT * weight * np.array([1.0, BODY_LENGTH])
+            limit = PLAN_DISTURBANCE_LIMIT * weight * np.array([1.0, self._robot.body_length])
             plan[PLAN_DISTURBANCE] = np.clip(plan[PLAN_DISTURBANCE], -limit, limit)
         weights = wb.plan_weights()
         n_k = max(1, int(round(weights.horizon / weights.dt)))
@@ -357,7 +348,7 @@ class WholeBodyController(StanceLayer):
         disturbance = (d_force, d_moment + swing_moment)
         fz, fx, _ = self._planner.solve((z, th, vz, om), g.height, sched, levers, height, share, self._floors(g),
                                         PLAN_MAX_WEIGHTS * weight, weights, disturbance,
-                                        (sched[:, self._front].any(axis=1), BODY_LENGTH / 2.0 - self._com_x),
+                                        (sched[:, self._front].any(axis=1), self._robot.body_length / 2.0 - self._com_x),
                                         theta_ref=g.pitch)
         plan[PLAN_FZ], plan[PLAN_FX], plan[PLAN_DOWN] = fz[0], fx[0], sched[0]
         # the state the plan expects at the next solve, its first knot's forces held until then

@@ -9,11 +9,11 @@ import pytest
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_gait.balance import FOOT_RADIUS, StanceBand, StanceBandGains, StanceGains
+from drake_gait.balance import StanceBand, StanceBandGains, StanceGains
 from drake_gait.closed_loop import PlantConfig, build_closed_loop, validate_controller
 from drake_gait.controllers import WholeBody
 from drake_gait.core.params import JOINT_NAMES, LEGS
-from drake_gait.model import foot_link_names, leg_lengths
+from drake_gait.model import FOOT_RADIUS, foot_link_names, leg_lengths
 from drake_gait.whole_body import WholeBodyBand, WholeBodyBandGains, WholeBodyController, WholeBodyGains, distribute
 
 
@@ -387,10 +387,11 @@ def test_fore_aft_forces_make_the_pitch_moment_the_vertical_split_leaves_within_
 
 
 def test_fold_paw_reaches_the_foot_point_with_the_knee_at_its_bound():
-    from drake_gait.balance import _fk, _fold_paw, _ik, _model_limits
+    from drake_gait.balance import _fk, _fold_paw, _ik, joint_limits
+    from drake_gait.robots import table3
 
     lengths = leg_lengths("lh")
-    lo, hi = _model_limits()[4]  # LH knee
+    lo, hi = joint_limits(table3())[4]  # LH knee
     x, z, a3 = -0.05, -0.30, 0.1
     assert _ik(x, z, a3, lengths, False)[1] > hi  # the paw's angle kept, the knee passes its limit
     a3_fold = _fold_paw(x, z, a3, lengths, hi)
@@ -404,9 +405,10 @@ def test_paw_fold_keeps_a_swing_foot_above_its_clearance_where_the_knee_limit_wo
     """A hind swing that starts far ahead of the paper's path (its lift-off point near the COM, as the
     gallop's sweep shift puts it) asks the knee past its limit; clipped, the foot drops to the ground
     mid-swing (finding 22), with the paw turned it stays above the clearance."""
-    from drake_gait.balance import _fk, _model_limits
+    from drake_gait.balance import _fk, joint_limits
     from drake_gait.closed_loop import trajectory_generator
     from drake_gait.core.generator import generate
+    from drake_gait.robots import table3
 
     v, i, z, clearance = 3.3, 1, 0.40, 0.045
     traj = generate(np.full(3000, v))
@@ -425,7 +427,42 @@ def test_paw_fold_keeps_a_swing_foot_above_its_clearance_where_the_knee_limit_wo
         q = out[3 * i:3 * i + 3]
         heights[fold] = z + _fk(*q, leg_lengths("lh"))[1] - FOOT_RADIUS  # trunk level
         knees[fold] = q[1]
-    hi = _model_limits()[3 * i + 1][1]
+    hi = joint_limits(table3())[3 * i + 1][1]
     # measured 3.7 mm clipped, 57.5 mm with the paw turned (the hock then at its own limit)
     assert heights[0.0] < 0.5 * clearance and knees[0.0] == pytest.approx(hi)
     assert heights[1.0] >= clearance and knees[1.0] <= hi + 1e-9, heights
+
+
+def test_the_layer_and_the_sensors_read_the_robot_spec(loop):
+    """The robot is data: a spec with another foot radius, mass or centre of mass changes what the sensors
+    and the layer compute by exactly that much, and the builder refuses a spec it has no model for."""
+    from drake_gait.balance import GRAVITY, StanceLayer
+    from drake_gait.closed_loop import FootHeightSensor
+    from drake_gait.robots import table3
+
+    plant, model, spec = loop.plant, loop.model, table3()
+    ctx = plant.CreateDefaultContext()
+    poses = plant.get_body_poses_output_port().Eval(ctx)
+    heights = []
+    for radius in (spec.foot_radius, spec.foot_radius + 0.01):
+        sensor = FootHeightSensor(plant, model, dataclasses.replace(spec, foot_radius=radius))
+        sctx = sensor.CreateDefaultContext()
+        sensor.get_input_port(0).FixValue(sctx, poses)
+        heights.append(sensor.get_output_port(0).Eval(sctx))
+    np.testing.assert_allclose(heights[0] - heights[1], 0.01, atol=1e-12)
+
+    x = plant.GetPositionsAndVelocities(ctx)
+    base = plant.GetJointByName(spec.base_joint, model)
+    x[base.position_start() + 1] = StanceGains().height  # at the height target, level, at rest: weight only
+    stance, phases = np.ones(4), np.full(4, 0.5 * math.pi)
+    mem = np.concatenate([np.ones(4), np.zeros(12), phases, [0.0]])
+    totals = {}
+    for mass in (spec.mass, spec.mass + 9.0):
+        layer = StanceLayer(plant, model, robot=dataclasses.replace(spec, mass=mass))
+        _, forces, _ = layer.compute(np.zeros(12), np.zeros(12), stance, phases, 1.0, x, mem)
+        totals[mass] = forces.sum()
+    assert totals[spec.mass] == pytest.approx(spec.mass * GRAVITY)
+    assert totals[spec.mass + 9.0] - totals[spec.mass] == pytest.approx(9.0 * GRAVITY)
+
+    with pytest.raises(ValueError, match=r"robot = 'table3' must be one of drake_gait.robots.ROBOTS \(table3\) as it stands"):
+        build_closed_loop(DiagramBuilder(), PlantConfig(), robot=dataclasses.replace(spec, foot_radius=0.05))

@@ -55,6 +55,8 @@ class LegSpec:
     effort: tuple[float, float, float]
     #: the 3-D model's hip ab/adduction joint, proximal to ``joints``; None on the planar-legged model
     abduction: AbductionSpec | None = None
+    #: the model's body that carries the foot sphere (its centre ``segments[2]`` below the body's origin)
+    foot: str = ""
 
     @property
     def length(self) -> float:
@@ -90,6 +92,11 @@ class QuadrupedSpec:
     def joint_names(self) -> tuple[str, ...]:
         """The 12 sagittal joints, leg by leg (the generator's order)."""
         return tuple(j for leg in self.legs for j in leg.joints)
+
+    @property
+    def foot_names(self) -> tuple[str, ...]:
+        """The bodies carrying the foot spheres, LEGS order."""
+        return tuple(leg.foot for leg in self.legs)
 
     @property
     def has_abduction(self) -> bool:

@@ -6,7 +6,7 @@ from dataclasses import replace
 from functools import cache
 
 from ..core.params import LEGS, leg_is_front, leg_joints
-from ..model import BODY_LENGTH, EFFORT_LIMITS, FOOT_RADIUS, JOINT_SIGN, LEG_Y, PAPER_LIMITS, TOTAL_MASS, leg_lengths
+from ..model import BODY_LENGTH, EFFORT_LIMITS, FOOT_RADIUS, JOINT_SIGN, LEG_Y, PAPER_LIMITS, TOTAL_MASS, foot_link_names, leg_lengths
 from .spec import AbductionSpec, LegSpec, QuadrupedSpec
 
 
@@ -20,7 +20,7 @@ def _leg(leg: str) -> LegSpec:
         hip_y=LEG_Y if leg.startswith("l") else -LEG_Y, segments=tuple(leg_lengths(leg)),
         joints=tuple(f"{leg}_{j}" for j in names), sign=sign,
         lower=tuple(lo for lo, _ in lims), upper=tuple(hi for _, hi in lims),
-        effort=tuple(EFFORT_LIMITS[j] for j in names))
+        effort=tuple(EFFORT_LIMITS[j] for j in names), foot=foot_link_names()[LEGS.index(leg)])
 
 
 @cache

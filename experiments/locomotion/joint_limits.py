@@ -2,7 +2,7 @@
 
 Per gait band and leg: the samples of desired swing and, of those, how many have the first, second
 and third joint's reference (the layer's output, or the generator's where there is no layer) at its
-limit (``balance._model_limits``: PAPER_LIMITS less a 0.02 rad margin), where the stance layer's
+limit (``balance.joint_limits``: the robot spec's limits less a 0.02 rad margin), where the stance layer's
 final clip holds it; and the band's range of the paper's and of the layer's LH knee reference.
 
 usage: .venv/bin/python experiments/locomotion/joint_limits.py diagrams/paper_ramp_whole_body.yaml [...]
@@ -10,14 +10,15 @@ usage: .venv/bin/python experiments/locomotion/joint_limits.py diagrams/paper_ra
 import sys
 
 from drake_gait import metrics as M
-from drake_gait.balance import _model_limits
+from drake_gait.balance import joint_limits
 from drake_gait.model import QUADRUPED_JOINT_MAP
+from drake_gait.robots import table3
 from drake_gait.run import simulate
 from drake_gait.scenario import load_scenario
 
 
 def main() -> None:
-    lim = _model_limits()
+    lim = joint_limits(table3())
     for path in sys.argv[1:]:
         r = simulate(load_scenario(path), record=False)
         q = r.desired_state[:, :12]
