@@ -198,15 +198,19 @@ def posed_simulator3d(loaded: LoadedScenario, built: Built3d) -> Simulator:
     return simulator
 
 
-def simulate3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stack3dGains | None = None) -> RunResult:
-    """Simulate the 3-D loop to ``loaded.duration`` or a fall (run.simulate's loop, without Meshcat)."""
+def simulate3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stack3dGains | None = None,
+               until: float | None = None) -> RunResult:
+    """Simulate the 3-D loop to ``loaded.duration`` (or to ``until``, s: the start of a long profile) or a fall
+    (run.simulate's loop, without Meshcat)."""
+    if until is not None and not 0.0 < until <= loaded.duration:
+        raise ValueError(f"until = {until!r} must be in (0, {loaded.duration}] s, the scenario's duration (simulate3d)")
     built = build3d(loaded, yaw_rate, lateral_speed, gains)
     simulator = posed_simulator3d(loaded, built)
     ctx = simulator.get_mutable_context()
     monitor = add_fall_monitor(simulator, built.loop, loaded.scenario.fall)
     simulator.Initialize()
     start = time.perf_counter()
-    simulator.AdvanceTo(loaded.duration)
+    simulator.AdvanceTo(loaded.duration if until is None else until)
     wall = time.perf_counter() - start
     logs = {name: sink.FindLog(ctx) for name, sink in built.loggers.items()}
     n = min(len(log.sample_times()) for log in logs.values())

@@ -85,6 +85,10 @@ class Stack3dGains:
     #: 15 N floor per stance foot (at 2 N the plan unloaded whole stance feet, which then lost contact)
     mpc: MpcConfig = field(default_factory=lambda: MpcConfig(
         weights=(50.0, 50.0, 10.0, 2.0, 20.0, 50.0, 2.0, 2.0, 0.3, 1.0, 2.0, 0.2), f_min=15.0))
+    #: the plan's body inertia as a multiple of the whole robot's at the standing pose (table3_3d().inertia):
+    #: Table 3's legs are 13 of its 21.4 kg, and a stance leg pivots about its foot rather than turning with
+    #: the trunk, so the single rigid body of [DC18] is a coarse model of this robot
+    inertia_scale: float = 1.0
     #: swing joint PD (kinematic order: ab/adduction, then the sagittal joints proximal to distal), N m/rad and
     #: N m s/rad: about 0.8 of critical damping on the inertias the joints see (~1, 1, 0.3, 0.1 kg m^2)
     kp_swing: tuple[float, float, float, float] = (600.0, 1000.0, 600.0, 300.0)
@@ -123,7 +127,7 @@ class Stack3dGains:
                 raise ValueError(f"{name} = {getattr(self, name)!r} must be 4 finite gains >= 0: ab/adduction, then proximal "
                                  "to distal (Stack3dGains)")
         for name in ("clearance", "kd_abduction", "kp_posture", "kd_posture", "kd_stance",
-                     "max_foothold_shift", "height_filter", "k_lateral", "max_lateral_correction", "touchdown_height"):
+                     "max_foothold_shift", "height_filter", "k_lateral", "inertia_scale", "max_lateral_correction", "touchdown_height"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{name} = {v!r} must be a finite number >= 0 (Stack3dGains)")
@@ -355,7 +359,9 @@ def _make_system():
             self.gains.validate()
             self.spec, self.params, self.joint_map = spec, params, joint_map
             self.layout = PlantLayout.of(plant, model, spec)
-            self.mpc = CentroidalMpc(spec.mass, spec.inertia, self.gains.mpc)
+            if not self.gains.inertia_scale > 0.0:
+                raise ValueError(f"inertia_scale = {self.gains.inertia_scale!r} must be > 0 (Stack3dGains)")
+            self.mpc = CentroidalMpc(spec.mass, self.gains.inertia_scale * np.asarray(spec.inertia), self.gains.mpc)
             self._hips = np.array([[leg.hip_x, leg.hip_y, 0.0] for leg in spec.legs])
             for name, n in (("q_desired", 12), ("qdot_desired", 12), ("leg_phases", 4), ("stance", 4), ("speed", 1),
                             ("yaw_rate", 1), ("lateral_speed", 1)):
