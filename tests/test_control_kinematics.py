@@ -105,8 +105,8 @@ def test_retarget_keeps_timing_and_swing_clearance():
 
 
 @pytest.mark.xfail(strict=True, reason="retargeting not yet ground-consistent: at the 2.69 m/s trot with stance_stride "
-                                       "0.48 m the hind stance feet sit up to 4 cm off the ground and slip (measured "
-                                       "on this revision; experiments/retarget/README.md)")
+                                       "0.48 m the stance feet sit up to 7.3 mm off the ground and slip up to 1.50 m/s "
+                                       "at the stance ends (measured on this revision; experiments/retarget/README.md)")
 def test_retarget_puts_every_stance_foot_on_the_ground_without_slip():
     traj, rt = _trot_retarget()
     keep = slice(100, None)

@@ -87,8 +87,30 @@ def two_link_ik(leg: LegSpec, q0, target, paw_offsets=None) -> tuple[np.ndarray,
     q0 = np.asarray(q0, dtype=float)
     target = np.asarray(target, dtype=float)
     offs = np.linspace(-0.8, 0.8, 33) if paw_offsets is None else np.asarray(paw_offsets, dtype=float)
-    l1, l2, l3 = leg.segments
     a3 = np.sum(q0, axis=-1)[..., None] + offs  # absolute paw angle of each candidate (model convention)
+    q, cost = _two_link_candidates(leg, q0, target, a3)
+    best = np.argmin(cost, axis=-1)
+    if len(offs) >= 3:
+        # the minimum between the grid's candidates (a parabola through the best and its neighbours),
+        # so that the answer moves continuously with the target instead of in steps of the grid
+        k = np.clip(best, 1, len(offs) - 2)
+        c_m, c_0, c_p = (np.take_along_axis(cost, (k + o)[..., None], axis=-1)[..., 0] for o in (-1, 0, 1))
+        curv = c_m - 2.0 * c_0 + c_p
+        step = np.where(curv > 1e-12, 0.5 * (c_m - c_p) / np.where(curv > 1e-12, curv, 1.0), 0.0)
+        a_fine = np.take_along_axis(a3, k[..., None], axis=-1)[..., 0] + np.clip(step, -1.0, 1.0) * (offs[1] - offs[0])
+        q_fine, c_fine = _two_link_candidates(leg, q0, target, a_fine[..., None])
+        better = c_fine[..., 0] <= np.take_along_axis(cost, best[..., None], axis=-1)[..., 0]
+        q_best = np.where(better[..., None], q_fine[..., 0, :],
+                          np.take_along_axis(q, best[..., None, None], axis=-2)[..., 0, :])
+    else:
+        q_best = np.take_along_axis(q, best[..., None, None], axis=-2)[..., 0, :]
+    miss = np.linalg.norm(foot_position(leg, q_best) - target, axis=-1)
+    return q_best, miss
+
+
+def _two_link_candidates(leg: LegSpec, q0, target, a3):
+    """Closed-form leg angles for each absolute paw angle of ``a3`` (..., K): ((..., K, 3), cost (..., K))."""
+    l1, l2, l3 = leg.segments
     x = target[..., 0:1] - leg.hip_x
     z = target[..., 1:2]
     wx = x + l3 * np.sin(a3)  # the wrist/hock: the foot minus the paw segment
@@ -107,7 +129,6 @@ def two_link_ik(leg: LegSpec, q0, target, paw_offsets=None) -> tuple[np.ndarray,
     q = np.stack([a1, a2 - a1, a3 - a2], axis=-1)
     q = np.remainder(q - q0[..., None, :] + np.pi, 2.0 * np.pi) - np.pi + q0[..., None, :]
     cost = np.sum((q - q0[..., None, :]) ** 2, axis=-1)
-    best = np.argmin(cost, axis=-1)
-    q_best = np.take_along_axis(q, best[..., None, None], axis=-2)[..., 0, :]
-    miss = np.linalg.norm(foot_position(leg, q_best) - target, axis=-1)
-    return q_best, miss
+    # a candidate whose wrist had to be pulled onto the reachable ring misses the target: rank it last
+    miss = np.linalg.norm(foot_position(leg, q) - target[..., None, :], axis=-1)
+    return q, cost + 1e4 * miss ** 2

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..robots.spec import QuadrupedSpec
-from .kinematics import foot_jacobian, foot_position, two_link_ik
+from .kinematics import foot_jacobian, foot_position, nearest_ik, two_link_ik
 
 GRAVITY = 9.81
 #: weight of the reach rows (per m): far above the joint-space metric's, a hard limit in effect
@@ -52,8 +52,15 @@ class RetargetConfig:
     solve_period: float = 0.005
     #: a stance foot stays within this fraction of its leg's length from its hip/shoulder
     reach: float = 0.95
+    #: the retargeted joints are averaged over this window, s (steps of the nearest IK made smooth)
+    joint_smoothing: float = 0.015
+    #: Gauss-Newton iterations of the nonlinear stage 1 (the joints eliminated by the nearest IK; 0: the
+    #: linear stage alone)
+    refine: int = 4
+    #: weight of a stance target's miss (beyond reach), rad per m
+    miss_weight: float = 100.0
     #: passes of stage 1 + 2, each re-linearising the joint-space metric at the last pass's joints
-    iterations: int = 2
+    iterations: int = 1
     #: the least-squares window, s (solved in overlapping windows; the middle half of each is kept)
     window: float = 2.0
     #: damping of the joint-space metric (J J^T + d I)^-1, m^2: bounds the cost of moving a straight
@@ -154,7 +161,7 @@ def _metric(spec: QuadrupedSpec, qm: np.ndarray, damping: float) -> np.ndarray:
     return out
 
 
-def body_trajectory(feet, metric, stance, spec: QuadrupedSpec, dt: float, cfg: RetargetConfig):
+def body_trajectory(feet, metric, stance, spec: QuadrupedSpec, dt: float, cfg: RetargetConfig, qm=None):
     """Stage 1 over a whole run, in overlapping windows: (x, z, theta, footholds (n, 4) world x, NaN in swing)."""
     n = len(stance)
     lam = (2.0 * np.pi * cfg.corner_frequency) ** -4
@@ -198,6 +205,10 @@ def body_trajectory(feet, metric, stance, spec: QuadrupedSpec, dt: float, cfg: R
                 break
             if low.any():
                 lift = np.where(low, floor, np.nan) if lift is None else np.where(low | np.isfinite(lift), floor, np.nan)
+        if cfg.refine:
+            qsl = qm[sl] if qm is not None else None
+            zw, tw, xw, fw = _refine_window(feet[sl], qsl, stance[sl], spec, dt, lam, cfg.flight_weight, zw, tw, xw,
+                                            holds, fw, cfg.refine, cfg.miss_weight, cfg.reach_damping)
         lo, hi = start, min(n, start + keep) if b < n else n
         # the window's x is known up to a constant: join it to the kept part before it
         shift = x[lo - 1] - xw[lo - a - 1] if lo > 0 else -xw[0]
@@ -212,6 +223,70 @@ def body_trajectory(feet, metric, stance, spec: QuadrupedSpec, dt: float, cfg: R
     return x, z, th, hold
 
 
+def _refine_window(feet, qm, stance, spec: QuadrupedSpec, dt, lam, flight_weight, z, th, x, holds, fw,
+                   iterations: int, miss_weight: float, damping: float):
+    """Stage 1 as a nonlinear least squares over one window, the joints eliminated per sample.
+
+    For a body trajectory ``v = (z, theta, x, F)`` every stance foot's target point ``p(v)`` is
+    reached by the joints nearest the generator's, ``q(v) = two_link_ik(q_gen, p(v))``; the cost is
+    ``sum |q(v) - q_gen|^2 + miss_weight^2 |FK(q(v)) - p(v)|^2`` (the second term: a target beyond
+    reach) plus the smoothness and flight rows of the linear stage. Gauss-Newton from the linear
+    stage's solution, ``dq/dp`` the damped pseudo-inverse of the leg Jacobian at ``q(v)``: where the
+    generator's nearly straight leg would have to reach further, this is where the cost rises.
+    """
+    n = len(stance)
+    m = len(holds)
+    nv = 3 * n + m
+    v = np.concatenate([z, th, x, fw])
+    r = spec.foot_radius
+    d2 = _second_difference(n, dt) * np.sqrt(lam)
+    flight = ~stance.any(axis=1)[1:-1]
+    wf = np.where(flight, 1.0 + flight_weight, 1.0)[:, None]
+    smooth = np.zeros((3 * (n - 2), nv))
+    for block in range(3):
+        smooth[block * (n - 2):(block + 1) * (n - 2), block * n:(block + 1) * n] = d2 * wf
+    target = np.zeros(3 * (n - 2))
+    target[: n - 2] = np.where(flight, -GRAVITY, 0.0) * np.sqrt(lam) * wf[:, 0]
+    anchor = np.zeros(nv)
+    anchor[2 * n] = 1e-3
+    for _ in range(iterations):
+        rows, rhs = [smooth], [target - smooth @ v]
+        zk, tk, xk, fk = v[:n], v[n:2 * n], v[2 * n:3 * n], v[3 * n:]
+        for j, (i, a, b) in enumerate(holds):
+            leg = spec.legs[i]
+            ks = np.arange(a, b)
+            big_x = feet[ks, i, 0]
+            pz = r - zk[ks] - tk[ks] * big_x
+            px = fk[j] - xk[ks] + tk[ks] * pz
+            p = np.stack([px, pz], axis=-1)
+            q0 = qm[ks, 3 * i:3 * i + 3]
+            q, _ = two_link_ik(leg, q0, p)
+            jac = foot_jacobian(leg, q)
+            pinv = np.swapaxes(jac, -1, -2) @ np.linalg.inv(jac @ np.swapaxes(jac, -1, -2) + damping * np.eye(2))
+            miss = foot_position(leg, q) - p
+            # dp/dv: p_x depends on F_j, x_k, theta_k; p_z on z_k, theta_k
+            cnt = len(ks)
+            a_rows = np.zeros((cnt, 2, nv))
+            a_rows[np.arange(cnt), 0, 3 * n + j] = 1.0
+            a_rows[np.arange(cnt), 0, 2 * n + ks] = -1.0
+            a_rows[np.arange(cnt), 0, n + ks] = pz
+            a_rows[np.arange(cnt), 1, ks] = -1.0
+            a_rows[np.arange(cnt), 1, n + ks] = -big_x
+            rows.append((pinv @ a_rows).reshape(-1, nv))
+            rhs.append(-(q - q0).reshape(-1))
+            far = np.linalg.norm(miss, axis=-1) > 1e-6
+            if far.any():
+                rows.append((-miss_weight * a_rows[far]).reshape(-1, nv))
+                rhs.append((-miss_weight * miss[far]).reshape(-1))
+        rows.append(anchor[None, :])
+        rhs.append(np.zeros(1))
+        dv = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
+        v = v + dv
+        if np.abs(dv).max() < 1e-5:
+            break
+    return v[:n], v[n:2 * n], v[2 * n:3 * n], v[3 * n:]
+
+
 def _footholds(feet, stance, x, theta) -> np.ndarray:
     """Per stance interval, the world foothold nearest (least squares) to where the generator's foot
     would be over it given the body trajectory; (n, 4), NaN in swing."""
@@ -221,6 +296,16 @@ def _footholds(feet, stance, x, theta) -> np.ndarray:
         for a, b in _intervals(stance[:, i]):
             hold[a:b, i] = world[a:b].mean()
     return hold
+
+
+def _smooth(q: np.ndarray, width: int) -> np.ndarray:
+    """A centred moving average over ``width`` samples (edges held): the nearest-IK answer can step where two
+    paw angles cost nearly the same, and a stiff joint PD turns a step into an impulse."""
+    if width <= 1:
+        return q
+    kernel = np.ones(width) / width
+    pad = np.pad(q, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
+    return np.stack([np.convolve(pad[:, j], kernel, mode="valid") for j in range(q.shape[1])], axis=1)
 
 
 def _smoothstep(u):
@@ -256,14 +341,22 @@ def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = Non
             lin = np.stack([foot_position(leg, q_lin[:, 3 * i:3 * i + 3]) + np.einsum(
                 "nij,nj->ni", foot_jacobian(leg, q_lin[:, 3 * i:3 * i + 3]), (qm - q_lin)[:, 3 * i:3 * i + 3])
                 for i, leg in enumerate(spec.legs)], axis=1)
-        x, z, th, _ = body_trajectory(lin[::d], _metric(spec, q_lin[::d], cfg.reach_damping), stance[::d], spec,
-                                      dt * d, cfg)
+        x, z, th, hold_d = body_trajectory(lin[::d], _metric(spec, q_lin[::d], cfg.reach_damping), stance[::d], spec,
+                                           dt * d, cfg, qm[::d])
         if d > 1:  # stage 1 on every d-th sample, its body trajectory interpolated back
             t = np.arange(n) * dt
             x, z, th = (np.interp(t, t[::d], y) for y in (x, z, th))
         hold = _footholds(feet, stance, x, th)
+        # stage 1's own footholds where it has one inside the stance (the fallback: the mean above)
+        idx = np.arange(n) // d
+        for i in range(4):
+            for a, b in _intervals(stance[:, i]):
+                own = hold_d[np.unique(idx[a:b]), i]
+                own = own[np.isfinite(own)]
+                if own.size:
+                    hold[a:b, i] = own.mean()
         q_lin = _joints(spec, qm, feet, stance, x, z, th, hold, cfg)
-    q_new = q_lin
+    q_new = _smooth(q_lin, max(1, int(round(cfg.joint_smoothing / dt))))
     reached = np.stack([foot_position(leg, q_new[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
     height = z[:, None] + th[:, None] * reached[:, :, 0] + reached[:, :, 1] - spec.foot_radius
     clearance = np.where(~stance, height, np.inf).min(axis=1)
@@ -297,6 +390,8 @@ def _joints(spec, qm, feet, stance, x, z, th, hold, cfg) -> np.ndarray:
         height = z + th * reached[:, 0] + reached[:, 1]
         low = ~st & (height < floor)
         if low.any():
+            # the minimum-norm lift from the blended swing (Gauss-Newton from it): continuous in time,
+            # since both the blend and the shortfall are
             lifted = np.stack([reached[low, 0], reached[low, 1] + (floor - height)[low]], axis=-1)
-            q_new[low, cols] = two_link_ik(leg, q_new[low, cols], lifted)[0]
+            q_new[low, cols] = nearest_ik(leg, q_new[low, cols], lifted)
     return q_new
