@@ -207,10 +207,12 @@ def test_stands_two_seconds_on_the_free_base(standing):
     assert not r.fall.fallen, r.fall.reason
     assert np.abs(r.trunk[:, 3:5]).max() < 0.05  # roll and pitch
     late = r.t > 1.0
-    # on its legs near the plan's height: COM 0.34 m, the trunk 0.124 m above it by the straight-leg COM offset
-    # (table3_3d().com); measured 0.484-0.494 m (the standing pose's bent legs raise the real COM, which the
-    # plan's fixed offset does not see, and the plan has no integral action)
-    assert np.all(np.abs(r.trunk[late, 2] - (0.34 - SPEC.com[2])) < 0.04)
+    # at the plan's height: COM 0.34 m, the trunk 0.124 m above it by the straight-leg COM offset
+    # (table3_3d().com); measured 0.474-0.478 m (the standing pose's bent legs move the real COM, which the
+    # plan's fixed offset does not see)
+    assert np.all(np.abs(r.trunk[late, 2] - (0.34 - SPEC.com[2])) < 0.02)
+    assert np.hypot(*(r.trunk[-1, :2] - r.trunk[0, :2])) < 0.02  # measured 0.012 m
+    # LF starts 4 cm up (the paper's standstill pose is not ground-consistent) and is down within 1 s
     assert r.contact[late].all(axis=1).mean() > 0.95
     assert r.extras["mpc_failures"] == 0
 

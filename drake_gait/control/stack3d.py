@@ -26,7 +26,9 @@ Composition (every step a pure function below; :class:`Stack3dController` only w
    is what balances roll on a trot's diagonal pairs.
 5. A leg that the schedule puts in stance while its foot is more than ``touchdown_height`` above the
    ground gets no force in the plan's first knot and tracks the generator's joint references, which at the
-   planned height reach below the ground (a flying trot's bounce lifts feet out of their scheduled stance).
+   planned height mostly reach below the ground (a flying trot's bounce lifts feet out of their scheduled
+   stance). Moving the reference foot down by inverse kinematics instead made the ramp fall earlier
+   (3.5 s against 11.4 s, measured).
 
 Contract of :class:`Stack3dController`:
 
@@ -88,7 +90,8 @@ class Stack3dGains:
     #: the plan's body inertia as a multiple of the whole robot's at the standing pose (table3_3d().inertia):
     #: Table 3's legs are 13 of its 21.4 kg, and a stance leg pivots about its foot rather than turning with
     #: the trunk, so the single rigid body of [DC18] is a coarse model of this robot
-    inertia_scale: float = 1.0
+    #: 0.5 measured best on the paper ramp's start (experiments/stack3d/README.md)
+    inertia_scale: float = 0.5
     #: swing joint PD (kinematic order: ab/adduction, then the sagittal joints proximal to distal), N m/rad and
     #: N m s/rad: about 0.8 of critical damping on the inertias the joints see (~1, 1, 0.3, 0.1 kg m^2)
     kp_swing: tuple[float, float, float, float] = (600.0, 1000.0, 600.0, 300.0)
@@ -501,7 +504,8 @@ def _make_system():
                 if stance[i] > 0.5:
                     p_foot, _ = leg_kinematics(leg, q[i])
                     if (rot @ p_foot)[2] + p[2] - self.spec.foot_radius >= g.touchdown_height:
-                        # reach for the ground: the stance references sit below it at the planned height
+                        # reach for the ground on the joint references (a foot lifted by a bounce comes back
+                        # down with them; at the planned height most stance references reach below the ground)
                         q_target = np.concatenate([[q[i, 0]], q_ref[i]])
                         tau[i] = swing_leg_torques(q[i], qd[i], q_target, qd_ref[i], g.kp_swing, g.kd_swing)
                         continue
