@@ -224,25 +224,30 @@ def test_walks_four_seconds_without_a_fall_holding_its_heading(walk):
     assert abs(math.degrees(np.unwrap(r.trunk[:, 5])[-1] - r.trunk[0, 5])) < 10.0  # issue 13: heading < 10 deg
 
 
-@pytest.mark.xfail(strict=True, reason="measured 0.60-0.68 per foot on this 4 s walk (issue 13 asks >= 0.9 per foot)")
+@pytest.mark.xfail(strict=True, reason="measured 0.60-0.74 per foot on this 4 s walk (issue 13 asks >= 0.9 per foot)")
 def test_walk_contact_agreement_per_foot(walk):
     assert min(metrics.contact_agreement(walk.contact, walk.stance)["per_foot"].values()) >= 0.9
 
 
-@pytest.mark.xfail(strict=True, reason="measured ~0.32 rad on this 4 s walk (issue 13 asks <= 0.2 rad): the swing is lifted "
+@pytest.mark.xfail(strict=True, reason="measured 0.38 rad on this 4 s walk (issue 13 asks <= 0.2 rad): the swing is lifted "
                    "to clear the ground and the trunk is held lower than the references' straight legs")
 def test_walk_sagittal_joints_within_0_2_rad_rms(walk):
     assert metrics.joint_rms(walk.q_measured, walk.q_desired)["overall"] <= 0.2
 
 
-@pytest.mark.xfail(strict=True, reason="measured ~0.6 of the command on this 4 s walk (issue 13 asks >= 0.8)")
+@pytest.mark.xfail(strict=True, reason="measured 0.48 m sideways over 2.2 m (22 %) on this 4 s walk (issue 13 asks < 5 %)")
+def test_walk_lateral_drift_under_5_percent(walk):
+    assert abs(walk.trunk[-1, 1] - walk.trunk[0, 1]) < 0.05 * abs(walk.trunk[-1, 0] - walk.trunk[0, 0])
+
+
+@pytest.mark.xfail(strict=True, reason="measured 0.47 of the command on this 4 s walk (issue 13 asks >= 0.8)")
 def test_walk_speed_at_least_0_8_of_the_command(walk):
     speed = (walk.trunk[-1, 0] - walk.trunk[0, 0]) / (walk.t[-1] - walk.t[0])
     assert speed >= 0.8 * 1.19
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the 1.5 m/s / 0.5 rad/s turn falls (roll) before 2 s (issue 13 asks no fall "
-                   "and the yaw rate within 15 % after the first 2 s)")
+@pytest.mark.xfail(strict=True, reason="measured: no fall in 3 s, but a yaw rate of 0.25 rad/s over 2-3 s (0.49 over the "
+                   "whole 3 s; issue 13 asks within 15 % of 0.5 rad/s after the first 2 s)")
 def test_turn_yaw_rate_within_15_percent(turn):
     r = turn
     assert not r.fall.fallen, r.fall.reason
