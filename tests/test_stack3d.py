@@ -152,6 +152,11 @@ def test_bad_gains_are_one_line_value_errors():
         with pytest.raises(ValueError) as err:
             bad.validate()
         assert "\n" not in str(err.value) and "Stack3dGains" in str(err.value)
+    with pytest.raises(ValueError, match="yaw_rate") as err:
+        build3d(loaded_3d("constant:1.0", 1.0), yaw_rate=([0.0, 1.0], [0.0]))
+    assert "\n" not in str(err.value)
+    with pytest.raises(ValueError, match="until"):
+        simulate3d(loaded_3d("constant:1.0", 1.0), until=2.0)
     with pytest.raises(ValueError, match="free base"):
         build3d(loaded_3d("constant:1.0", 1.0, overrides={"plant.base": "planar"}))
 

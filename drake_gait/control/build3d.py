@@ -66,7 +66,7 @@ def loaded_3d(profile: str, duration: float | None = None, name: str = "stack3d"
     return parse_scenario(text, Path(f"{name}.yaml"), overrides)
 
 
-def _command_source(value, duration: float, name: str):
+def _command_source(value, name: str):
     """A constant (float) or a ``(times, values)`` profile, as a C++ source."""
     if isinstance(value, (int, float)):
         if not math.isfinite(value):
@@ -103,9 +103,9 @@ def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stac
     source, t_cmd, v_cmd = speed_source(loaded)
     source.set_name("speed_command")
     builder.AddSystem(source)
-    yaw = builder.AddSystem(_command_source(yaw_rate, loaded.duration, "yaw_rate"))
+    yaw = builder.AddSystem(_command_source(yaw_rate, "yaw_rate"))
     yaw.set_name("yaw_rate_command")
-    lat = builder.AddSystem(_command_source(lateral_speed, loaded.duration, "lateral_speed"))
+    lat = builder.AddSystem(_command_source(lateral_speed, "lateral_speed"))
     lat.set_name("lateral_speed_command")
     generator = builder.AddSystem(GaitGenerator(loaded.gait_params, QUADRUPED_JOINT_MAP, update=loaded.scenario.generator_update))
     generator.set_name("gait_generator")

@@ -8,17 +8,18 @@ Composition (every step a pure function below; :class:`Stack3dController` only w
    the generator's ``stance`` output itself. The generator stays sagittal, as the paper's is.
 2. **Stance forces**: :class:`~drake_gait.control.centroidal_mpc.CentroidalMpc` (Di Carlo et al. 2018,
    "Dynamic Locomotion in the MIT Cheetah 3 Through Convex Model-Predictive Control") on the measured
-   centroidal state (:func:`body_state`), the reference from forward speed, lateral speed, yaw rate and a
-   height (:func:`height_from_references`: the height the generator's stance legs imply, low-passed), the
-   stance feet where they are and the swing feet at their Raibert footholds. Re-solved every
-   ``mpc_period`` (default 0.03 s, 33 Hz: [DC18] solves at 20-30 Hz); the first knot's forces are held in
-   between.
+   centroidal state (:func:`body_state`), the reference from forward speed, lateral speed, yaw rate
+   (started from the commanded heading and path, :func:`track_path`) and a COM height (``Stack3dGains.height``,
+   or :func:`height_from_references`: the height the generator's stance legs imply, low-passed), the stance
+   feet where they are and the swing feet at their Raibert footholds; the plan's inertia is the robot's
+   scaled by ``inertia_scale`` (see there). Re-solved every ``mpc_period`` (default 0.03 s, 33 Hz: [DC18]
+   solves at 20-30 Hz); the first knot's forces are held in between.
 3. **Stance torques** (:func:`stance_leg_torques`): ``tau = -J^T f`` (leg3d.stance_torques) plus a posture
    PD toward the generator's joint references projected onto the null space of the foot Jacobian (the
    sagittal chain has three joints for two foot coordinates, so without it the leg's internal shape drifts;
    the projection keeps it from changing the foot force), plus a light joint damping.
 4. **Swing torques** (:func:`swing_leg_torques`): a joint PD toward the generator's sagittal swing
-   reference moved by one minimum-norm step (:func:`swing_joint_targets`) to a foot target
+   reference moved by damped least-squares steps (:func:`swing_joint_targets`) to a foot target
    (:func:`swing_foot_target`): the reference's foot shifted forward by the Raibert feedback
    step ``k (v - v_des)`` (Raibert 1986, "Legged Robots That Balance"; in the form of Bledt et al. 2018),
    ramped in over the swing, lifted to a clearance, and rolled by the ab/adduction reference: the angle
