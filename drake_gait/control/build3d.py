@@ -135,13 +135,13 @@ def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stac
     builder.Connect(plant.get_state_output_port(), stack.GetInputPort("plant_state"))
     _connect_through_effort_limits(builder, plant, model, actuators, stack.GetOutputPort("actuation"))
 
-    feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold))
+    feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold, robot=spec))
     feet.set_name("foot_contact_sensor")
     builder.Connect(plant.get_contact_results_output_port(), feet.get_input_port(0))
-    heights = builder.AddSystem(FootHeightSensor(plant, model))
+    heights = builder.AddSystem(FootHeightSensor(plant, model, robot=spec))
     heights.set_name("foot_height_sensor")
     builder.Connect(plant.get_body_poses_output_port(), heights.get_input_port(0))
-    trunk = builder.AddSystem(TrunkStateSensor(plant, model))
+    trunk = builder.AddSystem(TrunkStateSensor(plant, model, robot=spec))
     trunk.set_name("trunk_state_sensor")
     builder.Connect(plant.get_body_poses_output_port(), trunk.get_input_port(0))
     builder.Connect(plant.get_body_spatial_velocities_output_port(), trunk.get_input_port(1))
@@ -175,7 +175,7 @@ def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stac
     diagram = builder.Build()
     diagram.set_name(f"{loaded.name}_3d")
     loop = ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=stack, foot_contact=feet,
-                      foot_height=heights, trunk_state=trunk, generator=generator, config=config)
+                      foot_height=heights, trunk_state=trunk, generator=generator, config=config, robot=spec)
     return Built3d(diagram, loop, stack, generator, source, loggers, t_cmd, v_cmd)
 
 
