@@ -201,7 +201,7 @@ class StanceBand:
 
 def default_stance_bands() -> list[StanceBand]:
     """The stance layer's default bands: the sweep shortens from 0.42 to 0.34 m between 2.8 and 3.2 m/s
-    (docs/locomotion.md finding 17: the paper ramp then runs its 20 s without a fall)."""
+    (experiments/locomotion/findings.md, finding 17: the paper ramp then runs its 20 s without a fall)."""
     return [StanceBand(start=2.8, full=3.2, gains=StanceBandGains(sweep=0.34))]
 
 

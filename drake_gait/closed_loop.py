@@ -1,8 +1,10 @@
 """The physical loop: generator -> joint references -> MultibodyPlant (SAP) on flat ground.
 
-``build_closed_loop`` adds the plant, the ground, the quadruped, the PD control and three sensors
-(foot contact, foot height, trunk state) into a caller's DiagramBuilder and wires
-``generator.GetOutputPort("desired_state")`` (24, ``[q_model; qdot_model]`` in JOINT_NAMES order) to it.
+``build_closed_loop`` adds the plant (:class:`PlantConfig`), the ground, the quadruped of a robot spec
+(:mod:`drake_gait.robots`), three sensors (foot contact, foot height, trunk state) and the controller
+choice (:mod:`drake_gait.controllers`, each put in by its ``_apply_*`` function) into a caller's
+DiagramBuilder and wires the generator's outputs to it (``desired_state``: 24, ``[q_model; qdot_model]``
+in the robot's joint order).
 The paper's gains (eq 27: Kp = 15000, Kd = 2500) at a 1 ms step are stable only as the plant's own
 implicit PD (``PdControllerGains`` on the actuators, solved inside SAP); an explicit PD system at those
 gains diverges, so the explicit option holds its own, smaller gains. ``initialize`` poses the robot,

@@ -258,9 +258,23 @@ def scenario_keys(schema=None, prefix: str = "") -> list[tuple[str, str, Any]]:
             # each choice's keys, under its tag: "controller (!WholeBody).gains.kz"
             for option in typing.get_args(tp):
                 out += scenario_keys(option, f"{key} (!{option.__name__}).")
+        elif _list_item(tp) is not None:
+            # the list as a whole (its default as YAML would write it), then an entry's keys by index N
+            item = _list_item(tp)
+            shown = [_set_values(v) for v in getattr(default, f.name)]
+            out.append((key, f"list[{item.__name__}]", json.dumps(shown).replace('"', "")))
+            out += scenario_keys(item, key + ".N.")
         else:
             out.append((key, _type_name(tp), getattr(default, f.name)))
     return out
+
+
+def _set_values(obj) -> Any:
+    """A dataclass as a mapping of the values it sets (None, a band's "left out", dropped)."""
+    if dataclasses.is_dataclass(obj):
+        return {f.name: _set_values(getattr(obj, f.name)) for f in dataclasses.fields(obj)
+                if getattr(obj, f.name) is not None and _set_values(getattr(obj, f.name)) != {}}
+    return obj
 
 
 def _is_tagged_union(tp) -> bool:

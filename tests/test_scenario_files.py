@@ -180,7 +180,8 @@ def test_help_keys_lists_every_dotted_key():
     # every choice of the tagged controller, under its tag
     assert keys["controller (!PlantPd).kp"] == ("float", 15000.0)
     assert keys["controller (!WholeBody).gains.kz"] == ("float", 4000.0)
-    assert keys["controller (!WholeBody).bands"][0].startswith("list")
+    assert keys["controller (!WholeBody).bands"] == ("list[WholeBodyBand]", "[{start: 2.8, full: 3.2, gains: {sweep: 0.34}}]")
+    assert keys["controller (!WholeBody).bands.N.joints.plan"] == ("float | None", None)  # None: the base value
 
 
 def test_controller_is_a_tagged_union(tmp_path):
