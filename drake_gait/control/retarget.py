@@ -101,6 +101,25 @@ def _second_difference(n: int, dt: float) -> np.ndarray:
     return d / dt ** 2
 
 
+def _smoothness_rows(stance, nv: int, dt: float, lam: float, flight_weight: float):
+    """The rows both stage-1 solvers share, over unknowns ``(z, theta, x)`` per sample then the footholds:
+    ``sqrt(lam)`` times each second difference (heavier in flight), its target (``-g`` for z in flight:
+    the trunk falls freely, keeping its pitch rate and forward speed, while no foot is down), and a weak
+    anchor of x (defined up to a constant; the caller joins the windows)."""
+    n = len(stance)
+    d2 = _second_difference(n, dt) * np.sqrt(lam)
+    flight = ~stance.any(axis=1)[1:-1]
+    wf = np.where(flight, 1.0 + flight_weight, 1.0)[:, None]
+    smooth = np.zeros((3 * (n - 2), nv))
+    for block in range(3):
+        smooth[block * (n - 2):(block + 1) * (n - 2), block * n:(block + 1) * n] = d2 * wf
+    target = np.zeros(3 * (n - 2))
+    target[: n - 2] = np.where(flight, -GRAVITY, 0.0) * np.sqrt(lam) * wf[:, 0]
+    anchor = np.zeros(nv)
+    anchor[2 * n] = 1e-3
+    return smooth, target, anchor
+
+
 def _solve_window(feet, metric, stance, r, dt, lam, flight_weight, lift=None, reach=None, hips=None):
     """Stage 1 over one window: (z, theta, x, holds [(leg, start, end)], footholds). ``lift`` (n, 4):
     per swing foot-sample, the height (above the foot radius) it is to be raised to by the body's
@@ -133,17 +152,7 @@ def _solve_window(feet, metric, stance, r, dt, lam, flight_weight, lift=None, re
             az[k], az[n + k] = -1.0, -feet[k, i, 0]  # the swing foot's height shortfall, made by the body
             rows.append(metric[k, i][1, 1] * az)
             rhs.append(metric[k, i][1, 1] * (feet[k, i, 1] - r - lift[k, i]))
-    d2 = _second_difference(n, dt) * np.sqrt(lam)
-    flight = ~stance.any(axis=1)[1:-1]
-    wf = np.where(flight, 1.0 + flight_weight, 1.0)[:, None]
-    smooth = np.zeros((3 * (n - 2), nv))
-    for block in range(3):
-        smooth[block * (n - 2):(block + 1) * (n - 2), block * n:(block + 1) * n] = d2 * wf
-    target = np.zeros(3 * (n - 2))
-    # flight: the trunk falls freely (keeping its pitch rate and forward speed) while no foot is down
-    target[: n - 2] = np.where(flight, -GRAVITY, 0.0) * np.sqrt(lam) * wf[:, 0]
-    anchor = np.zeros(nv)
-    anchor[2 * n] = 1e-3  # x is defined up to a constant (the caller joins the windows)
+    smooth, target, anchor = _smoothness_rows(stance, nv, dt, lam, flight_weight)
     a_mat = np.vstack([np.array(rows).reshape(-1, nv), smooth, anchor])
     b_vec = np.concatenate([np.array(rhs), target, [0.0]])
     sol = np.linalg.lstsq(a_mat, b_vec, rcond=None)[0]
@@ -239,16 +248,7 @@ def _refine_window(feet, qm, stance, spec: QuadrupedSpec, dt, lam, flight_weight
     nv = 3 * n + m
     v = np.concatenate([z, th, x, fw])
     r = spec.foot_radius
-    d2 = _second_difference(n, dt) * np.sqrt(lam)
-    flight = ~stance.any(axis=1)[1:-1]
-    wf = np.where(flight, 1.0 + flight_weight, 1.0)[:, None]
-    smooth = np.zeros((3 * (n - 2), nv))
-    for block in range(3):
-        smooth[block * (n - 2):(block + 1) * (n - 2), block * n:(block + 1) * n] = d2 * wf
-    target = np.zeros(3 * (n - 2))
-    target[: n - 2] = np.where(flight, -GRAVITY, 0.0) * np.sqrt(lam) * wf[:, 0]
-    anchor = np.zeros(nv)
-    anchor[2 * n] = 1e-3
+    smooth, target, anchor = _smoothness_rows(stance, nv, dt, lam, flight_weight)
     for _ in range(iterations):
         rows, rhs = [smooth], [target - smooth @ v]
         zk, tk, xk, fk = v[:n], v[n:2 * n], v[2 * n:3 * n], v[3 * n:]
