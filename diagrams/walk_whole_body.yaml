@@ -2,8 +2,8 @@
 # generator's phases, stance/swing timing and paw angles as in the *_balanced scenarios, but the layer
 # drives the actuation input instead of eq 27's PD: stiff joint PD in swing, soft in stance, and each
 # stance foot's share of the height/pitch load split applied as joint torques (tau = -J^T f).
-# The values below were found by tools/locomotion/tune_whole_body.py (random search on the lowest
-# per-foot contact agreement of a constant walk and trot); docs/locomotion.md, finding 18.
+# The values below were found by tools/locomotion/tune_whole_body.py (since replaced by `drake-gait tune`; random search on the lowest
+# per-foot contact agreement of a constant walk and trot); experiments/locomotion/findings.md, finding 18.
 description: "constant walk, 1.19 m/s, whole-body torque mode (beyond the paper)"
 profile: constant:1.19
 duration: 8.0

@@ -1,7 +1,7 @@
 """Stance layer: a small balance layer beyond the paper, between the generator and the plant.
 
 The paper's joint references, on Table 3's legs, do not keep the stance feet on a line nor sweep
-them at one speed (docs/locomotion.md, findings 2-3); under eq 27's stiff PD the robot vaults from
+them at one speed (experiments/locomotion/findings.md, findings 2-3); under eq 27's stiff PD the robot vaults from
 foot to foot. This layer keeps what the paper prescribes about *timing* (every leg's phase, its
 stance/swing flag, hence the footfall order and the duty factor) and the paw angle, and replaces
 the stance references by foot positions that are consistent with flat ground:
@@ -27,7 +27,7 @@ the stance references by foot positions that are consistent with flat ground:
 * Eq 27's Kd/Kp = 0.17 s closes a position error slowly, so every rate reference also asks to
   close the leg's tracking error (``catch_up``, ``catch_up_stance``, 1/s).
 
-docs/locomotion.md (finding 15) gives each choice with the numbers before and after.
+experiments/locomotion/findings.md (finding 15) gives each choice with the numbers before and after.
 
 Options beyond those (findings 17-18; off by default): a landing blend at the end of the paper's
 swing (``landing``: the swing meets the ground at rest in the world) and gallop-speed gains
@@ -81,7 +81,7 @@ class StanceGains:
     #: the sweeps' centres move toward the COM by this much (front back, hind forward), m
     shift: float = 0.0
     #: the hind feet's share of that shift (1: the same as the front feet's; less keeps a lone hind
-    #: foot's lever behind the COM, which pitches the nose down: docs/locomotion.md finding 22)
+    #: foot's lever behind the COM, which pitches the nose down: experiments/locomotion/findings.md finding 22)
     shift_hind: float = 1.0
     #: minimum swing-foot clearance above the ground, m
     clearance: float = 0.04
@@ -92,7 +92,7 @@ class StanceGains:
     kpitch: float = 1500.0
     dpitch: float = 200.0
     #: the trunk pitch the PID holds and the stance legs are sized for, rad, nose up positive (0:
-    #: level; docs/locomotion.md finding 22)
+    #: level; experiments/locomotion/findings.md finding 22)
     pitch: float = 0.0
     #: effective stiffness that turns a foot force into its commanded penetration, N/m
     k_eff: float = 3.0e4
@@ -515,7 +515,7 @@ class StanceLayer(LeafSystem):
         # the front legs may hold the pitch less than the hind ones: held, a nose-up of 0.03 rad
         # raises their targets hold * 0.38 m * 0.03 (3 mm at 0.3), above their ~1.3 mm commanded
         # penetration. Following it (0) brings them back mid-stance, which breaks the walk's
-        # footfall order, so the default is hold_pitch (docs/locomotion.md, finding 17)
+        # footfall order, so the default is hold_pitch (experiments/locomotion/findings.md, finding 17)
         th_r_front = g.hold_pitch_front * g.pitch + (1.0 - g.hold_pitch_front) * th
         thd_r = (1.0 - g.damp_pitch) * thd
 

@@ -2,7 +2,7 @@
 
 The torque mode's per-step load split (:func:`drake_gait.whole_body.distribute`) asks the stance
 feet for the height and pitch corrections *now*. With one foot down, or only a front or a hind
-pair, the vertical forces cannot make the pitch moment the PD asks for (docs/locomotion.md,
+pair, the vertical forces cannot make the pitch moment the PD asks for (experiments/locomotion/findings.md,
 findings 18-20): the trunk pitches while the gait passes through those phases, and nothing acts
 before them. This module plans the feet's vertical and fore-aft forces over a horizon that spans
 those phases, with the contact schedule the generator will follow (each leg's phase advances at

@@ -3,7 +3,7 @@
 The stance layer (:mod:`drake_gait.balance`) reshapes the paper's references so that the stance
 feet move on the ground, and asks the stance feet for vertical forces through commanded
 penetrations under eq 27's stiff PD. Stiff joints make the trunk ride rigidly on whichever feet the
-kinematics press down; the force a foot gets is whatever the geometry gives it (docs/locomotion.md,
+kinematics press down; the force a foot gets is whatever the geometry gives it (experiments/locomotion/findings.md,
 finding 17). In this mode the layer drives the actuation input instead of the plant's PD:
 
 * every joint gets a joint impedance around the layer's references, **stiff in swing** (so the
@@ -18,7 +18,7 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
   moment to cancel (``swing_moment_ff``);
 * ``vertical_impedance`` < 1 takes that fraction of the stance impedance's world-vertical force at
   the foot away (its fore-aft force and paw moment stay), so the split's force alone presses the foot
-  down (default 1: measured in docs/locomotion.md finding 19; the ramp scenario's walk/trot use 0.82);
+  down (default 1: measured in experiments/locomotion/findings.md finding 19; the ramp scenario's walk/trot use 0.82);
 * ``traction_moment`` > 0 makes that fraction of the pitch moment the vertical split leaves unmade
   (one foot down, or only a front or a hind pair) with fore-aft forces at the stance feet, each within
   ``traction_limit`` of its vertical force (default 0: finding 20);
@@ -27,7 +27,7 @@ finding 17). In this mode the layer drives the actuation input instead of the pl
   schedule the generator's phases will follow, that keep the trunk's height and pitch near their
   targets, re-solved every ``plan_period`` (default 0: finding 21);
 * the swing may end ``touchdown_depth`` below the ground (default 0: measured harmful with the stiff
-  swing PD, docs/locomotion.md finding 18);
+  swing PD, experiments/locomotion/findings.md finding 18);
 * ``paw_fold`` > 0 turns a swing leg's paw where its knee/elbow would pass the joint limit, so the
   foot stays on its path instead of being clipped toward the ground (default 0: finding 22);
 * every value may follow a speed band (:class:`WholeBodyBand`: ``gains`` and ``joints`` at gallop speeds).
@@ -112,7 +112,7 @@ class WholeBodyGains:
     #: the plan's friction budget |fx| <= plan_friction fz (keep it under the foot friction)
     plan_friction: float = PlanWeights.friction
     #: fraction of the last plan's prediction error taken into its disturbance estimate per solve
-    #: (0: none; measured harmful on the ramp at 0.3, docs/locomotion.md finding 21)
+    #: (0: none; measured harmful on the ramp at 0.3, experiments/locomotion/findings.md finding 21)
     plan_disturbance: float = 0.0
     #: the plan's weight on the front joints' height above its target where a front foot is to be down,
     #: 1/m^2 (their reach: a nose-up trunk lifts them out of it; 0: none, finding 21)

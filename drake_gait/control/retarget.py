@@ -1,7 +1,7 @@
 """Retargeting: the generator's joint angles made ground-consistent, changed as little as the ground requires.
 
 The paper's references on a given robot do not keep the stance feet on a common line nor moving at
-one speed (docs/locomotion.md, findings 2-3). This step keeps the generator's timing (phases and
+one speed (experiments/locomotion/findings.md, findings 2-3). This step keeps the generator's timing (phases and
 stance flags, hence the footfall order) and changes the joint angles by the least amount that makes
 them followable with the feet on flat ground. "Least" is defined in two least-squares stages:
 
