@@ -141,6 +141,18 @@ def speed_source(loaded: LoadedScenario) -> tuple[TrajectorySource, np.ndarray, 
     return TrajectorySource(PiecewisePolynomial.FirstOrderHold(t, v[None, :])), t, v
 
 
+def add_loggers(builder: DiagramBuilder, ports: dict, period: float) -> dict[str, VectorLogSink]:
+    """A ``VectorLogSink`` named ``log_<name>`` on each of ``ports`` (name -> output port), sampling every
+    ``period`` s; returns them by name (``RunResult`` reads them back with ``FindLog``)."""
+    loggers = {}
+    for name, port in ports.items():
+        sink = builder.AddSystem(VectorLogSink(port.size(), period))
+        sink.set_name(f"log_{name}")
+        builder.Connect(port, sink.get_input_port())
+        loggers[name] = sink
+    return loggers
+
+
 def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None) -> Built:
     """Build the scenario's diagram. ``generator`` (a system with GaitGenerator's output ports, and its ``speed``
     input if it has one) replaces the scenario's; the benchmark uses that for its variants."""
@@ -179,12 +191,7 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
         "torque": plant.get_net_actuation_output_port(loop.model),
         "trunk": loop.trunk_state.get_output_port(),
     }
-    loggers = {}
-    for name, port in ports.items():
-        sink = builder.AddSystem(VectorLogSink(port.size(), loaded.scenario.log_period))
-        sink.set_name(f"log_{name}")
-        builder.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+    loggers = add_loggers(builder, ports, loaded.scenario.log_period)
     visualizer = None
     if meshcat is not None:
         visualizer = MeshcatVisualizer.AddToBuilder(

@@ -50,7 +50,7 @@ from ..core.params import JOINT_NAMES
 from ..disturbance import TrunkPush
 from ..model import JOINT_NAMES_3D, QUADRUPED_JOINT_MAP, add_quadruped, set_base_pose, set_leg_positions, standing_height
 from ..robots.table3 import table3_3d
-from ..run import RunResult, speed_source
+from ..run import RunResult, add_loggers, speed_source
 from ..scenario import LoadedScenario, parse_scenario
 from ..systems import GaitGenerator
 from .stack3d import Stack3dController, Stack3dGains
@@ -166,12 +166,7 @@ def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stac
         "yaw_rate_command": yaw.get_output_port(),
         "lateral_speed_command": lat.get_output_port(),
     }
-    loggers = {}
-    for name, port in ports.items():
-        sink = builder.AddSystem(VectorLogSink(port.size(), loaded.scenario.log_period))
-        sink.set_name(f"log_{name}")
-        builder.Connect(port, sink.get_input_port())
-        loggers[name] = sink
+    loggers = add_loggers(builder, ports, loaded.scenario.log_period)
     diagram = builder.Build()
     diagram.set_name(f"{loaded.name}_3d")
     loop = ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=stack, foot_contact=feet,
