@@ -34,7 +34,7 @@ from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, Even
 from pydrake.systems.primitives import Adder, Demultiplexer, MatrixGain, Saturation, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from .controllers import Controller, ExplicitPd, PitchBalance, PlantPd, WholeBody, stance_band
+from .controllers import Controller, ExplicitPd, PitchBalance, PlantPd, Stack, WholeBody, stance_band
 from .controllers import StanceLayer as StanceLayerConfig
 from .core.generator import GaitTrajectory
 from .core.params import LEGS, GaitParams
@@ -96,7 +96,7 @@ def validate_controller(controller: Controller, config: PlantConfig) -> None:
     is out of its ranges or does not fit the plant ``config``."""
     controller.validate("controller")
     # (PitchBalance's planar base is checked when the diagram is built, _apply_pitch_balance)
-    if isinstance(controller, (StanceLayerConfig, WholeBody)) and config.base != "planar":
+    if isinstance(controller, (StanceLayerConfig, WholeBody, Stack)) and config.base != "planar":
         raise ValueError(f"PlantConfig.base = {config.base!r} must be 'planar' under controller "
                          f"!{type(controller).__name__} (the stance layer reads the planar joint)")
 
@@ -116,6 +116,8 @@ class ClosedLoop:
     config: PlantConfig
     balance: object = None  # the balance Adder (its output feeds the plant) under PitchBalance
     stance_layer: object = None  # the StanceLayer (its output feeds the plant) under StanceLayer or WholeBody
+    stack: object = None  # the StackController (its actuation feeds the plant) under Stack
+    speeds: object = None  # the commanded speed at every generator sample over the run (Stack's plan), m/s
     controller_config: Controller = field(default_factory=PlantPd)
     robot: QuadrupedSpec = field(default_factory=table3)
     joint_map: JointMap = field(default_factory=lambda: QUADRUPED_JOINT_MAP)
@@ -410,9 +412,31 @@ def _apply_whole_body(builder: DiagramBuilder, loop: ClosedLoop, controller: Who
     _connect_through_effort_limits(builder, plant, model, actuators, layer.GetOutputPort("actuation"))
 
 
+def _apply_stack(builder: DiagramBuilder, loop: ClosedLoop, controller: Stack, desired, actuators, params) -> None:
+    """The sagittal stack (drake_gait.control.stack) drives the actuation input through the effort limits; its
+    references are the retargeting of the generator's run over ``loop.speeds`` (the whole profile)."""
+    from .control.stack import StackController, reference_plan
+    from .core.generator import generate
+
+    if loop.generator is None:
+        return
+    if loop.speeds is None:
+        raise ValueError("controller !Stack needs the run's speed profile (build_closed_loop(..., speeds=...)): its "
+                         "references are retargeted over the whole run")
+    plant, model = loop.plant, loop.model
+    plan = reference_plan(generate(np.asarray(loop.speeds, dtype=float), params), loop.robot, plant, model,
+                          controller.retarget, smoothing=controller.gains.reference_smoothing)
+    stack = builder.AddSystem(StackController(plant, model, loop.robot, plan, loop.joint_map, controller.gains))
+    stack.set_name("stack")
+    builder.Connect(loop.generator.GetOutputPort("stance"), stack.GetInputPort("stance"))
+    builder.Connect(plant.get_state_output_port(), stack.GetInputPort("plant_state"))
+    _connect_through_effort_limits(builder, plant, model, actuators, stack.GetOutputPort("actuation"))
+    loop.stack = stack
+
+
 #: how each controller choice is put into the diagram (after the plant and the sensors)
 _APPLY = {PlantPd: _apply_plant_pd, ExplicitPd: _apply_explicit_pd, PitchBalance: _apply_pitch_balance,
-          StanceLayerConfig: _apply_stance_layer, WholeBody: _apply_whole_body}
+          StanceLayerConfig: _apply_stance_layer, WholeBody: _apply_whole_body, Stack: _apply_stack}
 
 
 def _implicit_pd(controller: Controller) -> PlantPd | None:
@@ -435,14 +459,16 @@ def _connect_through_effort_limits(builder: DiagramBuilder, plant: MultibodyPlan
 
 def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None, generator=None,
                       params: GaitParams | None = None, controller: Controller | None = None,
-                      robot: QuadrupedSpec | None = None) -> ClosedLoop:
+                      robot: QuadrupedSpec | None = None, speeds=None) -> ClosedLoop:
     """Add plant + scene graph + ground + quadruped + sensors + ``controller`` (default :class:`PlantPd`,
     eq 27) into ``builder`` and connect ``generator``'s outputs to it (the generator is added if it is not
     yet in ``builder``). ``params`` is the generator's: the stance layer reads its stance stride and swing
     time. A generator without a ``speed`` output (the GaitGenerator) leaves a stance layer's ``speed``
     input for the caller to connect (``drake_gait.run.build`` does). ``robot`` (default
     :func:`~drake_gait.robots.table3`, the only model built so far) is handed to the controller and the
-    sensors: its joints, effort limits, feet, trunk and base joint. Raises ValueError naming the key when
+    sensors: its joints, effort limits, feet, trunk and base joint. ``speeds`` (m/s at every generator
+    sample from t = 0, past the run's end by the force plan's horizon) is the whole run's command, which
+    ``controller: !Stack`` retargets before the run. Raises ValueError naming the key when
     ``config`` or ``controller`` is out of range."""
     config = config or PlantConfig()
     controller = controller if controller is not None else PlantPd()
@@ -487,7 +513,7 @@ def build_closed_loop(builder: DiagramBuilder, config: PlantConfig | None = None
 
     loop = ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=None, foot_contact=feet,
                       foot_height=heights, trunk_state=trunk, generator=generator, config=config,
-                      controller_config=controller, robot=robot)
+                      controller_config=controller, robot=robot, speeds=speeds)
     _APPLY[type(controller)](builder, loop, controller, desired, actuators, params)
     return loop
 
@@ -519,13 +545,22 @@ def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float 
         q0, _ = loop.stance_layer.initial_pose(reference.q, reference.qdot, reference.stance, reference.phases, speed)
         desired_state = np.concatenate([q0, np.zeros(12)])
         loop.stance_layer.set_state(root_context, desired_state, reference.stance)
+    if loop.stack is not None:
+        # the stack's references start at the retargeted first sample, with the trunk where its plan has it
+        plan = loop.stack.plan
+        desired_state = loop.joint_map.desired_state(plan.q[0], plan.qdot[0])
     set_leg_positions(plant, pctx, loop.model, desired_state[:12])
     for joint, qd in zip((plant.GetJointByName(n, loop.model) for n in loop.robot.joint_names), desired_state[12:]):
         joint.set_angular_rate(pctx, float(qd))
     set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, 1.0)
     z0 = loop.config.initial_height or standing_height(plant, pctx, loop.model)
     vx = speed if loop.config.initial_speed_from_command else 0.0
-    set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, z0, 0.0, vx)
+    pitch = 0.0
+    if loop.stack is not None:
+        set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, 1.0, float(loop.stack.plan.trunk[0, 2]))
+        z0 = loop.config.initial_height or standing_height(plant, pctx, loop.model)
+        pitch = float(loop.stack.plan.trunk[0, 2])
+    set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, z0, pitch, vx)
 
 
 # ---------------------------------------------------------------------------------------------

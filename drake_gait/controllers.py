@@ -6,6 +6,7 @@
     controller: !PitchBalance {kp: 0.5, kd: 0.05}       # trunk-pitch feedback on the references, then the plant PD
     controller: !StanceLayer {gains: {height: 0.44}}    # the stance layer (position mode), then the plant PD
     controller: !WholeBody {gains: {...}, joints: {...}, bands: [{start: 2.8, full: 3.2, gains: {...}}]}
+    controller: !Stack {gains: {...}, retarget: {...}}  # retargeted references, MPC stance forces, joint PDs
 
 Each is applied to the diagram by its own ``closed_loop._apply_<name>`` function. A dotted override
 (``--set controller.kp=12000``, a campaign grid key, a ``drake-gait tune`` space) sets a field of the type
@@ -19,6 +20,8 @@ in a mapping).
 from dataclasses import dataclass, field
 
 from .balance import StanceBand, StanceGains, default_stance_bands
+from .control.retarget import RetargetConfig
+from .control.stack import StackGains
 from .whole_body import WholeBodyBand, WholeBodyGains
 
 
@@ -97,8 +100,21 @@ class WholeBody:
                 _renamed(joints.validate, f"{where}.bands[{i}].joints")
 
 
+@dataclass
+class Stack:
+    """The sagittal locomotion stack (:mod:`drake_gait.control.stack`; planar base): the generator's references
+    retargeted to the ground (``retarget``), stance forces from a convex MPC along the retargeted body
+    trajectory, joint PDs with gains from the robot's inertias (``gains``)."""
+
+    gains: StackGains = field(default_factory=StackGains)
+    retarget: RetargetConfig = field(default_factory=RetargetConfig)
+
+    def validate(self, where: str = "controller") -> None:
+        self.gains.validate(f"{where}.gains")
+
+
 #: the controller choices (the scenario's ``controller`` tags); the first is the default
-Controller = PlantPd | ExplicitPd | PitchBalance | StanceLayer | WholeBody
+Controller = PlantPd | ExplicitPd | PitchBalance | StanceLayer | WholeBody | Stack
 
 
 def _non_negative(config, names, where: str) -> None:
@@ -130,4 +146,4 @@ def stance_band(config) -> StanceBand | None:
     return config.bands[0] if config.bands else None
 
 
-__all__ = ["Controller", "ExplicitPd", "PitchBalance", "PlantPd", "StanceLayer", "WholeBody", "stance_band"]
+__all__ = ["Controller", "ExplicitPd", "PitchBalance", "PlantPd", "Stack", "StanceLayer", "WholeBody", "stance_band"]

@@ -114,6 +114,7 @@ class RunResult:
     extras: dict = field(default_factory=dict)
     foot_height: np.ndarray | None = None  # (n, 4) measured, m (closed_loop.FootHeightSensor)
     effort_limit: np.ndarray | None = None  # (12,) the plant's actuator effort limits, N m, JOINT_NAMES order
+    mpc_forces: np.ndarray | None = None  # (n, 8) under controller !Stack: the held force plan, (fx, fz) per leg, N, world
 
     @property
     def realtime_factor(self) -> float:
@@ -167,8 +168,10 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     builder.AddSystem(generator)
     if generator.HasInputPort("speed"):  # a playback stand-in has no input
         builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
+    # the whole run's command at the generator's samples, past the end by a second (a force plan's horizon)
+    _, speeds = loaded.profile.sample(loaded.gait_params.sample_period, loaded.duration + 1.0)
     loop = build_closed_loop(builder, loaded.scenario.plant, generator, loaded.gait_params, loaded.scenario.controller,
-                             ROBOTS[loaded.scenario.robot]())
+                             ROBOTS[loaded.scenario.robot](), speeds=speeds)
     if loop.stance_layer is not None and not generator.HasOutputPort("speed"):
         # the GaitGenerator has no speed output; the stance layer reads the command (the speed the
         # generator uses unless its speed smoother is on; the layer only uses it for eq 9's s_H)
@@ -181,6 +184,7 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     ports = {
         "command": source.get_output_port(),
         "desired_state": (loop.stance_layer.GetOutputPort("desired_state") if loop.stance_layer is not None
+                          else loop.stack.GetOutputPort("desired_state") if loop.stack is not None
                           else generator.GetOutputPort("desired_state")),
         "q_desired": generator.GetOutputPort("q_desired"),
         "likelihoods": generator.GetOutputPort("gait_likelihoods"),
@@ -191,6 +195,8 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
         "torque": plant.get_net_actuation_output_port(loop.model),
         "trunk": loop.trunk_state.get_output_port(),
     }
+    if loop.stack is not None:
+        ports["mpc_forces"] = loop.stack.GetOutputPort("mpc_forces")
     loggers = add_loggers(builder, ports, loaded.scenario.log_period)
     visualizer = None
     if meshcat is not None:
@@ -321,6 +327,7 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         diagram=built.diagram, meshcat_html=html, foot_height=data["foot_height"],
         effort_limit=np.array([built.loop.plant.GetJointActuatorByName(n, built.loop.model).effort_limit()
                                for n in JOINT_NAMES]),
+        mpc_forces=data.get("mpc_forces"),
         extras={"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
             built.loop.plant.GetMyContextFromRoot(ctx),
             built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])},

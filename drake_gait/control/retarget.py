@@ -26,9 +26,10 @@ them followable with the feet on flat ground. "Least" is defined in two least-sq
 The result keeps every phase and stance flag, and its deviation from the generator (``q - q_gen``)
 is the price of ground consistency on this robot. Small-angle pitch is assumed in stage 1 (the
 ramp's trunk stays within a few degrees).
-"""
 
-from __future__ import annotations
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads :class:`RetargetConfig`'s field types,
+the ``retarget`` of the scenario's ``controller: !Stack``.)
+"""
 
 from dataclasses import dataclass
 

@@ -1,0 +1,387 @@
+"""The sagittal locomotion stack (issue 12; beyond the paper): retargeted references, planned stance forces,
+joints that track.
+
+The generator (eqs 2-25) is the product: its phases and stance flags are the gait schedule, and its joint
+angles are what the robot should execute. The stack sits between it and the joints, in named parts that
+follow the split of Cheetah-Software's ``convexMPC`` and legged_control's ``legged_wbc`` (schedule ->
+stance-force plan -> swing -> joint control):
+
+1. **Retargeting** (:func:`reference_plan`, over the scenario's whole profile, offline:
+   :func:`drake_gait.control.retarget.retarget_offline`): the generator's joints changed as little as the
+   flat ground requires (its module docstring defines "as little"), with the body trajectory (trunk x, z,
+   pitch) and the footholds that come with it. The plan also holds the whole robot's centre of mass along
+   that trajectory (from the plant), so the force plan tracks what the references imply.
+2. **Stance forces** (:class:`~drake_gait.control.sagittal_mpc.SagittalMpc`): a convex MPC along the plan's
+   COM and pitch over the next ``knots * dt`` seconds, on the plan's contact schedule (the generator's
+   flags) and footholds, re-solved every ``StackGains.mpc_period``; its first knot's forces are held.
+3. **Joint control** (:func:`leg_torques`): every joint tracks the retargeted reference with a PD whose
+   gains follow from the robot (:func:`joint_gains`: ``kp = M_jj w^2``, ``kd = 2 zeta M_jj w`` with
+   ``M_jj`` the joint's own inertia in the mass matrix at the plan's first pose): ``w`` from
+   ``swing_frequency`` in swing and along a stance leg's internal motion (the foot Jacobian's null space),
+   from ``stance_frequency`` across it in stance, where the leg also applies the planned
+   ground force, ``tau = -J^T R^T f``; every leg also holds its own weight (the plant's gravity torques on
+   its joints, so a stance leg passes the planned force to the trunk). A scheduled-stance foot above ``touchdown_height`` gets no force (it
+   has not landed, or a bounce lifted it) and tracks with the swing gains.
+
+Contract of :class:`StackController`:
+
+* inputs ``stance`` (4, the generator's flags, 1 = down) and ``plant_state`` (the planar plant's [q; v]);
+  the references are the plan's at the context's time (the plan covers the scenario's profile; it is
+  computed from the same generator, so its flags equal the ``stance`` input's);
+* outputs ``actuation`` (12, N m, JOINT_NAMES order, model convention; the builder saturates it at the
+  effort limits), ``desired_state`` (24, the retargeted [q; qdot], model convention: what the joints
+  track), ``mpc_forces`` (8: per leg (fx, fz), N, world, the held plan);
+* discrete state in named groups (:attr:`StackController.groups`): ``forces`` (8), ``solves`` (2: solves,
+  OSQP failures); updated every ``mpc_period`` and at initialization;
+* planar base only (the trunk moves in x, z and pitch); legs LF, LH, RF, RH; SI units, radians.
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads :class:`StackGains`' field types.)
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.generator import generate
+from ..joint_map import JointMap
+from ..robots.spec import QuadrupedSpec
+from .kinematics import foot_jacobian, foot_position
+from .retarget import RetargetConfig, retarget_offline
+from .sagittal_mpc import MpcWeights, SagittalMpc
+
+N_LEGS = 4
+
+
+@dataclass
+class StackGains:
+    """The stack's rates and gains (each beyond the paper; the joint gains by the rule of :func:`joint_gains`)."""
+
+    #: joint PD natural frequency in swing, Hz: a swing of 0.25-0.35 s is followed to within a few percent
+    swing_frequency: float = 8.0
+    #: joint PD natural frequency in stance, Hz: soft, so the planned forces carry the robot
+    stance_frequency: float = 3.0
+    #: damping ratio of both
+    damping_ratio: float = 0.7
+    #: MPC re-solve period, s (Di Carlo et al. solve at 20-30 Hz)
+    mpc_period: float = 0.02
+    #: a scheduled-stance foot (sphere bottom) higher than this above the ground is not on it, m
+    touchdown_height: float = 0.02
+    #: the force plan tracks the plan's COM and pitch smoothed by a Gaussian of this standard deviation, s:
+    #: within a stride the retargeted trunk's motion moves the COM at 0.1-2.5 m/s (a 1.19 m/s walk), which no
+    #: ground force within friction makes; 0.12 s leaves 3 % of a walk's 2.8 Hz half-stride swing and follows
+    #: the ramp's speed changes
+    reference_smoothing: float = 0.12
+    #: time constant of the force plan's disturbance estimate, s (offset-free MPC: the rate the plan's
+    #: one-period prediction misses by, low-passed, is added to its model; 0 = off)
+    disturbance_filter: float = 0.3
+    #: the force plan's horizon, weights and bounds
+    mpc: MpcWeights = field(default_factory=MpcWeights)
+
+    def validate(self, where: str = "StackGains") -> None:
+        for name in ("swing_frequency", "stance_frequency", "damping_ratio", "mpc_period", "touchdown_height",
+                     "reference_smoothing", "disturbance_filter"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
+                raise ValueError(f"{name} = {v!r} must be a finite number > 0 ({where})")
+        self.mpc.validate(f"{where}.mpc")
+
+
+@dataclass
+class ReferencePlan:
+    """The retargeted references over a run, one row per generator sample (``dt`` apart from t = 0)."""
+
+    dt: float
+    q: np.ndarray  # (n, 12) retargeted joints, paper convention, rad
+    qdot: np.ndarray  # (n, 12) rad/s
+    q_generator: np.ndarray  # (n, 12) the generator's own joints, rad
+    stance: np.ndarray  # (n, 4) bool, the generator's flags
+    trunk: np.ndarray  # (n, 3) trunk frame x (from 0 at t = 0), z, pitch (nose up), m, m, rad
+    com: np.ndarray  # (n, 2) the whole robot's COM, world x, z, m
+    com_rate: np.ndarray  # (n, 2) m/s
+    pitch_rate: np.ndarray  # (n,) rad/s
+    feet: np.ndarray  # (n, 4, 2) foot sphere centres, world x, z, m
+    #: what the force plan tracks: (n, 3) COM x, z and pitch smoothed (StackGains.reference_smoothing), and rates
+    target: np.ndarray | None = None
+    target_rate: np.ndarray | None = None
+
+    def index(self, t: float) -> int:
+        """The sample at time ``t`` (clipped to the plan)."""
+        return int(min(max(round(t / self.dt), 0), len(self.q) - 1))
+
+    @property
+    def deviation(self) -> float:
+        """RMS of retargeted - generator joints over the whole plan, rad."""
+        return float(np.sqrt(np.mean((self.q - self.q_generator) ** 2)))
+
+
+def smooth(y: np.ndarray, sigma: float, dt: float) -> np.ndarray:
+    """``y`` (n, ...) convolved along axis 0 with a unit Gaussian of standard deviation ``sigma`` s (zero phase;
+    the ends padded by reflection)."""
+    half = int(math.ceil(3.0 * sigma / dt))
+    if half < 1:
+        return np.array(y, dtype=float, copy=True)
+    u = np.arange(-half, half + 1) * dt
+    kernel = np.exp(-0.5 * (u / sigma) ** 2)
+    kernel /= kernel.sum()
+    y = np.asarray(y, dtype=float)
+    pad = min(half, len(y) - 1)
+    padded = np.concatenate([2.0 * y[:1] - y[pad:0:-1], y, 2.0 * y[-1:] - y[-2:-pad - 2:-1]], axis=0)
+    flat = padded.reshape(len(padded), -1)
+    out = np.stack([np.convolve(flat[:, c], kernel, mode="same") for c in range(flat.shape[1])], axis=1)
+    return out[pad:pad + len(y)].reshape(y.shape)
+
+
+def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig | None = None,
+                   smoothing: float = 0.12, com_stride: int = 5) -> ReferencePlan:
+    """Retarget the generator's trajectory ``traj`` (a ``GaitTrajectory``) for ``spec`` and add the robot's COM
+    along it, computed with ``plant`` (the planar model instance ``model``) every ``com_stride`` samples and
+    interpolated between; the force plan's target is the COM and pitch smoothed over ``smoothing`` s."""
+    rt = retarget_offline(traj, spec, cfg)
+    dt = float(traj.t[1] - traj.t[0])
+    n = len(rt.q)
+    x0 = float(rt.body_x[0])
+    trunk = np.stack([rt.body_x - x0, rt.body_z, rt.body_pitch], axis=1)
+    ctx = plant.CreateDefaultContext()
+    base = plant.GetJointByName(spec.base_joint, model)
+    joints = [plant.GetJointByName(name, model) for name in spec.joint_names]
+    q_model = rt.q * spec.sign
+    idx = np.unique(np.concatenate([np.arange(0, n, com_stride), [n - 1]]))
+    com_b = np.empty((len(idx), 2))
+    for row, k in enumerate(idx):
+        base.set_translation(ctx, np.zeros(2))
+        base.set_rotation(ctx, 0.0)
+        for j, qk in zip(joints, q_model[k]):
+            j.set_angle(ctx, float(qk))
+        c = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
+        com_b[row] = (c[0], c[2])  # in the trunk frame (the base at the origin, level)
+    t = np.arange(n) * dt
+    cb = np.stack([np.interp(t, t[idx], com_b[:, a]) for a in range(2)], axis=1)
+    c, s = np.cos(trunk[:, 2]), np.sin(trunk[:, 2])
+    com = np.stack([trunk[:, 0] + c * cb[:, 0] - s * cb[:, 1], trunk[:, 1] + s * cb[:, 0] + c * cb[:, 1]], axis=1)
+    fb = rt.feet  # (n, 4, 2) trunk frame
+    feet = np.stack([trunk[:, None, 0] + c[:, None] * fb[..., 0] - s[:, None] * fb[..., 1],
+                     trunk[:, None, 1] + s[:, None] * fb[..., 0] + c[:, None] * fb[..., 1]], axis=-1)
+    target = smooth(np.concatenate([com, trunk[:, 2:3]], axis=1), smoothing, dt)
+    return ReferencePlan(dt=dt, q=rt.q, qdot=rt.qdot, q_generator=np.asarray(traj.q), stance=np.asarray(traj.stance, bool),
+                         trunk=trunk, com=com, com_rate=np.gradient(com, dt, axis=0),
+                         pitch_rate=np.gradient(trunk[:, 2], dt), feet=feet, target=target,
+                         target_rate=np.gradient(target, dt, axis=0))
+
+
+def plan_for_profile(loaded, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig | None = None) -> ReferencePlan:
+    """:func:`reference_plan` of the generator's run over the scenario ``loaded``'s profile (its duration plus
+    a second, so the MPC's horizon stays inside the plan)."""
+    p = loaded.gait_params
+    _, v = loaded.profile.sample(p.sample_period, loaded.duration + 1.0)
+    return reference_plan(generate(v, p), spec, plant, model, cfg)
+
+
+def joint_gains(plant, model, spec: QuadrupedSpec, q_model, frequency: float, damping_ratio: float):
+    """PD gains per joint (12, JOINT_NAMES order): ``kp = M_jj w^2``, ``kd = 2 zeta M_jj w`` with ``w = 2 pi
+    frequency`` and ``M_jj`` joint j's diagonal entry of the plant's mass matrix at the joints ``q_model``
+    (the inertia the joint moves with the others held: a second-order response at ``frequency``)."""
+    ctx = plant.CreateDefaultContext()
+    joints = [plant.GetJointByName(name, model) for name in spec.joint_names]
+    for j, qk in zip(joints, q_model):
+        j.set_angle(ctx, float(qk))
+    m = plant.CalcMassMatrix(ctx)
+    inertia = np.array([m[j.velocity_start(), j.velocity_start()] for j in joints])
+    w = 2.0 * math.pi * frequency
+    return inertia * w * w, 2.0 * damping_ratio * inertia * w
+
+
+def leg_mass_blocks(plant, model, spec: QuadrupedSpec, q_model) -> list[np.ndarray]:
+    """Each leg's 3 x 3 block of the plant's mass matrix at the joints ``q_model`` (12), LEGS order."""
+    ctx = plant.CreateDefaultContext()
+    joints = [plant.GetJointByName(name, model) for name in spec.joint_names]
+    for j, qk in zip(joints, q_model):
+        j.set_angle(ctx, float(qk))
+    m = plant.CalcMassMatrix(ctx)
+    vi = np.array([j.velocity_start() for j in joints]).reshape(N_LEGS, 3)
+    return [m[np.ix_(v, v)] for v in vi]
+
+
+def leg_torques(leg, q, qd, q_ref, qd_ref, kp, kd, pitch: float, force=None, posture=None) -> np.ndarray:
+    """One leg's joint torques (3, model convention): the PD ``kp (q_ref - q) + kd (qd_ref - qd)`` and, for a
+    stance leg, the planned ground force ``force`` (2: world fx, fz on the foot) as ``-J^T R(pitch)^T f``. A
+    stance leg's three joints have one motion that keeps the foot where it is (the null space ``n`` of the
+    foot Jacobian ``J``: the leg's internal shape, which the ground does not hold); ``posture = (M, w, zeta)``
+    (the leg's 3 x 3 mass-matrix block, rad/s, damping ratio) replaces the PD along it by one at ``w`` on
+    the motion's own inertia ``n^T M n``."""
+    e, ed = q_ref - q, qd_ref - qd
+    tau = kp * e + kd * ed
+    if force is not None:
+        j = foot_jacobian(leg, q)
+        c, s = math.cos(pitch), math.sin(pitch)
+        f_trunk = np.array([c * force[0] + s * force[1], -s * force[0] + c * force[1]])
+        tau = tau - j.T @ f_trunk
+        if posture is not None:
+            m, w, zeta = posture
+            n = np.cross(j[0], j[1])
+            n /= max(np.linalg.norm(n), 1e-12)
+            inertia = float(n @ m @ n)
+            tau = tau + n * (inertia * (w * w * (n @ e) + 2.0 * zeta * w * (n @ ed)) - n @ (kp * e + kd * ed))
+    return tau
+
+
+def world_feet(spec: QuadrupedSpec, q_model, trunk) -> np.ndarray:
+    """(4, 2) foot sphere centres in the world for model joints ``q_model`` (12) and trunk (x, z, pitch)."""
+    x, z, th = trunk
+    c, s = math.cos(th), math.sin(th)
+    out = np.empty((N_LEGS, 2))
+    for i, leg in enumerate(spec.legs):
+        fx, fz = foot_position(leg, q_model[3 * i:3 * i + 3])
+        out[i] = (x + c * fx - s * fz, z + s * fx + c * fz)
+    return out
+
+
+def mpc_problem(plan: ReferencePlan, k0: int, knots: int, dt: float, state, feet_now, down_now):
+    """The MPC's reference and geometry from plan sample ``k0`` on: ``(p_ref, v_ref, down, levers, heights)``
+    for ``knots`` knots of ``dt`` s. ``state`` (6) is the measured (COM x, z, pitch, rates); ``feet_now`` (4, 2)
+    the measured foot centres; ``down_now`` (4) which of them carry force now. Positions are referred to the
+    measured COM: the plan's COM moves on from where the robot is (its x offset to the plan is not fed back:
+    the joints track the plan relative to the trunk, so a lag in x does not change the geometry)."""
+    step = max(1, int(round(dt / plan.dt)))
+    ks = np.minimum(k0 + step * (np.arange(knots) + 1), len(plan.q) - 1)
+    dx = state[0] - plan.target[k0, 0]
+    p_ref = plan.target[ks] + np.array([dx, 0.0, 0.0])
+    v_ref = plan.target_rate[ks]
+    down = plan.stance[ks].copy()
+    feet = plan.feet[ks] + np.array([dx, 0.0])
+    # a foot down now and still down at a knot of the same stance stays where it is
+    same = np.cumprod(down, axis=0).astype(bool) & down_now[None, :]
+    feet = np.where(same[..., None], feet_now[None], feet)
+    down[0] &= down_now | ~plan.stance[k0]
+    levers = feet[..., 0] - p_ref[:, None, 0]
+    heights = p_ref[:, None, 1] - feet[..., 1]
+    return p_ref, v_ref, down, levers, heights
+
+
+def _make_system():
+    from pydrake.systems.framework import BasicVector, LeafSystem
+
+    class StackController(LeafSystem):
+        """The stack of the module docstring (its contract is there)."""
+
+        def __init__(self, plant, model, spec: QuadrupedSpec, plan: ReferencePlan, joint_map: JointMap,
+                     gains: StackGains | None = None):
+            super().__init__()
+            self.gains = gains or StackGains()
+            self.gains.validate()
+            self.spec, self.plan, self.joint_map = spec, plan, joint_map
+            self._plant, self._model = plant, model
+            self._ctx = plant.CreateDefaultContext()
+            base = plant.GetJointByName(spec.base_joint, model)
+            if base.num_positions() != 3:
+                raise ValueError(f"joint {spec.base_joint!r} has {base.num_positions()} positions: the sagittal stack "
+                                 "needs the planar base (plant.base: planar)")
+            nq = plant.num_positions()
+            joints = [plant.GetJointByName(name, model) for name in spec.joint_names]
+            self._jq = np.array([j.position_start() for j in joints])
+            self._jv = np.array([nq + j.velocity_start() for j in joints])
+            self._bq, self._bv = base.position_start(), nq + base.velocity_start()
+            q0 = joint_map.to_model(plan.q[0])
+            self.kp_swing, self.kd_swing = joint_gains(plant, model, spec, q0, self.gains.swing_frequency,
+                                                       self.gains.damping_ratio)
+            self.kp_stance, self.kd_stance = joint_gains(plant, model, spec, q0, self.gains.stance_frequency,
+                                                         self.gains.damping_ratio)
+            self.mpc = SagittalMpc(spec.mass, spec.pitch_inertia, self.gains.mpc)
+            w_sw = 2.0 * math.pi * self.gains.swing_frequency
+            self._posture = [(m, w_sw, self.gains.damping_ratio) for m in leg_mass_blocks(plant, model, spec, q0)]
+            self.DeclareVectorInputPort("stance", N_LEGS)
+            self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+            self.groups = {"forces": self.DeclareDiscreteState(np.zeros(2 * N_LEGS)),
+                           "solves": self.DeclareDiscreteState(np.zeros(2)),
+                           # the plan's prediction of (vx, vz, omega) at the next solve, and whether it is set
+                           "prediction": self.DeclareDiscreteState(np.zeros(4)),
+                           # the estimated acceleration the model omits (ax, az, alpha)
+                           "disturbance": self.DeclareDiscreteState(np.zeros(3))}
+            self.DeclarePeriodicDiscreteUpdateEvent(self.gains.mpc_period, 0.0, self._solve)
+            self.DeclareInitializationDiscreteUpdateEvent(self._solve)
+            self.DeclareVectorOutputPort("actuation", 12, self._calc_actuation)
+            self.DeclareVectorOutputPort("desired_state", 24, self._calc_desired)
+            self.DeclareStateOutputPort("mpc_forces", self.groups["forces"])
+
+        # -- measurement -------------------------------------------------------------------------
+        def _split(self, context):
+            x = np.asarray(self.GetInputPort("plant_state").Eval(context), dtype=float)
+            return x, x[self._jq], x[self._jv], x[self._bq:self._bq + 3], x[self._bv:self._bv + 3]
+
+        def _down(self, feet, stance) -> np.ndarray:
+            return (np.asarray(stance) > 0.5) & (feet[:, 1] - self.spec.foot_radius < self.gains.touchdown_height)
+
+        # -- the plan ----------------------------------------------------------------------------
+        def _solve(self, context, discrete):
+            x, q, _, trunk, _ = self._split(context)
+            self._plant.SetPositionsAndVelocities(self._ctx, self._model, x)
+            com = self._plant.CalcCenterOfMassPositionInWorld(self._ctx, [self._model])
+            vcom = self._plant.CalcCenterOfMassTranslationalVelocityInWorld(self._ctx, [self._model])
+            omega = x[self._bv + 2]
+            state = np.array([com[0], com[2], trunk[2], vcom[0], vcom[2], omega])
+            feet = world_feet(self.spec, q, trunk)
+            down_now = self._down(feet, self.GetInputPort("stance").Eval(context))
+            k0 = self.plan.index(context.get_time())
+            w = self.gains.mpc
+            problem = mpc_problem(self.plan, k0, w.knots, w.dt, state, feet, down_now)
+            g = self.gains
+            pred = context.get_discrete_state(self.groups["prediction"]).value()
+            dist = context.get_discrete_state(self.groups["disturbance"]).value().copy()
+            if pred[3] > 0.5 and g.disturbance_filter > 0.0:
+                miss = (state[3:] - pred[:3]) / g.mpc_period
+                dist += min(1.0, g.mpc_period / g.disturbance_filter) * miss
+                # bounded: a fall or an impact must not wind it up (a quarter of g, and of g per body length)
+                bound = np.array([0.25 * 9.81, 0.25 * 9.81, 0.25 * 9.81 / self.spec.body_length])
+                dist = np.clip(dist, -bound, bound)
+            plan = self.mpc.solve(state, *problem, disturbance=dist)
+            lever, height = problem[3][0], problem[4][0]
+            a = self.mpc.acceleration(plan.first * problem[2][0][:, None], lever, height, dist)
+            discrete.get_mutable_vector(self.groups["prediction"]).SetFromVector(
+                np.concatenate([state[3:] + a * g.mpc_period, [1.0]]))
+            discrete.get_mutable_vector(self.groups["disturbance"]).SetFromVector(dist)
+            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(plan.first.ravel())
+            n = context.get_discrete_state(self.groups["solves"]).value()
+            discrete.get_mutable_vector(self.groups["solves"]).SetFromVector([n[0] + 1, n[1] + (0 if plan.success else 1)])
+
+        # -- torques -----------------------------------------------------------------------------
+        def references(self, t: float):
+            """The retargeted (q, qdot) at time ``t``, model convention."""
+            k = self.plan.index(t)
+            return self.joint_map.to_model(self.plan.q[k], self.plan.qdot[k])
+
+        def _calc_desired(self, context, output: BasicVector) -> None:
+            q, qd = self.references(context.get_time())
+            output.SetFromVector(np.concatenate([q, qd]))
+
+        def _calc_actuation(self, context, output: BasicVector) -> None:
+            x, q, qd, trunk, _ = self._split(context)
+            # every leg holds its own weight (a stance leg then passes the planned force to the trunk unchanged)
+            self._plant.SetPositions(self._ctx, self._model, x[:len(x) // 2])
+            hold = -self._plant.CalcGravityGeneralizedForces(self._ctx)[self._jv - len(x) // 2]
+            q_ref, qd_ref = self.references(context.get_time())
+            stance = self.GetInputPort("stance").Eval(context)
+            down = self._down(world_feet(self.spec, q, trunk), stance)
+            forces = context.get_discrete_state(self.groups["forces"]).value().reshape(N_LEGS, 2)
+            tau = np.empty(12)
+            for i, leg in enumerate(self.spec.legs):
+                j = slice(3 * i, 3 * i + 3)
+                if down[i]:
+                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_stance[j], self.kd_stance[j],
+                                         trunk[2], forces[i], self._posture[i])
+                else:
+                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_swing[j], self.kd_swing[j],
+                                         trunk[2])
+            output.SetFromVector(tau + hold)
+
+        def solve_counts(self, context) -> tuple[int, int]:
+            """(MPC solves, OSQP failures) so far in ``context``."""
+            n = context.get_discrete_state(self.groups["solves"]).value()
+            return int(n[0]), int(n[1])
+
+    return StackController
+
+
+StackController = _make_system()
+
+__all__ = ["ReferencePlan", "StackController", "StackGains", "joint_gains", "leg_torques", "mpc_problem",
+           "plan_for_profile", "reference_plan", "world_feet"]
