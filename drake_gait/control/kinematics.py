@@ -132,3 +132,44 @@ def _two_link_candidates(leg: LegSpec, q0, target, a3):
     # a candidate whose wrist had to be pulled onto the reachable ring misses the target: rank it last
     miss = np.linalg.norm(foot_position(leg, q) - target[..., None, :], axis=-1)
     return q, cost + 1e4 * miss ** 2
+
+
+def _solve2(a, b):
+    """``a^-1 b`` for stacks of 2x2 matrices ``a`` (..., 2, 2) and vectors ``b`` (..., 2), in closed form
+    (``np.linalg.solve`` on millions of 2x2 systems costs ten times more)."""
+    det = a[..., 0, 0] * a[..., 1, 1] - a[..., 0, 1] * a[..., 1, 0]
+    x0 = (a[..., 1, 1] * b[..., 0] - a[..., 0, 1] * b[..., 1]) / det
+    x1 = (a[..., 0, 0] * b[..., 1] - a[..., 1, 0] * b[..., 0]) / det
+    return np.stack([x0, x1], axis=-1)
+
+
+def projected_ik(leg: LegSpec, q0, target, q_start=None, iterations: int = 30, tol: float = 1e-9,
+                 damping: float = 1e-8, max_step: float = 0.2) -> tuple[np.ndarray, np.ndarray]:
+    """The local minimiser of ``|q - q0|^2`` subject to ``foot_position(leg, q) = target``: ((..., 3), miss (...)).
+
+    Sequential quadratic programming from ``q_start`` (default ``q0``): each step is the exact minimiser
+    of ``|q + dq - q0|^2`` subject to the constraint linearised at ``q``,
+    ``dq = d + J^T (J J^T + damping I)^-1 (e - J d)`` with ``d = q0 - q`` and ``e`` the foot's error, so it
+    both reaches the target and slides along the leg's one-dimensional self-motion toward ``q0``.
+    Unlike a search over candidates (:func:`two_link_ik`), the answer is the minimum *connected* to
+    ``q0``, so it moves continuously with ``q0`` and ``target`` (no steps for a stiff PD to turn into
+    impulses) and stays on ``q0``'s branch while the leg is not straightened. Stops when every foot is
+    within ``tol`` m and every step below ``tol`` rad, else after ``iterations``; ``miss`` is the foot's
+    remaining distance from the target (nonzero beyond reach).
+    """
+    q0 = np.asarray(q0, dtype=float)
+    target = np.asarray(target, dtype=float)
+    q = np.array(q0 if q_start is None else q_start, dtype=float, copy=True)
+    eye = damping * np.eye(2)
+    for _ in range(iterations):
+        j = foot_jacobian(leg, q)
+        e = target - foot_position(leg, q)
+        d = q0 - q
+        lam = _solve2(j @ np.swapaxes(j, -1, -2) + eye, e - np.einsum("...ij,...j->...i", j, d))
+        dq = d + np.einsum("...ji,...j->...i", j, lam)
+        norm = np.linalg.norm(dq, axis=-1, keepdims=True)
+        q = q + dq * np.minimum(1.0, max_step / np.maximum(norm, 1e-12))
+        if norm.size == 0 or (norm.max() < tol and np.abs(e).max() < tol):
+            break
+    miss = np.linalg.norm(foot_position(leg, q) - target, axis=-1)
+    return q, miss

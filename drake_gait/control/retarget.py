@@ -3,42 +3,55 @@
 The paper's references on a given robot do not keep the stance feet on a common line nor moving at
 one speed (experiments/locomotion/findings.md, findings 2-3). This step keeps the generator's timing (phases and
 stance flags, hence the footfall order) and changes the joint angles by the least amount that makes
-them followable with the feet on flat ground. "Least" is defined in two least-squares stages:
+them followable with the feet on flat ground.
 
-1. **Body trajectory.** The trunk's height ``z(t)``, pitch ``theta(t)`` and forward position
-   ``x(t)`` are chosen to minimise, over the run,
+**"As close as possible"** is the least-squares deviation from the generator's joints subject to the
+contact constraints:
 
-       sum_k sum_{i stance at k} [ (z_k + theta_k X_ik + Z_ik - r)^2 + (x_k + X_ik - theta_k Z_ik - F_i)^2 ]
-       + lambda * sum_k ( |z''_k|^2 + |theta''_k|^2 + |x''_k|^2 )   (+ flight: z'' = -g, theta'' = 0)
+    minimise   sum_k sum_{i stance at k} |q_ik - q_gen,ik|^2  +  lambda sum_k ( z''_k^2 + theta''_k^2 + x''_k^2 )
+    subject to foot i at world (F_j, r) for every sample k of its stance j       (on the ground, no slip)
 
-   where ``(X_ik, Z_ik)`` is the generator's foot i in the trunk frame at sample k (forward
-   kinematics of its joint angles), ``r`` the foot radius and ``F_i`` the world foothold of the
-   stance interval (one unknown per stance): the residuals are how far each stance foot would sit
-   off the ground and how far it would slip. ``lambda = (2 pi f_c)^-4`` (``corner_frequency`` f_c):
-   the body may bob and pitch with the stride, but not faster than f_c. Where one foot is down its
-   residuals can vanish (nothing to agree with), where several are down they share the change.
-2. **Joints.** Each stance foot is put exactly where the ground and its foothold say (height ``r``,
-   world x ``F_i``) given the body trajectory, and each swing foot's correction is blended from its
-   lift-off correction to its next touchdown correction over the swing (smoothstep in time); the
-   joint angles are the nearest to the generator's that reach these feet
-   (:func:`~drake_gait.control.kinematics.nearest_ik`, a minimum-norm change).
+over the trunk's trajectory (height ``z``, pitch ``theta`` nose up, forward position ``x``: a uniform
+cubic B-spline, knots ``solve_period`` apart), one world foothold ``F_j`` per stance interval and the
+stance joints ``q`` (model convention), with ``r`` the foot radius. ``lambda = (2 pi f_c)^-4``
+(``corner_frequency`` f_c): the body may bob and pitch with the stride, but not faster than f_c; while no
+foot is down the rows ask ``z'' = -g, theta'' = 0, x'' = 0`` instead (ballistic flight, weighted
+``1 + flight_weight``). The pitch enters through the exact rotation (no small-angle assumption).
+
+* **Stage 1** solves it with the joints eliminated: for a body trajectory and footholds each stance
+  foot's target point ``p`` (the foothold in the trunk frame) is reached by the joints nearest the
+  generator's (:func:`~drake_gait.control.kinematics.projected_ik`, the constraint exact), so the cost
+  is a nonlinear least squares in the body and the footholds alone. Gauss-Newton with ``dq/dp`` the
+  leg Jacobian's pseudo-inverse; where the generator's nearly straight leg would have to reach
+  further, this is where the cost rises. Two extra rows keep every target reachable: a miss term
+  (``miss_weight``, beyond reach) and a hinge on the hip-to-target distance beyond ``reach`` times the
+  leg's length. The normal equations are banded in the spline's control points and bordered by the
+  footholds: one block-tridiagonal Cholesky and a small Schur complement per iteration.
+* **Stage 2** evaluates the spline at every sample and puts each stance foot exactly on its foothold
+  (the same nearest IK). A swing leg's joint correction ``q - q_gen`` is a cubic Hermite blend from its
+  lift-off correction to its touchdown correction whose end rates make the joints' rate continuous
+  across lift-off and touchdown (so the feet leave and meet the ground without a kick and no slip
+  appears at the stance ends; no smoothing crosses a phase change). A swing foot lower than the
+  clearance floor ``clearance * sin^2(pi u)`` (``u`` its swing's fraction) is lifted by the smallest
+  ``A sin^2(pi u)`` that clears the floor (zero value and rate at the swing's ends), the joints the
+  nearest to the blend that reach it.
 
 The result keeps every phase and stance flag, and its deviation from the generator (``q - q_gen``)
-is the price of ground consistency on this robot. Small-angle pitch is assumed in stage 1 (the
-ramp's trunk stays within a few degrees).
+is the price of ground consistency on this robot. Swing joints are not in stage 1's cost: their
+deviation is the blend of the stance corrections at their ends plus the clearance lift.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from ..robots.spec import QuadrupedSpec
-from .kinematics import foot_jacobian, foot_position, nearest_ik, two_link_ik
+from .kinematics import foot_jacobian, foot_position, projected_ik
 
 GRAVITY = 9.81
-#: weight of the reach rows (per m): far above the joint-space metric's, a hard limit in effect
+#: weight of the reach hinge, rad per m beyond the reach circle: a hard limit in effect
 REACH_WEIGHT = 1.0e3
 
 
@@ -48,35 +61,52 @@ class RetargetConfig:
 
     #: the body trajectory's corner frequency, Hz (faster bobbing/pitching is penalised)
     corner_frequency: float = 3.0
-    #: stage 1 is solved on samples this far apart, s (its body trajectory interpolated between)
-    solve_period: float = 0.005
-    #: a stance foot stays within this fraction of its leg's length from its hip/shoulder
-    reach: float = 0.95
-    #: the retargeted joints are averaged over this window, s (steps of the nearest IK made smooth)
-    joint_smoothing: float = 0.015
-    #: Gauss-Newton iterations of the nonlinear stage 1 (the joints eliminated by the nearest IK; 0: the
-    #: linear stage alone)
-    refine: int = 4
-    #: weight of a stance target's miss (beyond reach), rad per m
-    miss_weight: float = 100.0
-    #: passes of stage 1 + 2, each re-linearising the joint-space metric at the last pass's joints
-    iterations: int = 1
-    #: the least-squares window, s (solved in overlapping windows; the middle half of each is kept)
-    window: float = 2.0
-    #: damping of the joint-space metric (J J^T + d I)^-1, m^2: bounds the cost of moving a straight
-    #: leg's foot along the leg
-    reach_damping: float = 1e-3
-    #: a swing foot's least height above the ground in mid-swing, m (tapering to 0 at its ends)
-    clearance: float = 0.03
-    #: active-set passes that make the body's pose, not only the swing legs, lift low swing feet
-    clearance_passes: int = 2
+    #: knot spacing of the body trajectory's cubic B-spline, s
+    solve_period: float = 0.01
+    #: stage 1's stance rows are taken this far apart, s, plus each stance's first and last sample
+    #: (0: every sample); each row is weighted by the samples it stands for
+    row_period: float = 0.005
+    #: a stance target stays within this fraction of its leg's length from its hip/shoulder
+    reach: float = 0.99
+    #: Gauss-Newton iterations of stage 1 (at most; it stops when the cost settles)
+    iterations: int = 20
+    #: stage 1 stops when an iteration lowers the cost by less than this fraction
+    tolerance: float = 1e-5
+    #: weight of stage 1's contact penalty W |FK(q) - p|, rad per m (the foot's residual there is about
+    #: |q - q_gen| / (W^2 l); stage 2 makes the contact exact)
+    contact_weight: float = 1.0e3
+    #: a swing's joint rate is matched to its stance's at lift-off and touchdown, the match fading within
+    #: this time, s
+    blend_time: float = 0.04
+    #: a swing foot's least height above the ground in mid-swing, m (``clearance * sin^2(pi u)``)
+    clearance: float = 0.01
     #: weight of the flight rows (z'' = -g, theta'' = 0 while no foot is down), relative to lambda
     flight_weight: float = 1.0
+
+    def validate(self, where: str = "retarget") -> None:
+        """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
+        rules = {
+            "corner_frequency": (lambda v: v > 0.0, "must be > 0 Hz"),
+            "solve_period": (lambda v: 0.0 < v <= 0.1, "must be in (0, 0.1] s"),
+            "row_period": (lambda v: 0.0 <= v <= 0.1, "must be in [0, 0.1] s"),
+            "reach": (lambda v: 0.5 <= v <= 1.0, "must be in [0.5, 1] (a fraction of the leg's length)"),
+            "iterations": (lambda v: int(v) == v and v >= 0, "must be an integer >= 0"),
+            "tolerance": (lambda v: 0.0 <= v < 1.0, "must be in [0, 1)"),
+            "contact_weight": (lambda v: 1.0 <= v <= 1.0e6, "must be in [1, 1e6] rad/m"),
+            "blend_time": (lambda v: 0.0 < v <= 1.0, "must be in (0, 1] s"),
+            "clearance": (lambda v: 0.0 <= v <= 0.2, "must be in [0, 0.2] m"),
+            "flight_weight": (lambda v: v >= 0.0, "must be >= 0"),
+        }
+        for f in fields(self):
+            ok, rule = rules[f.name]
+            value = getattr(self, f.name)
+            if not (np.isfinite(value) and ok(value)):
+                raise ValueError(f"{where}.{f.name} = {value!r} is invalid: {rule} (RetargetConfig)")
 
 
 @dataclass
 class RetargetResult:
-    """Offline retargeting of a trajectory: one row per sample."""
+    """Offline retargeting of a trajectory: one row per sample of the generator's."""
 
     q: np.ndarray  # (n, 12) paper convention, rad
     qdot: np.ndarray  # (n, 12) rad/s
@@ -85,313 +115,550 @@ class RetargetResult:
     body_pitch: np.ndarray  # (n,) trunk pitch, rad, nose up positive
     feet: np.ndarray  # (n, 4, 2) retargeted foot centres in the trunk frame, m
     swing_clearance: np.ndarray  # (n,) lowest swing foot's height above the ground, m (inf: none in swing)
+    body_xdot: np.ndarray  # (n,) d body_x / dt, m/s (the spline's derivative)
+    body_zdot: np.ndarray  # (n,) m/s
+    body_pitchdot: np.ndarray  # (n,) rad/s
+    feet_world: np.ndarray  # (n, 4, 2) foot centres in the world (x forward, z up), m
+    footholds: np.ndarray  # (n, 4) world x of the foot's stance foothold, m (NaN in swing)
+    stance_miss: np.ndarray  # (n, 4) distance of a stance foot from its foothold, m (0 in swing)
 
 
 def _intervals(flags: np.ndarray) -> list[tuple[int, int]]:
     """[start, end) index runs where ``flags`` is true."""
-    f = np.concatenate([[False], flags.astype(bool), [False]])
+    f = np.concatenate([[False], np.asarray(flags).astype(bool), [False]])
     d = np.diff(f.astype(int))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1)))
+    return list(zip(np.flatnonzero(d == 1).tolist(), np.flatnonzero(d == -1).tolist()))
 
 
-def _second_difference(n: int, dt: float) -> np.ndarray:
-    d = np.zeros((max(n - 2, 0), n))
-    for k in range(n - 2):
-        d[k, k:k + 3] = (1.0, -2.0, 1.0)
-    return d / dt ** 2
+def to_world(body_x, body_z, body_pitch, feet) -> np.ndarray:
+    """Trunk-frame points ``feet`` (n, ..., 2) in the world, given the trunk's pose per sample (n,)."""
+    c = np.cos(body_pitch).reshape((-1,) + (1,) * (feet.ndim - 2))
+    s = np.sin(body_pitch).reshape(c.shape)
+    bx = np.asarray(body_x).reshape(c.shape)
+    bz = np.asarray(body_z).reshape(c.shape)
+    return np.stack([bx + c * feet[..., 0] - s * feet[..., 1], bz + s * feet[..., 0] + c * feet[..., 1]], axis=-1)
 
 
-def _smoothness_rows(stance, nv: int, dt: float, lam: float, flight_weight: float):
-    """The rows both stage-1 solvers share, over unknowns ``(z, theta, x)`` per sample then the footholds:
-    ``sqrt(lam)`` times each second difference (heavier in flight), its target (``-g`` for z in flight:
-    the trunk falls freely, keeping its pitch rate and forward speed, while no foot is down), and a weak
-    anchor of x (defined up to a constant; the caller joins the windows)."""
-    n = len(stance)
-    d2 = _second_difference(n, dt) * np.sqrt(lam)
-    flight = ~stance.any(axis=1)[1:-1]
-    wf = np.where(flight, 1.0 + flight_weight, 1.0)[:, None]
-    smooth = np.zeros((3 * (n - 2), nv))
-    for block in range(3):
-        smooth[block * (n - 2):(block + 1) * (n - 2), block * n:(block + 1) * n] = d2 * wf
-    target = np.zeros(3 * (n - 2))
-    target[: n - 2] = np.where(flight, -GRAVITY, 0.0) * np.sqrt(lam) * wf[:, 0]
-    anchor = np.zeros(nv)
-    anchor[2 * n] = 1e-3
-    return smooth, target, anchor
+# --- the body trajectory: a uniform cubic B-spline ------------------------------------------------------
 
 
-def _solve_window(feet, metric, stance, r, dt, lam, flight_weight, lift=None, reach=None, hips=None):
-    """Stage 1 over one window: (z, theta, x, holds [(leg, start, end)], footholds). ``lift`` (n, 4):
-    per swing foot-sample, the height (above the foot radius) it is to be raised to by the body's
-    pose, NaN where it is clear (the active set of the swing-clearance rows)."""
-    n = len(stance)
-    holds = [(i, a, b) for i in range(stance.shape[1]) for a, b in _intervals(stance[:, i])]
-    m = len(holds)
-    nv = 3 * n + m  # z, theta, x per sample, then one world foothold per stance interval
-    rows, rhs = [], []
+@dataclass
+class _Spline:
+    t0: float
+    h: float
+    count: int  # control points
+
+    @classmethod
+    def over(cls, t: np.ndarray, h: float) -> _Spline:
+        span = float(t[-1] - t[0])
+        return cls(float(t[0]), h, max(1, int(np.ceil(span / h - 1e-9))) + 3)
+
+    def basis(self, t, order: int = 0):
+        """(first control point index (m,), weights (m, 4)) of the value (order 0) or its derivatives."""
+        s = (np.asarray(t, dtype=float) - self.t0) / self.h
+        seg = np.clip(np.floor(s).astype(int), 0, self.count - 4)
+        u = s - seg
+        if order == 0:
+            w = [(1 - u) ** 3, 3 * u ** 3 - 6 * u ** 2 + 4, -3 * u ** 3 + 3 * u ** 2 + 3 * u + 1, u ** 3]
+            w = np.stack(w, axis=-1) / 6.0
+        elif order == 1:
+            w = [-(1 - u) ** 2, 3 * u ** 2 - 4 * u, -3 * u ** 2 + 2 * u + 1, u ** 2]
+            w = np.stack(w, axis=-1) / (2.0 * self.h)
+        else:
+            w = np.stack([1 - u, 3 * u - 2, -3 * u + 1, u], axis=-1) / self.h ** 2
+        return seg, w
+
+    def evaluate(self, ctrl, t, order: int = 0) -> np.ndarray:
+        """Values (m, dims) at ``t`` of the spline with control points ``ctrl`` (count, dims)."""
+        seg, w = self.basis(t, order)
+        idx = seg[:, None] + np.arange(4)
+        return np.einsum("mj,mjd->md", w, ctrl[idx])
+
+
+# --- the banded, bordered normal equations ----------------------------------------------------------------
+
+_BLOCK = 12  # unknowns per block: four control points of (z, theta, x); a row touches at most two blocks
+
+
+class _Normal:
+    """``[[B, C], [C^T, D]]`` with B block-tridiagonal (the spline), C dense (spline x footholds), D diagonal."""
+
+    def __init__(self, nb: int, m: int):
+        self.nu = nb
+        self.m = m
+        self.band = np.zeros(nb * (2 * _BLOCK - 1))  # B[u, u + o], o in [-11, 11], flattened
+        self.c = np.zeros(nb * m)
+        self.d = np.zeros(m)
+        self.gb = np.zeros(nb)
+        self.gh = np.zeros(m)
+
+    def add(self, ub, hb, ab, ah, res):
+        """Add rows ``a = [ab over unknowns ub, ah on foothold hb]`` (m rows, L local) with residuals res: the
+        normal matrix gains a^T a and the gradient a^T res. ``ub`` (m, L) unknown indices, ``hb`` (m,) foothold
+        index or -1, ``ab`` (m, L), ``ah`` (m,), ``res`` (m,)."""
+        w = 2 * _BLOCK - 1
+        off = ub[:, None, :] - ub[:, :, None]
+        flat = ub[:, :, None] * w + off + (_BLOCK - 1)
+        self.band += np.bincount(flat.ravel(), (ab[:, :, None] * ab[:, None, :]).ravel(), minlength=self.band.size)
+        self.gb += np.bincount(ub.ravel(), (ab * res[:, None]).ravel(), minlength=self.nu)
+        has = hb >= 0
+        if has.any():
+            ubh, abh, ahh, hbh = ub[has], ab[has], ah[has], hb[has]
+            self.c += np.bincount((ubh * self.m + hbh[:, None]).ravel(), (abh * ahh[:, None]).ravel(),
+                                  minlength=self.c.size)
+            self.d += np.bincount(hbh, ahh * ahh, minlength=self.m)
+            self.gh += np.bincount(hbh, ahh * res[has], minlength=self.m)
+
+    def add_quadratic(self, u0, hold, mb, mbh, mhh, gb, gh):
+        """Add per-row quadratic forms directly: for row r with local unknowns ``u0[r] + arange(L)``,
+        ``mb`` (m, L, L) body-body, ``mbh`` (m, L) body-foothold, ``mhh`` (m,) foothold-foothold, gradients
+        ``gb`` (m, L), ``gh`` (m,)."""
+        w = 2 * _BLOCK - 1
+        big_l = mb.shape[1]
+        ub = u0[:, None] + np.arange(big_l)
+        off = ub[:, None, :] - ub[:, :, None]
+        flat = ub[:, :, None] * w + off + (_BLOCK - 1)
+        self.band += np.bincount(flat.ravel(), mb.ravel(), minlength=self.band.size)
+        self.gb += np.bincount(ub.ravel(), gb.ravel(), minlength=self.nu)
+        self.c += np.bincount((ub * self.m + hold[:, None]).ravel(), mbh.ravel(), minlength=self.c.size)
+        self.d += np.bincount(hold, mhh, minlength=self.m)
+        self.gh += np.bincount(hold, gh, minlength=self.m)
+
+    def solve(self, mu: float):
+        """The step ``-(N + mu I)^-1 g``: (body (nu,), footholds (m,))."""
+        nu, m, s = self.nu, self.m, _BLOCK
+        w = 2 * s - 1
+        band = self.band.reshape(nu, w)
+        nblk = -(-nu // s)
+        pad = nblk * s
+        bandp = np.zeros((pad, w))
+        bandp[:nu] = band
+        bandp[nu:, s - 1] = 1.0  # padding unknowns: identity
+        a_i = np.arange(s)
+        off_d = a_i[None, :] - a_i[:, None] + (s - 1)  # diagonal block: column b - row a
+        rows = np.arange(nblk)[:, None, None] * s + a_i[:, None]
+        diag = bandp[rows, off_d[None]]  # (nblk, s, s)
+        off_s = a_i[None, :] - a_i[:, None] - s + (s - 1)  # sub-diagonal block: row 12(i+1)+a, col 12 i + b
+        valid = off_s >= 0
+        sub = np.where(valid[None], bandp[rows[1:], np.where(valid, off_s, 0)[None]], 0.0)  # (nblk-1, s, s)
+        diag = diag + mu * np.eye(s)
+        rhs = np.zeros((pad, m + 1))
+        rhs[:nu, :m] = self.c.reshape(nu, m)
+        rhs[:nu, m] = self.gb
+        rhs = rhs.reshape(nblk, s, m + 1)
+        # block Cholesky N = L L^T and the forward solve, then the backward one
+        chol = np.empty_like(diag)
+        cross = np.empty_like(sub)
+        y = np.empty_like(rhs)
+        for i in range(nblk):
+            a = diag[i]
+            r = rhs[i]
+            if i:
+                cross[i - 1] = np.linalg.solve(chol[i - 1], sub[i - 1].T).T  # sub L_{i-1}^-T
+                a = a - cross[i - 1] @ cross[i - 1].T
+                r = r - cross[i - 1] @ y[i - 1]
+            chol[i] = np.linalg.cholesky(a)
+            y[i] = np.linalg.solve(chol[i], r)
+        x = np.empty_like(y)
+        for i in range(nblk - 1, -1, -1):
+            r = y[i]
+            if i < nblk - 1:
+                r = r - cross[i].T @ x[i + 1]
+            x[i] = np.linalg.solve(chol[i].T, r)
+        x = x.reshape(pad, m + 1)[:nu]
+        xc, xg = x[:, :m], x[:, m]  # B^-1 C, B^-1 g_b
+        cm = self.c.reshape(nu, m)
+        schur = np.diag(self.d + mu) - cm.T @ xc
+        dh = np.linalg.solve(schur, self.gh - cm.T @ xg) if m else np.zeros(0)
+        db = xg - xc @ dh
+        return -db, -dh
+
+
+# --- stage 1 ----------------------------------------------------------------------------------------------
+
+
+@dataclass
+class _Rows:
+    """Stage 1's stance rows: one per (sample, leg) kept, with what the residuals need."""
+
+    k: np.ndarray  # sample index
+    leg: np.ndarray
+    hold: np.ndarray  # foothold (stance interval) index
+    weight: np.ndarray  # samples the row stands for
+    seg: np.ndarray  # spline segment
+    w: np.ndarray  # (m, 4) spline weights
+    q0: np.ndarray  # (m, 3) the generator's joints (model)
+    q: np.ndarray  # (m, 3) the last evaluation's joints (warm start)
+
+
+def _stance_rows(stance, holds, t, spline: _Spline, qm, every: int) -> _Rows:
+    ks, legs, hs, ws = [], [], [], []
     for j, (i, a, b) in enumerate(holds):
-        for k in range(a, b):
-            # correction c = (c_x, c_z) the foot needs, linear in the unknowns: c = A u - c0
-            ax = np.zeros(nv)
-            ax[n + k], ax[2 * n + k], ax[3 * n + j] = feet[k, i, 1], -1.0, 1.0  # x: F - x + theta Z - X
-            az = np.zeros(nv)
-            az[k], az[n + k] = -1.0, -feet[k, i, 0]  # z: r - z - theta X - Z
-            w = metric[k, i]  # c^T M c = |w c|^2: the joint-space size of the correction
-            rows.extend(w @ np.stack([ax, az]))
-            rhs.extend(w @ np.array([feet[k, i, 0], feet[k, i, 1] - r]))
-            if reach is not None and np.isfinite(reach[k, i, 0]):
-                # the stance foot's target is out of the leg's reach: hold it on the reach circle
-                # (linearised along u, the unit vector from the hip to the target of the last pass)
-                # the target point is p = (ax . v, az . v + r) (trunk frame): u . (p - hip) = radius
-                u, radius = reach[k, i, :2], reach[k, i, 2]
-                rows.append(REACH_WEIGHT * (u[0] * ax + u[1] * az))
-                rhs.append(REACH_WEIGHT * (radius + u[0] * hips[i] - u[1] * r))
-    if lift is not None:
-        for k, i in zip(*np.nonzero(np.isfinite(lift))):
-            az = np.zeros(nv)
-            az[k], az[n + k] = -1.0, -feet[k, i, 0]  # the swing foot's height shortfall, made by the body
-            rows.append(metric[k, i][1, 1] * az)
-            rhs.append(metric[k, i][1, 1] * (feet[k, i, 1] - r - lift[k, i]))
-    smooth, target, anchor = _smoothness_rows(stance, nv, dt, lam, flight_weight)
-    a_mat = np.vstack([np.array(rows).reshape(-1, nv), smooth, anchor])
-    b_vec = np.concatenate([np.array(rhs), target, [0.0]])
-    sol = np.linalg.lstsq(a_mat, b_vec, rcond=None)[0]
-    return sol[:n], sol[n:2 * n], sol[2 * n:3 * n], holds, sol[3 * n:]
+        k = np.arange(a, b, every)
+        wt = np.full(len(k), float(every))
+        wt[-1] = b - k[-1]
+        if k[-1] != b - 1:  # the stance's last sample gets its own row (its reach matters most)
+            wt[-1] -= 1.0
+            k = np.append(k, b - 1)
+            wt = np.append(wt, 1.0)
+        ks.append(k)
+        legs.append(np.full(len(k), i))
+        hs.append(np.full(len(k), j))
+        ws.append(wt)
+    k = np.concatenate(ks) if ks else np.zeros(0, int)
+    leg = np.concatenate(legs) if legs else np.zeros(0, int)
+    seg, w = spline.basis(t[k])
+    q0 = qm.reshape(len(qm), 4, 3)[k, leg]
+    return _Rows(k, leg, np.concatenate(hs) if hs else np.zeros(0, int), np.concatenate(ws) if ws else np.zeros(0),
+                 seg, w, q0, q0.copy())
 
 
-def _metric(spec: QuadrupedSpec, qm: np.ndarray, damping: float) -> np.ndarray:
-    """Per sample and leg, W with |W c|^2 = c^T (J J^T + damping I)^-1 c: the squared joint change of
-    the minimum-norm correction c of the foot (first order), (n, 4, 2, 2)."""
-    out = np.empty((len(qm), 4, 2, 2))
-    for i, leg in enumerate(spec.legs):
-        j = foot_jacobian(leg, qm[:, 3 * i:3 * i + 3])
-        m = np.linalg.inv(j @ np.swapaxes(j, -1, -2) + damping * np.eye(2))
-        out[:, i] = np.swapaxes(np.linalg.cholesky(m), -1, -2)
-    return out
+def _targets(body, hold_x, r):
+    """Trunk-frame target (m, 2) of a foot at world (hold_x, r) for body rows (z, theta, x) (m, 3), and
+    d target / d(z, theta, x) (m, 2, 3) and d target / d hold (m, 2)."""
+    z, th, x = body[:, 0], body[:, 1], body[:, 2]
+    c, s = np.cos(th), np.sin(th)
+    dx, dz = hold_x - x, r - z
+    px = c * dx + s * dz
+    pz = -s * dx + c * dz
+    p = np.stack([px, pz], axis=-1)
+    e = np.empty((len(z), 2, 3))
+    e[:, 0, 0], e[:, 1, 0] = -s, -c  # d/dz
+    e[:, 0, 1], e[:, 1, 1] = pz, -px  # d/dtheta
+    e[:, 0, 2], e[:, 1, 2] = -c, s  # d/dx
+    ef = np.stack([c, -s], axis=-1)
+    return p, e, ef
 
 
-def body_trajectory(feet, metric, stance, spec: QuadrupedSpec, dt: float, cfg: RetargetConfig, qm=None):
-    """Stage 1 over a whole run, in overlapping windows: (x, z, theta, footholds (n, 4) world x, NaN in swing)."""
-    n = len(stance)
-    lam = (2.0 * np.pi * cfg.corner_frequency) ** -4
-    floors = np.stack([_clearance_floor(stance[:, i], cfg.clearance) for i in range(stance.shape[1])], axis=1)
-    hips = [leg.hip_x for leg in spec.legs]
-    radii = [cfg.reach * leg.length for leg in spec.legs]
-    w = max(int(round(cfg.window / dt)), 8)
-    keep = w // 2
-    z = np.empty(n)
-    th = np.empty(n)
-    x = np.empty(n)
-    hold = np.full(stance.shape, np.nan)
-    start = 0
-    while True:
-        a = max(0, start - keep // 2)
-        b = min(n, a + w)
-        a = max(0, b - w)
-        sl = slice(a, b)
-        lift = None
-        reach = np.full(feet[sl].shape[:2] + (3,), np.nan)
-        for _ in range(cfg.clearance_passes + 1):
-            zw, tw, xw, holds, fw = _solve_window(feet[sl], metric[sl], stance[sl], spec.foot_radius, dt, lam,
-                                                  cfg.flight_weight, lift, reach, hips)
-            floor = floors[sl]
-            height = zw[:, None] + tw[:, None] * feet[sl, :, 0] + feet[sl, :, 1] - spec.foot_radius
-            low = ~stance[sl] & (height < floor)
-            # stance targets beyond the reach circle, from this pass's body (small-angle, as the rows)
-            far = np.zeros_like(low)
-            hold_w = _footholds(feet[sl], stance[sl], xw, tw)
-            for i in range(4):
-                st = stance[sl][:, i]
-                pz = spec.foot_radius - zw - tw * feet[sl][:, i, 0]
-                px = (hold_w[:, i] - xw) + tw * pz
-                vec = np.stack([px - hips[i], pz], axis=-1)
-                dist = np.linalg.norm(vec, axis=-1)
-                far[:, i] = st & (dist > radii[i])
-                new = far[:, i] & ~np.isfinite(reach[:, i, 0])
-                reach[new, i, :2] = vec[new] / dist[new, None]
-                reach[new, i, 2] = radii[i]
-            if not low.any() and not (far & ~np.isfinite(reach[..., 0])).any() and lift is not None:
+class _Stage1:
+    def __init__(self, spec, cfg, t, qm, stance):
+        self.spec, self.cfg = spec, cfg
+        self.t = t
+        dt = float(t[1] - t[0])
+        self.spline = _Spline.over(t, cfg.solve_period)
+        self.holds = [(i, a, b) for i in range(4) for a, b in _intervals(stance[:, i])]
+        self.holds.sort(key=lambda h: h[1])
+        every = max(1, int(round(cfg.row_period / dt))) if cfg.row_period > 0 else 1
+        self.rows = _stance_rows(stance, self.holds, t, self.spline, qm, every)
+        self.hips = np.array([[leg.hip_x, 0.0] for leg in spec.legs])
+        self.radius = np.array([cfg.reach * leg.length for leg in spec.legs])
+        # smoothness rows: the spline's second derivative at each knot, one per knot per coordinate
+        kc = self.spline.count
+        knots = self.spline.t0 + self.spline.h * np.arange(kc - 2)
+        near = np.clip(np.round((knots - t[0]) / dt).astype(int), 0, len(t) - 1)
+        flight = ~stance[near].any(axis=1) & (knots <= t[-1])
+        lam = (2.0 * np.pi * cfg.corner_frequency) ** -4
+        self.smooth_w = np.sqrt(lam * self.spline.h / dt) * np.where(flight, 1.0 + cfg.flight_weight, 1.0)
+        self.smooth_target = np.zeros((kc - 2, 3))
+        self.smooth_target[flight, 0] = -GRAVITY
+
+    def residuals(self, ctrl, holds_x, q, jacobian: bool):
+        """Cost at (control points, footholds, stance-row joints ``q`` (m, 3)) and, with ``jacobian``, the
+        Gauss-Newton normal equations with the joints eliminated row by row (Schur complement) and the
+        joints' own step as a function of the others': (cost, normal, back) with ``dq = back(dv_rows)``.
+
+        Residuals per stance row (times sqrt of its weight): ``q - q_gen`` (3), ``W (FK(q) - p(v))`` (2, the
+        contact constraint as a stiff penalty, ``W = contact_weight``; exact in stage 2) and the reach
+        hinge ``REACH_WEIGHT max(0, |p - hip| - reach L)``; then the smoothness and flight rows."""
+        spec, cfg, rw = self.spec, self.cfg, self.rows
+        body = np.einsum("mj,mjd->md", rw.w, ctrl[rw.seg[:, None] + np.arange(4)])
+        p, e, ef = _targets(body, holds_x[rw.hold], spec.foot_radius)
+        big_w = cfg.contact_weight
+        cost = 0.0
+        m = len(p)
+        m2 = np.zeros((m, 2, 2))
+        g2 = np.zeros((m, 2))
+        aqq_inv = np.zeros((m, 3, 3))
+        gq = np.zeros((m, 3))
+        jw = np.zeros((m, 3, 2))  # W^2 J^T: how a foot step pulls the joints
+        for i, leg in enumerate(spec.legs):
+            sel = rw.leg == i
+            if not sel.any():
+                continue
+            qi = q[sel]
+            dq = qi - rw.q0[sel]
+            err = foot_position(leg, qi) - p[sel]
+            d = p[sel] - self.hips[i]
+            dist = np.linalg.norm(d, axis=-1)
+            over = np.maximum(dist - self.radius[i], 0.0)
+            wsel = rw.weight[sel]
+            cost += np.sum(wsel * (np.sum(dq ** 2, -1) + big_w ** 2 * np.sum(err ** 2, -1) + REACH_WEIGHT ** 2 * over ** 2))
+            if jacobian:
+                j = foot_jacobian(leg, qi)
+                jt = np.swapaxes(j, -1, -2)
+                a_qq = np.eye(3) + big_w ** 2 * jt @ j
+                inv = np.linalg.inv(a_qq)
+                g_q = dq + big_w ** 2 * np.einsum("mji,mj->mi", j, err)
+                # eliminating dq: the foot's 2x2 metric and gradient seen by the target point p
+                jinv = j @ inv
+                mm = big_w ** 2 * np.eye(2) - big_w ** 4 * jinv @ jt
+                gg = -big_w ** 2 * err + big_w ** 2 * np.einsum("mij,mj->mi", jinv, g_q)
+                u = d / np.maximum(dist, 1e-12)[:, None]
+                mm += (REACH_WEIGHT ** 2 * (over > 0))[:, None, None] * u[:, :, None] * u[:, None, :]
+                gg += (REACH_WEIGHT ** 2 * over)[:, None] * u
+                m2[sel] = mm * wsel[:, None, None]
+                g2[sel] = gg * wsel[:, None]
+                aqq_inv[sel], gq[sel], jw[sel] = inv, g_q, big_w ** 2 * jt
+        smooth = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / self.spline.h ** 2 - self.smooth_target
+        sres = self.smooth_w[:, None] * smooth
+        cost += float(np.sum(sres ** 2))
+        if not jacobian:
+            return cost, None, None
+        nu = 3 * self.spline.count
+        ne = _Normal(nu, len(self.holds))
+        # stance rows: dp/dv = e (2x3 over z, theta, x) x spline weights, ef over the foothold
+        big_e = np.einsum("mab,mj->majb", e, rw.w).reshape(m, 2, 12)
+        mb = np.swapaxes(big_e, 1, 2) @ m2 @ big_e
+        mbh = np.einsum("mai,mab,mb->mi", big_e, m2, ef)
+        mhh = np.einsum("ma,mab,mb->m", ef, m2, ef)
+        gb = np.einsum("mai,ma->mi", big_e, g2)
+        gh = np.einsum("ma,ma->m", ef, g2)
+        ne.add_quadratic(3 * rw.seg, rw.hold, mb, mbh, mhh, gb, gh)
+        # smoothness rows: control points k, k+1, k+2 of one coordinate
+        kk = np.arange(self.spline.count - 2)
+        for c in range(3):
+            ub = 3 * (kk[:, None] + np.arange(3)) + c
+            ab = self.smooth_w[:, None] * np.array([1.0, -2.0, 1.0]) / self.spline.h ** 2
+            ne.add(ub, np.full(len(kk), -1), ab, np.zeros(len(kk)), sres[:, c])
+
+        def back(db, dh):
+            """The joints' Gauss-Newton step given the body's and footholds': dq = A_qq^-1 (W^2 J^T dp - g_q)."""
+            ub = 3 * rw.seg[:, None] + np.arange(12)
+            dp = np.einsum("mai,mi->ma", big_e, db[ub]) + ef * dh[rw.hold][:, None]
+            return np.einsum("mij,mj->mi", aqq_inv, np.einsum("mia,ma->mi", jw, dp) - gq)
+
+        return cost, ne, back
+
+    def initial(self, feet, stance, qm):
+        """A body trajectory from the generator's feet: the height that puts the stance feet's mean on the
+        ground, level, the forward speed the stance feet's mean backward sweep implies; footholds the mean
+        world foot over each stance."""
+        t = self.t
+        n = len(t)
+        r = self.spec.foot_radius
+        down = stance.sum(axis=1)
+        zs = np.where(down > 0, np.sum(np.where(stance, r - feet[:, :, 1], 0.0), axis=1) / np.maximum(down, 1), np.nan)
+        sweep = -np.gradient(feet[:, :, 0], t, axis=0)
+        inner = stance & np.roll(stance, 1, axis=0) & np.roll(stance, -1, axis=0)
+        cnt = inner.sum(axis=1)
+        vs = np.where(cnt > 0, np.sum(np.where(inner, sweep, 0.0), axis=1) / np.maximum(cnt, 1), np.nan)
+        ok_z, ok_v = np.isfinite(zs), np.isfinite(vs)
+        zs = np.interp(t, t[ok_z], zs[ok_z]) if ok_z.any() else np.full(n, r + 0.45)
+        vs = np.interp(t, t[ok_v], vs[ok_v]) if ok_v.any() else np.zeros(n)
+        xs = np.concatenate([[0.0], np.cumsum(0.5 * (vs[1:] + vs[:-1]) * np.diff(t))])
+        sp = self.spline
+        tc = np.clip(sp.t0 + sp.h * (np.arange(sp.count) - 1), t[0], t[-1])
+        ctrl = np.stack([np.interp(tc, t, zs), np.zeros(sp.count), np.interp(tc, t, xs)], axis=1)
+        body = sp.evaluate(ctrl, t)
+        world = body[:, 2, None] + feet[:, :, 0]
+        holds_x = np.array([world[a:b, i].mean() for i, a, b in self.holds])
+        return ctrl, holds_x
+
+    def solve(self, feet, stance, qm):
+        """Gauss-Newton (a backtracking line search on the full cost) from :meth:`initial`: (ctrl, footholds)."""
+        ctrl, holds_x = self.initial(feet, stance, qm)
+        q = self.rows.q0.copy()
+        cost, ne, back = self.residuals(ctrl, holds_x, q, True)
+        self.history = [cost]
+        for _ in range(self.cfg.iterations):
+            db, dh = ne.solve(1e-9)
+            dq = back(db, dh)
+            step = 1.0
+            for _ in range(8):
+                trial = (ctrl + step * db.reshape(-1, 3), holds_x + step * dh, q + step * dq)
+                cost_new, _, _ = self.residuals(*trial, False)
+                if cost_new <= cost:
+                    break
+                step *= 0.5
+            else:
                 break
-            if low.any():
-                lift = np.where(low, floor, np.nan) if lift is None else np.where(low | np.isfinite(lift), floor, np.nan)
-        if cfg.refine:
-            qsl = qm[sl] if qm is not None else None
-            zw, tw, xw, fw = _refine_window(feet[sl], qsl, stance[sl], spec, dt, lam, cfg.flight_weight, zw, tw, xw,
-                                            holds, fw, cfg.refine, cfg.miss_weight, cfg.reach_damping)
-        lo, hi = start, min(n, start + keep) if b < n else n
-        # the window's x is known up to a constant: join it to the kept part before it
-        shift = x[lo - 1] - xw[lo - a - 1] if lo > 0 else -xw[0]
-        z[lo:hi], th[lo:hi], x[lo:hi] = zw[lo - a:hi - a], tw[lo - a:hi - a], xw[lo - a:hi - a] + shift
-        for (i, ia, ib), f in zip(holds, fw):
-            ka, kb = max(ia + a, lo), min(ib + a, hi)
-            if ka < kb:
-                hold[ka:kb, i] = f + shift
-        if hi >= n:
-            break
-        start = hi
-    return x, z, th, hold
+            ctrl, holds_x, q = trial
+            settled = cost - cost_new < self.cfg.tolerance * cost
+            cost, ne, back = self.residuals(ctrl, holds_x, q, True)
+            self.history.append(cost)
+            if settled:
+                break
+        self.rows.q = q
+        return ctrl, holds_x
 
 
-def _refine_window(feet, qm, stance, spec: QuadrupedSpec, dt, lam, flight_weight, z, th, x, holds, fw,
-                   iterations: int, miss_weight: float, damping: float):
-    """Stage 1 as a nonlinear least squares over one window, the joints eliminated per sample.
-
-    For a body trajectory ``v = (z, theta, x, F)`` every stance foot's target point ``p(v)`` is
-    reached by the joints nearest the generator's, ``q(v) = two_link_ik(q_gen, p(v))``; the cost is
-    ``sum |q(v) - q_gen|^2 + miss_weight^2 |FK(q(v)) - p(v)|^2`` (the second term: a target beyond
-    reach) plus the smoothness and flight rows of the linear stage. Gauss-Newton from the linear
-    stage's solution, ``dq/dp`` the damped pseudo-inverse of the leg Jacobian at ``q(v)``: where the
-    generator's nearly straight leg would have to reach further, this is where the cost rises.
-    """
-    n = len(stance)
-    m = len(holds)
-    nv = 3 * n + m
-    v = np.concatenate([z, th, x, fw])
-    r = spec.foot_radius
-    smooth, target, anchor = _smoothness_rows(stance, nv, dt, lam, flight_weight)
-    for _ in range(iterations):
-        rows, rhs = [smooth], [target - smooth @ v]
-        zk, tk, xk, fk = v[:n], v[n:2 * n], v[2 * n:3 * n], v[3 * n:]
-        for j, (i, a, b) in enumerate(holds):
-            leg = spec.legs[i]
-            ks = np.arange(a, b)
-            big_x = feet[ks, i, 0]
-            pz = r - zk[ks] - tk[ks] * big_x
-            px = fk[j] - xk[ks] + tk[ks] * pz
-            p = np.stack([px, pz], axis=-1)
-            q0 = qm[ks, 3 * i:3 * i + 3]
-            q, _ = two_link_ik(leg, q0, p)
-            jac = foot_jacobian(leg, q)
-            pinv = np.swapaxes(jac, -1, -2) @ np.linalg.inv(jac @ np.swapaxes(jac, -1, -2) + damping * np.eye(2))
-            miss = foot_position(leg, q) - p
-            # dp/dv: p_x depends on F_j, x_k, theta_k; p_z on z_k, theta_k
-            cnt = len(ks)
-            a_rows = np.zeros((cnt, 2, nv))
-            a_rows[np.arange(cnt), 0, 3 * n + j] = 1.0
-            a_rows[np.arange(cnt), 0, 2 * n + ks] = -1.0
-            a_rows[np.arange(cnt), 0, n + ks] = pz
-            a_rows[np.arange(cnt), 1, ks] = -1.0
-            a_rows[np.arange(cnt), 1, n + ks] = -big_x
-            rows.append((pinv @ a_rows).reshape(-1, nv))
-            rhs.append(-(q - q0).reshape(-1))
-            far = np.linalg.norm(miss, axis=-1) > 1e-6
-            if far.any():
-                rows.append((-miss_weight * a_rows[far]).reshape(-1, nv))
-                rhs.append((-miss_weight * miss[far]).reshape(-1))
-        rows.append(anchor[None, :])
-        rhs.append(np.zeros(1))
-        dv = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
-        v = v + dv
-        if np.abs(dv).max() < 1e-5:
-            break
-    return v[:n], v[n:2 * n], v[2 * n:3 * n], v[3 * n:]
+# --- stage 2 ----------------------------------------------------------------------------------------------
 
 
-def _footholds(feet, stance, x, theta) -> np.ndarray:
-    """Per stance interval, the world foothold nearest (least squares) to where the generator's foot
-    would be over it given the body trajectory; (n, 4), NaN in swing."""
-    hold = np.full(stance.shape, np.nan)
-    for i in range(stance.shape[1]):
-        world = x + feet[:, i, 0] - theta * feet[:, i, 1]
-        for a, b in _intervals(stance[:, i]):
-            hold[a:b, i] = world[a:b].mean()
-    return hold
+def _rate_bump(s, tau):
+    """``s (1 - s / tau)^2`` on [0, tau), 0 beyond: value 0 and rate 1 at s = 0, value and rate 0 from tau on."""
+    return np.where(s < tau, s * (1.0 - np.minimum(s, tau) / tau) ** 2, 0.0)
 
 
-def _smooth(q: np.ndarray, width: int) -> np.ndarray:
-    """A centred moving average over ``width`` samples (edges held): the nearest-IK answer can step where two
-    paw angles cost nearly the same, and a stiff joint PD turns a step into an impulse."""
-    if width <= 1:
-        return q
-    kernel = np.ones(width) / width
-    pad = np.pad(q, ((width // 2, width - 1 - width // 2), (0, 0)), mode="edge")
-    return np.stack([np.convolve(pad[:, j], kernel, mode="valid") for j in range(q.shape[1])], axis=1)
+def _swing_blend(q, qm, st, dt, tau):
+    """Fill the swing samples of one leg's joints ``q`` (n, 3; stance rows already retargeted) with the
+    generator's swing plus a correction: smoothstep from the lift-off correction to the touchdown one, plus
+    rate terms that make q's rate continuous at both ends and fade within ``tau`` s of them."""
+    n = len(st)
+    corr = q - qm
+    for a, b in _intervals(~st):
+        if a == 0 and b == n:
+            continue  # never down: the generator's own swing
+        if a > 0:
+            c0 = corr[a - 1]
+            # the stance's own rate at lift-off minus the generator's swing rate leaving it
+            rate_st = (q[a - 1] - q[a - 2]) / dt if a >= 2 and st[a - 2] else np.zeros(3)
+            d0 = rate_st - (qm[a] - qm[a - 1]) / dt
+        if b < n:
+            c1 = corr[b]
+            rate_st = (q[b + 1] - q[b]) / dt if b + 1 < n and st[b + 1] else np.zeros(3)
+            d1 = rate_st - (qm[b] - qm[b - 1]) / dt
+        if a == 0:
+            c0, d0 = c1, np.zeros(3)
+        if b == n:
+            c1, d1 = c0, np.zeros(3)
+        # u = 0 at the last stance sample, 1 at the next touchdown sample
+        span = (b - a + 1) * dt
+        u = ((np.arange(a, b) - a + 1) / (b - a + 1))[:, None]
+        tt = min(tau, 0.5 * span)
+        q[a:b] = (qm[a:b] + c0 + (c1 - c0) * _smoothstep(u) + d0 * _rate_bump(u * span, tt)
+                  - d1 * _rate_bump((1.0 - u) * span, tt))
+    return q
 
 
 def _smoothstep(u):
     return u * u * (3.0 - 2.0 * u)
 
 
-def _clearance_floor(stance: np.ndarray, height: float) -> np.ndarray:
-    """Per sample, how high above the ground a swing foot must stay: ``height`` in mid-swing, rising
-    from 0 over the swing's first quarter and back to 0 over its last (0 in stance)."""
-    out = np.zeros(len(stance))
-    for a, b in _intervals(~stance.astype(bool)):
-        u = (np.arange(a, b) - a + 1) / (b - a + 1)
-        out[a:b] = height * np.clip(np.minimum(u, 1.0 - u) / 0.25, 0.0, 1.0)
-    return out
+#: the lift's windows over a swing, (start, end) fractions: dyadic, and half-shifted, down to 1/16
+_WINDOWS = np.array([(k / m, (k + 1) / m) for m in (1, 2, 4, 8, 16) for k in range(m)]
+                    + [((k + 0.5) / m, (k + 1.5) / m) for m in (2, 4, 8, 16) for k in range(m - 1)])
+
+
+def _lift_profile(u, need):
+    """A lift ``sum_w a_w phi_w(u) >= need`` (m), each ``phi_w`` a quartic window (zero value and rate at its
+    ends) over one of :data:`_WINDOWS`; greedy: the most violated sample is covered by the window that
+    costs the least squared lift. Vanishes with its rate at u = 0 and 1."""
+    u0, u1 = _WINDOWS[:, 0], _WINDOWS[:, 1]
+    inside = (u[:, None] > u0) & (u[:, None] < u1)
+    phi = np.where(inside, 16.0 * ((u[:, None] - u0) * (u1 - u[:, None])) ** 2 / (u1 - u0) ** 4, 0.0)
+    area = (u1 - u0) * (128.0 / 315.0)  # integral of phi^2 over its window
+    lift = np.zeros(len(u))
+    for _ in range(200):
+        viol = need - lift
+        k = int(np.argmax(viol))
+        if viol[k] <= 1e-5:
+            break
+        ok = phi[k] > 1e-3
+        da = np.where(ok, viol[k] / np.where(ok, phi[k], 1.0), np.inf)
+        w = int(np.argmin(da ** 2 * area))
+        lift += da[w] * phi[:, w]
+    return lift
+
+
+def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance):
+    """Lift each swing of one leg that dips below ``r + clearance sin^2(pi u)`` (``u`` its fraction) by a
+    smooth world-vertical lift (:func:`_lift_profile`), the joints the nearest to the blend's that reach it."""
+    n = len(st)
+    swings = _intervals(~st)
+    inner = [b - a for a, b in swings if a > 0 and b < n]
+    for a, b in swings:
+        if a == 0 and b == n:
+            continue
+        ks = np.arange(a, b)
+        # a swing cut by the trajectory's start or end: its fraction as if it had the leg's longest swing
+        span = max([b - a] + inner) if (a == 0 or b == n) else b - a
+        u = (ks - a + 1) / (span + 1) if a > 0 else 1.0 - (b - ks) / (span + 1)
+        f = foot_position(leg, q[ks])
+        height = body_z[ks] + np.sin(body_pitch[ks]) * f[:, 0] + np.cos(body_pitch[ks]) * f[:, 1] - r
+        need = clearance * np.sin(np.pi * u) ** 2 - height
+        if need.max() <= 0.0:
+            continue
+        lift = _lift_profile(u, need) if b - a >= 3 else np.maximum(need, 0.0)
+        up = np.stack([np.sin(body_pitch[ks]), np.cos(body_pitch[ks])], axis=-1)  # world up in the trunk frame
+        q[ks], _ = projected_ik(leg, q[ks], f + lift[:, None] * up, iterations=30, tol=1e-10)
+    return q
 
 
 def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = None) -> RetargetResult:
-    """Retarget a :class:`~drake_gait.core.generator.GaitTrajectory` for ``spec`` (see the module docstring)."""
+    """Retarget a :class:`~drake_gait.core.generator.GaitTrajectory` for ``spec`` (see the module docstring).
+
+    Keeps ``traj``'s samples, phases and stance flags; raises ValueError for an invalid ``cfg`` or a
+    trajectory of fewer than 4 samples."""
     cfg = cfg or RetargetConfig()
-    dt = float(traj.t[1] - traj.t[0])
-    qm = np.asarray(traj.q) * spec.sign
+    cfg.validate()
+    t = np.asarray(traj.t, dtype=float)
+    if len(t) < 4:
+        raise ValueError(f"traj has {len(t)} samples: retargeting needs at least 4 (retarget_offline)")
+    dt = float(t[1] - t[0])
+    qm = np.asarray(traj.q, dtype=float) * spec.sign
     stance = np.asarray(traj.stance, dtype=bool)
-    n = len(stance)
-    feet = np.stack([foot_position(leg, qm[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
-    d = max(1, int(round(cfg.solve_period / dt)))
-    q_lin = qm
-    for _ in range(cfg.iterations):
-        # Gauss-Newton on the whole problem: linearised at the last pass's joints q_c, the foot the
-        # generator's joints "are" is FK(q_c) + J_c (q_gen - q_c) and a correction costs what it costs
-        # at q_c (a leg the last pass straightened makes moving along it expensive)
-        lin = feet
-        if q_lin is not qm:
-            lin = np.stack([foot_position(leg, q_lin[:, 3 * i:3 * i + 3]) + np.einsum(
-                "nij,nj->ni", foot_jacobian(leg, q_lin[:, 3 * i:3 * i + 3]), (qm - q_lin)[:, 3 * i:3 * i + 3])
-                for i, leg in enumerate(spec.legs)], axis=1)
-        x, z, th, hold_d = body_trajectory(lin[::d], _metric(spec, q_lin[::d], cfg.reach_damping), stance[::d], spec,
-                                           dt * d, cfg, qm[::d])
-        if d > 1:  # stage 1 on every d-th sample, its body trajectory interpolated back
-            t = np.arange(n) * dt
-            x, z, th = (np.interp(t, t[::d], y) for y in (x, z, th))
-        hold = _footholds(feet, stance, x, th)
-        # stage 1's own footholds where it has one inside the stance (the fallback: the mean above)
-        idx = np.arange(n) // d
-        for i in range(4):
-            for a, b in _intervals(stance[:, i]):
-                own = hold_d[np.unique(idx[a:b]), i]
-                own = own[np.isfinite(own)]
-                if own.size:
-                    hold[a:b, i] = own.mean()
-        q_lin = _joints(spec, qm, feet, stance, x, z, th, hold, cfg)
-    q_new = _smooth(q_lin, max(1, int(round(cfg.joint_smoothing / dt))))
-    reached = np.stack([foot_position(leg, q_new[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
-    height = z[:, None] + th[:, None] * reached[:, :, 0] + reached[:, :, 1] - spec.foot_radius
-    clearance = np.where(~stance, height, np.inf).min(axis=1)
-    q_paper = q_new * spec.sign
-    return RetargetResult(q=q_paper, qdot=np.gradient(q_paper, dt, axis=0), body_x=x, body_z=z, body_pitch=th,
-                          feet=reached, swing_clearance=clearance)
-
-
-def _joints(spec, qm, feet, stance, x, z, th, hold, cfg) -> np.ndarray:
-    """Stage 2: the joints nearest the generator's that put each foot where stage 1 says (model angles)."""
-    n = len(stance)
+    n = len(t)
     r = spec.foot_radius
+    feet = np.stack([foot_position(leg, qm[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
+    stage = _Stage1(spec, cfg, t, qm, stance)
+    ctrl, holds_x = stage.solve(feet, stance, qm)
+    body = stage.spline.evaluate(ctrl, t)
+    rate = stage.spline.evaluate(ctrl, t, order=1)
+    z, th, x = body[:, 0], body[:, 1], body[:, 2]
+    hold = np.full((n, 4), np.nan)
+    for (i, a, b), f in zip(stage.holds, holds_x):
+        hold[a:b, i] = f
     q_new = qm.copy()
+    miss = np.zeros((n, 4))
     for i, leg in enumerate(spec.legs):
         cols = slice(3 * i, 3 * i + 3)
         st = stance[:, i]
-        zt = r - z - th * feet[:, i, 0]  # small-angle: world z = z + theta X + Z
-        target = np.stack([(hold[:, i] - x) + th * zt, zt], axis=-1)
-        q_new[st, cols] = two_link_ik(leg, qm[st, cols], target[st])[0]
-        # swing: the joint correction blended from lift-off to the next touchdown (joint space: a
-        # folded swing leg would turn a small foot correction into a large joint one)
-        corr = q_new[:, cols] - qm[:, cols]
-        for a, b in _intervals(~st):
-            before = corr[a - 1] if a > 0 else (corr[b] if b < n else np.zeros(3))
-            after = corr[b] if b < n else before
-            u = _smoothstep((np.arange(a, b) - a + 1) / (b - a + 1))[:, None]
-            q_new[a:b, cols] = qm[a:b, cols] + before * (1.0 - u) + after * u
-        # swing clear of the ground: lift the foot to the clearance floor only where it is below it
-        reached = foot_position(leg, q_new[:, cols])
-        floor = r + _clearance_floor(stance[:, i], cfg.clearance)
-        height = z + th * reached[:, 0] + reached[:, 1]
-        low = ~st & (height < floor)
-        if low.any():
-            # the minimum-norm lift from the blended swing (Gauss-Newton from it): continuous in time,
-            # since both the blend and the shortfall are
-            lifted = np.stack([reached[low, 0], reached[low, 1] + (floor - height)[low]], axis=-1)
-            q_new[low, cols] = nearest_ik(leg, q_new[low, cols], lifted)
-    return q_new
+        if st.any():
+            p, _, _ = _targets(body[st], hold[st, i], r)
+            q_new[st, cols], miss[st, i] = projected_ik(leg, qm[st, cols], p, iterations=40, tol=1e-11)
+        q_new[:, cols] = _swing_blend(q_new[:, cols], qm[:, cols], st, dt, cfg.blend_time)
+        q_new[:, cols] = _lift_swing(leg, q_new[:, cols], st, z, th, r, cfg.clearance)
+    reached = np.stack([foot_position(leg, q_new[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
+    world = to_world(x, z, th, reached)
+    clearance = np.where(~stance, world[..., 1] - r, np.inf).min(axis=1)
+    q_paper = q_new * spec.sign
+    return RetargetResult(q=q_paper, qdot=np.gradient(q_paper, dt, axis=0), body_x=x, body_z=z, body_pitch=th,
+                          feet=reached, swing_clearance=clearance, body_xdot=rate[:, 2], body_zdot=rate[:, 0],
+                          body_pitchdot=rate[:, 1], feet_world=world, footholds=hold, stance_miss=miss)
+
+
+# --- the check -------------------------------------------------------------------------------------------
+
+
+@dataclass
+class Consistency:
+    """How ground-consistent a retargeting is, measured on its own output fields (exact pitch rotation)."""
+
+    height: np.ndarray  # (n, 4) foot centre height above the ground minus the foot radius, m
+    slip: np.ndarray  # (n, 4) world forward velocity of each foot (central differences across samples), m/s
+    stance: np.ndarray  # (n, 4) bool
+
+    def select(self, mask=None) -> dict:
+        """Worst values over the stance and swing intervals that start inside ``mask`` (all if None):
+        ``height_max`` (stance |height|), ``slip_rms_max`` (the worst stance's RMS slip), ``slip_peak``,
+        ``swing_min`` (lowest swing foot), ``midswing_min`` (the lowest of each swing's highest point over
+        its middle third), m and m/s."""
+        n = len(self.stance)
+        mask = np.ones(n, bool) if mask is None else np.asarray(mask, bool)
+        h_max, s_rms, s_pk, sw_min, mid_min = 0.0, 0.0, 0.0, np.inf, np.inf
+        for i in range(self.stance.shape[1]):
+            for a, b in _intervals(self.stance[:, i]):
+                if mask[a]:
+                    h_max = max(h_max, float(np.abs(self.height[a:b, i]).max()))
+                    s_rms = max(s_rms, float(np.sqrt(np.mean(self.slip[a:b, i] ** 2))))
+                    s_pk = max(s_pk, float(np.abs(self.slip[a:b, i]).max()))
+            for a, b in _intervals(~self.stance[:, i]):
+                if mask[a] and a > 0 and b < n:
+                    sw_min = min(sw_min, float(self.height[a:b, i].min()))
+                    third = slice(a + (b - a) // 3, b - (b - a) // 3)
+                    if third.stop > third.start:
+                        mid_min = min(mid_min, float(self.height[third, i].max()))
+        return {"height_max": h_max, "slip_rms_max": s_rms, "slip_peak": s_pk, "swing_min": sw_min,
+                "midswing_min": mid_min}
+
+
+def consistency(result: RetargetResult, traj, spec: QuadrupedSpec) -> Consistency:
+    """Measure ``result``'s ground consistency from its joints and body trajectory alone (forward kinematics
+    of ``result.q``, exact rotation by ``result.body_pitch``); stance flags from ``traj``."""
+    qm = np.asarray(result.q) * spec.sign
+    f = np.stack([foot_position(leg, qm[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
+    world = to_world(result.body_x, result.body_z, result.body_pitch, f)
+    t = np.asarray(traj.t, dtype=float)
+    return Consistency(height=world[..., 1] - spec.foot_radius, slip=np.gradient(world[..., 0], t, axis=0),
+                       stance=np.asarray(traj.stance, bool))
