@@ -104,9 +104,11 @@ def test_retarget_keeps_timing_and_swing_clearance():
     assert step < 10 * gen_step
 
 
-@pytest.mark.xfail(strict=True, reason="retargeting not yet ground-consistent: at the 2.69 m/s trot with stance_stride "
-                                       "0.48 m the stance feet sit up to 7.3 mm off the ground and slip up to 1.50 m/s "
-                                       "at the stance ends (measured on this revision; experiments/retarget/README.md)")
+@pytest.mark.xfail(strict=True, reason="at 5 ms samples the central difference across lift-off sees the swing's first "
+                                       "step: the 2.69 m/s trot (stance_stride 0.48 m) has its stance feet within 0.4 mm of "
+                                       "the ground by this small-angle formula (0.0001 mm by the exact rotation) but a slip "
+                                       "peak of 0.53 m/s at the last stance sample (0.03 m/s at the generator's 1 ms sample, "
+                                       "tests/test_retarget.py; measured on this revision, experiments/retarget/README.md)")
 def test_retarget_puts_every_stance_foot_on_the_ground_without_slip():
     traj, rt = _trot_retarget()
     keep = slice(100, None)

@@ -77,7 +77,7 @@ class RetargetConfig:
     contact_weight: float = 1.0e3
     #: a swing's joint rate is matched to its stance's at lift-off and touchdown, the match fading within
     #: this time, s
-    blend_time: float = 0.04
+    blend_time: float = 0.08
     #: a swing foot's least height above the ground in mid-swing, m (``clearance * sin^2(pi u)``)
     clearance: float = 0.01
     #: weight of the flight rows (z'' = -g, theta'' = 0 while no foot is down), relative to lambda
@@ -485,6 +485,32 @@ class _Stage1:
 # --- stage 2 ----------------------------------------------------------------------------------------------
 
 
+def _stance_joints(leg, qm, st, body, hold, r, rows: _Rows, i: int):
+    """The stance samples' joints of one leg (exact contact): the nearest IK started from stage 1's own
+    joints (its correction interpolated between its rows), so that every sample lands on the solution
+    stage 1 chose; a stance in which the answer still steps (two minima of the leg's self-motion swapping
+    near a straight leg) is solved again sample by sample, each from the last, so it stays on one."""
+    ks = np.flatnonzero(st)
+    p, _, _ = _targets(body[ks], hold[ks], r)
+    sel = rows.leg == i
+    start = qm[ks].copy()
+    if sel.sum() >= 2:
+        corr = rows.q[sel] - rows.q0[sel]
+        start += np.stack([np.interp(ks, rows.k[sel], corr[:, c]) for c in range(3)], axis=1)
+    q, miss = projected_ik(leg, qm[ks], p, q_start=start, iterations=40, tol=1e-11)
+    pos = {k: j for j, k in enumerate(ks)}
+    for a, b in _intervals(st):
+        ja, jb = pos[a], pos[b - 1] + 1
+        steps = np.abs(np.diff(q[ja:jb], axis=0)).max(axis=1) if jb - ja > 1 else np.zeros(0)
+        gen = np.abs(np.diff(qm[a:b], axis=0)).max(axis=1) if b - a > 1 else np.zeros(0)
+        if steps.size and (steps > 0.02 + 5.0 * gen).any():
+            j0 = ja + int(np.argmin(np.abs(q[ja:jb] - qm[a:b]).max(axis=1)))  # from the sample nearest the generator
+            for j in list(range(j0 + 1, jb)) + list(range(j0 - 1, ja - 1, -1)):
+                prev = q[j - 1] if j > j0 else q[j + 1]
+                q[j], miss[j] = projected_ik(leg, qm[ks[j]], p[j], q_start=prev, iterations=40, tol=1e-11)
+    return q, miss
+
+
 def _rate_bump(s, tau):
     """``s (1 - s / tau)^2`` on [0, tau), 0 beyond: value 0 and rate 1 at s = 0, value and rate 0 from tau on."""
     return np.where(s < tau, s * (1.0 - np.minimum(s, tau) / tau) ** 2, 0.0)
@@ -605,8 +631,7 @@ def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = Non
         cols = slice(3 * i, 3 * i + 3)
         st = stance[:, i]
         if st.any():
-            p, _, _ = _targets(body[st], hold[st, i], r)
-            q_new[st, cols], miss[st, i] = projected_ik(leg, qm[st, cols], p, iterations=40, tol=1e-11)
+            q_new[st, cols], miss[st, i] = _stance_joints(leg, qm[:, cols], st, body, hold[:, i], r, stage.rows, i)
         q_new[:, cols] = _swing_blend(q_new[:, cols], qm[:, cols], st, dt, cfg.blend_time)
         q_new[:, cols] = _lift_swing(leg, q_new[:, cols], st, z, th, r, cfg.clearance)
     reached = np.stack([foot_position(leg, q_new[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
