@@ -34,7 +34,7 @@ def main(argv=None) -> int:
     ap.add_argument("--stride", type=float, default=None, help="the generator's stance_stride, m (default: the paper's)")
     ap.add_argument("--smooth", type=float, default=None, help="body-trajectory corner frequency, Hz")
     ap.add_argument("--clearance", type=float, default=None, help="mid-swing clearance floor, m")
-    ap.add_argument("--damping", type=float, default=None, help="reach damping of the joint-space metric, m^2")
+    ap.add_argument("--reach", type=float, default=None, help="stance targets within this fraction of the leg length")
     ap.add_argument("--dt", type=float, default=0.005)
     ap.add_argument("--no-write", action="store_true")
     args = ap.parse_args(argv)
@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     prof = parse_profile(args.profile, None, params.body_length)
     t, v = prof.sample(params.sample_period)
     traj = generate(v, params)
-    given = {"corner_frequency": args.smooth, "clearance": args.clearance, "reach_damping": args.damping}
+    given = {"corner_frequency": args.smooth, "clearance": args.clearance, "reach": args.reach}
     cfg = RetargetConfig(**{k: v for k, v in given.items() if v is not None})
     out = retarget_offline(traj, table3(), cfg)
     dq = out.q - traj.q
