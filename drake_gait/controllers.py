@@ -111,6 +111,7 @@ class Stack:
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")
+        self.retarget.validate(f"{where}.retarget")
 
 
 #: the controller choices (the scenario's ``controller`` tags); the first is the default
