@@ -24,7 +24,7 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 	@echo "setup: done"
 
 report: setup
-	$(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_whole_body.yaml --out report
+	$(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_stack.yaml --compare diagrams/paper_ramp_whole_body.yaml --out report
 
 test: setup
 	$(PY) -m pytest -q

@@ -107,7 +107,9 @@ class Stack:
     trajectory, joint PDs with gains from the robot's inertias (``gains``)."""
 
     gains: StackGains = field(default_factory=StackGains)
-    retarget: RetargetConfig = field(default_factory=RetargetConfig)
+    #: the retargeting; its forward corner at 1 Hz (the trunk's forward speed changes only as fast as ground
+    #: forces within friction make it: at the retargeting's own 3 Hz a 1.19 m/s walk asks 30 m/s^2)
+    retarget: RetargetConfig = field(default_factory=lambda: RetargetConfig(forward_corner_frequency=1.0))
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")

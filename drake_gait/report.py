@@ -32,6 +32,7 @@ import numpy as np  # noqa: E402
 from . import metrics  # noqa: E402
 from .closed_loop import TRUNK_STATE_NAMES  # noqa: E402
 from .core.params import GAITS, JOINT_NAMES, LEGS  # noqa: E402
+from .model import QUADRUPED_JOINT_MAP  # noqa: E402
 from .run import RunResult, simulate  # noqa: E402
 from .scenario import load_scenario  # noqa: E402
 
@@ -76,6 +77,9 @@ def compute_metrics(run: RunResult) -> dict:
       ``contact_onset_order``: the order of every contact onset after 30 ms off, lifted or not.
     * ``joint_rms_error_rad.per_band``: the overall RMS inside each gait band (its samples, as the
       per-band contact agreement).
+    * ``reference_deviation_rad``: RMS of the references the joints were driven toward (the logged
+      ``desired_state``: a retargeting's or a stance layer's output) minus the generator's, overall and per
+      band; 0 where the generator's own references drive the joints (eq 27).
     * ``peak_torque_nm``: max |net actuation|, per joint and overall.
     * ``torque_saturation``: fraction of samples at the effort limit (|torque| >= 99.5 % of it), per
       joint and overall, with the limits (``effort_limit_nm``); a peak torque equal to the limit means the
@@ -109,6 +113,12 @@ def compute_metrics(run: RunResult) -> dict:
     masks = metrics.band_mask(cmd, params)
     rms_bands = {g: (metrics.joint_rms(run.q_measured, run.q_desired, masks[g])["overall"]
                      if bands.get(g) is not None else None) for g in GAITS}
+    # the references actually tracked, paper convention (QUADRUPED_JOINT_MAP: the planar model's)
+    ds = np.asarray(run.desired_state)
+    q_ref = QUADRUPED_JOINT_MAP.to_paper(ds[:, :12]) if ds.ndim == 2 and ds.shape[1] == 24 else run.q_desired
+    dev_all = metrics.joint_rms(q_ref, run.q_desired)
+    dev_bands = {g: (metrics.joint_rms(q_ref, run.q_desired, masks[g])["overall"] if bands.get(g) is not None else None)
+                 for g in GAITS}
     peak = np.abs(run.torque).max(axis=0) if len(run.torque) else np.full(len(JOINT_NAMES), np.nan)
     limit = effort_limits(run)
     sat = metrics.torque_saturation(run.torque, limit)
@@ -134,6 +144,7 @@ def compute_metrics(run: RunResult) -> dict:
         "joint_rms_error_rad": {"overall": rms_all["overall"],
                                 "per_joint": dict(zip(JOINT_NAMES, map(float, rms_all["per_joint"]), strict=True)),
                                 "per_band": rms_bands},
+        "reference_deviation_rad": {"overall": dev_all["overall"], "per_band": dev_bands},
         "contact_agreement": {"overall": agreement["overall"], "per_foot": agreement["per_foot"],
                               "per_band": agreement_bands},
         "footfalls": footfalls,
@@ -161,6 +172,7 @@ UNITS = {
     "mean_speed_mps.<overall|gait>.ratio": "achieved / commanded (1)", "mean_speed_mps.<gait>.window_s": "s",
     "joint_rms_error_rad.overall": "rad", "joint_rms_error_rad.per_joint.<joint>": "rad",
     "joint_rms_error_rad.per_band.<gait>": "rad",
+    "reference_deviation_rad.overall": "rad", "reference_deviation_rad.per_band.<gait>": "rad",
     "contact_agreement.<overall|per_foot.<leg>>": "fraction of samples (0-1)",
     "contact_agreement.per_band.<gait>.<overall|per_foot.<leg>>": "fraction of the band's samples (0-1)",
     "contact_agreement.per_band.<gait>.samples": "count",
@@ -567,13 +579,15 @@ def comparison(metrics_by_name: dict[str, dict]) -> dict:
             bands[gait] = None if f is None else {
                 "contact_agreement": agree["overall"], "lowest_foot": min(agree["per_foot"].values()),
                 "footfall_order": f["measured_order"], "table2_order": f["measured_order"] == f["expected_order"],
-                "speed_ratio": speed["ratio"], "joint_rms_error_rad": rms_bands.get(gait)}
+                "speed_ratio": speed["ratio"], "joint_rms_error_rad": rms_bands.get(gait),
+                "reference_deviation_rad": (m.get("reference_deviation_rad") or {}).get("per_band", {}).get(gait)}
         sat = m.get("torque_saturation") or {"overall": None, "per_joint": {}}
         worst = max(sat["per_joint"], key=lambda j: sat["per_joint"][j] or 0.0) if sat["per_joint"] else None
         out[name] = {"description": m["description"], "fell": m["fell"], "fall_time": m["fall_time"],
                      "distance_m": m["distance_m"], "contact_agreement": m["contact_agreement"]["overall"],
                      "contact_agreement_per_foot": m["contact_agreement"]["per_foot"],
                      "joint_rms_error_rad": m["joint_rms_error_rad"]["overall"],
+                     "reference_deviation_rad": (m.get("reference_deviation_rad") or {}).get("overall"),
                      "speed_ratio": m["mean_speed_mps"]["overall"]["ratio"],
                      "torque_saturation": sat["overall"],
                      "most_saturated_joint": None if worst is None else {"joint": worst,
@@ -597,6 +611,8 @@ def _comparison_html(table: dict, links: dict[str, str]) -> str:
             row("distance (m)", [_fmt(table[n]["distance_m"]) for n in names]),
             row("speed achieved / commanded", [_fmt(table[n]["speed_ratio"]) for n in names]),
             row("joint RMS error (rad)", [_fmt(table[n]["joint_rms_error_rad"]) for n in names]),
+            row("tracked references minus the generator's, RMS (rad)",
+                [_fmt(table[n]["reference_deviation_rad"]) for n in names]),
             row("contact agreement", [_fmt(table[n]["contact_agreement"]) for n in names]),
             row("per foot (" + " ".join(leg.upper() for leg in LEGS) + ")",
                 [" ".join(_fmt(table[n]["contact_agreement_per_foot"][leg]) for leg in LEGS) for n in names]),
@@ -626,7 +642,8 @@ def _comparison_html(table: dict, links: dict[str, str]) -> str:
         rows += [row(f"{label}: contact agreement", cells(gait, "agreement")),
                  row(f"{label}: footfall order", cells(gait, "order")),
                  row(f"{label}: speed achieved / commanded", cells(gait, "speed_ratio")),
-                 row(f"{label}: joint RMS error (rad)", cells(gait, "joint_rms_error_rad"))]
+                 row(f"{label}: joint RMS error (rad)", cells(gait, "joint_rms_error_rad")),
+                 row(f"{label}: tracked references minus the generator's (rad)", cells(gait, "reference_deviation_rad"))]
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>side by side</title></head>
 <body style="font-family:sans-serif;max-width:1300px;margin:auto">
 <h1>Side by side</h1>

@@ -62,6 +62,10 @@ class RetargetConfig:
 
     #: the body trajectory's corner frequency, Hz (faster bobbing/pitching is penalised)
     corner_frequency: float = 3.0
+    #: the forward position's own corner frequency, Hz (0: ``corner_frequency``): the trunk's forward speed
+    #: may change only as fast as ground forces within friction make it change (a 1.19 m/s walk at 3 Hz
+    #: swings it 0-2.3 m/s within a stride: 30 m/s^2, three times what friction 0.5 allows)
+    forward_corner_frequency: float = 0.0
     #: knot spacing of the body trajectory's cubic B-spline, s
     solve_period: float = 0.01
     #: stage 1's stance rows are taken this far apart, s, plus each stance's first and last sample
@@ -88,6 +92,7 @@ class RetargetConfig:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
         rules = {
             "corner_frequency": (lambda v: v > 0.0, "must be > 0 Hz"),
+            "forward_corner_frequency": (lambda v: v >= 0.0, "must be >= 0 Hz (0: corner_frequency)"),
             "solve_period": (lambda v: 0.0 < v <= 0.1, "must be in (0, 0.1] s"),
             "row_period": (lambda v: 0.0 <= v <= 0.1, "must be in [0, 0.1] s"),
             "reach": (lambda v: 0.5 <= v <= 1.0, "must be in [0.5, 1] (a fraction of the leg's length)"),
@@ -150,7 +155,7 @@ class _Spline:
     count: int  # control points
 
     @classmethod
-    def over(cls, t: np.ndarray, h: float) -> _Spline:
+    def over(cls, t: np.ndarray, h: float) -> "_Spline":
         span = float(t[-1] - t[0])
         return cls(float(t[0]), h, max(1, int(np.ceil(span / h - 1e-9))) + 3)
 
@@ -348,8 +353,10 @@ class _Stage1:
         knots = self.spline.t0 + self.spline.h * np.arange(kc - 2)
         near = np.clip(np.round((knots - t[0]) / dt).astype(int), 0, len(t) - 1)
         flight = ~stance[near].any(axis=1) & (knots <= t[-1])
-        lam = (2.0 * np.pi * cfg.corner_frequency) ** -4
-        self.smooth_w = np.sqrt(lam * self.spline.h / dt) * np.where(flight, 1.0 + cfg.flight_weight, 1.0)
+        corners = np.array([cfg.corner_frequency, cfg.corner_frequency,
+                            cfg.forward_corner_frequency or cfg.corner_frequency])  # z, theta, x
+        lam = (2.0 * np.pi * corners) ** -4
+        self.smooth_w = np.sqrt(lam[None, :] * self.spline.h / dt) * np.where(flight, 1.0 + cfg.flight_weight, 1.0)[:, None]
         self.smooth_target = np.zeros((kc - 2, 3))
         self.smooth_target[flight, 0] = -GRAVITY
 
@@ -401,7 +408,7 @@ class _Stage1:
                 g2[sel] = gg * wsel[:, None]
                 aqq_inv[sel], gq[sel], jw[sel] = inv, g_q, big_w ** 2 * jt
         smooth = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / self.spline.h ** 2 - self.smooth_target
-        sres = self.smooth_w[:, None] * smooth
+        sres = self.smooth_w * smooth
         cost += float(np.sum(sres ** 2))
         if not jacobian:
             return cost, None, None
@@ -419,7 +426,7 @@ class _Stage1:
         kk = np.arange(self.spline.count - 2)
         for c in range(3):
             ub = 3 * (kk[:, None] + np.arange(3)) + c
-            ab = self.smooth_w[:, None] * np.array([1.0, -2.0, 1.0]) / self.spline.h ** 2
+            ab = self.smooth_w[:, c:c + 1] * np.array([1.0, -2.0, 1.0]) / self.spline.h ** 2
             ne.add(ub, np.full(len(kk), -1), ab, np.zeros(len(kk)), sres[:, c])
 
         def back(db, dh):

@@ -54,17 +54,17 @@ class MpcWeights:
 
     def validate(self, where: str = "MpcWeights") -> None:
         if not (isinstance(self.knots, int) and self.knots >= 1):
-            raise ValueError(f"knots = {self.knots!r} must be an integer >= 1 ({where})")
+            raise ValueError(f"{where}.knots = {self.knots!r} must be an integer >= 1")
         for name in ("dt", "r_fz", "r_fx", "friction", "f_max"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0.0):
-                raise ValueError(f"{name} = {v!r} must be a finite number > 0 ({where})")
+                raise ValueError(f"{where}.{name} = {v!r} must be a finite number > 0")
         if not (math.isfinite(self.f_min) and 0.0 <= self.f_min <= self.f_max):
-            raise ValueError(f"f_min = {self.f_min!r} must be in [0, f_max = {self.f_max}] N ({where})")
+            raise ValueError(f"{where}.f_min = {self.f_min!r} must be in [0, f_max = {self.f_max}] N")
         for name in ("w_position", "w_velocity"):
             v = np.asarray(getattr(self, name), dtype=float)
             if v.shape != (3,) or not np.all(np.isfinite(v)) or np.any(v < 0.0):
-                raise ValueError(f"{name} = {getattr(self, name)!r} must be 3 finite weights >= 0: x, z, theta ({where})")
+                raise ValueError(f"{where}.{name} = {getattr(self, name)!r} must be 3 finite weights >= 0: x, z, theta")
 
 
 @dataclass
@@ -162,6 +162,8 @@ class SagittalMpc:
         lo, hi = np.empty(n), np.empty(n)
         for k, lk in enumerate(legs):
             o, m = offset[k], len(lk)
+            if m == 0:  # a knot in flight: no forces
+                continue
             ix, iz = np.arange(o, o + m), np.arange(o + m, o + 2 * m)
             share = self.mass * GRAVITY / m
             hess[ix, ix] += 2.0 * w.r_fx
@@ -189,7 +191,7 @@ class SagittalMpc:
             if ok:
                 fx_out[k, lk] = sol[o:o + m]
                 fz_out[k, lk] = sol[o + m:o + 2 * m]
-            else:
+            elif m:
                 fz_out[k, lk] = self.mass * GRAVITY / m
         return MpcPlan(fx_out, fz_out, ok)
 

@@ -51,6 +51,7 @@ from .retarget import RetargetConfig, retarget_offline
 from .sagittal_mpc import MpcWeights, SagittalMpc
 
 N_LEGS = 4
+_DEBUG = bool(__import__("os").environ.get("DG_STACK_DEBUG"))
 
 
 @dataclass
@@ -67,10 +68,10 @@ class StackGains:
     mpc_period: float = 0.02
     #: a scheduled-stance foot (sphere bottom) higher than this above the ground is not on it, m
     touchdown_height: float = 0.02
-    #: the force plan tracks the plan's COM and pitch smoothed by a Gaussian of this standard deviation, s:
-    #: within a stride the retargeted trunk's motion moves the COM at 0.1-2.5 m/s (a 1.19 m/s walk), which no
-    #: ground force within friction makes; 0.12 s leaves 3 % of a walk's 2.8 Hz half-stride swing and follows
-    #: the ramp's speed changes
+    #: the force plan tracks the plan's forward COM position smoothed by a Gaussian of this standard deviation,
+    #: s: within a stride the retargeted trunk's motion moves the COM at 0.1-2.5 m/s (a 1.19 m/s walk), which
+    #: no ground force within friction makes (its height and pitch swings are within reach: tracked as
+    #: planned); 0.12 s leaves 11 % of a walk's 2.8 Hz half-stride swing and follows the ramp's speed changes
     reference_smoothing: float = 0.12
     #: time constant of the force plan's disturbance estimate, s (offset-free MPC: the rate the plan's
     #: one-period prediction misses by, low-passed, is added to its model; 0 = off)
@@ -79,11 +80,14 @@ class StackGains:
     mpc: MpcWeights = field(default_factory=MpcWeights)
 
     def validate(self, where: str = "StackGains") -> None:
-        for name in ("swing_frequency", "stance_frequency", "damping_ratio", "mpc_period", "touchdown_height",
-                     "reference_smoothing", "disturbance_filter"):
+        for name in ("swing_frequency", "stance_frequency", "damping_ratio", "mpc_period", "touchdown_height"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
-                raise ValueError(f"{name} = {v!r} must be a finite number > 0 ({where})")
+                raise ValueError(f"{where}.{name} = {v!r} must be a finite number > 0")
+        for name in ("reference_smoothing", "disturbance_filter"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
+                raise ValueError(f"{where}.{name} = {v!r} must be a finite number >= 0 s")
         self.mpc.validate(f"{where}.mpc")
 
 
@@ -101,7 +105,7 @@ class ReferencePlan:
     com_rate: np.ndarray  # (n, 2) m/s
     pitch_rate: np.ndarray  # (n,) rad/s
     feet: np.ndarray  # (n, 4, 2) foot sphere centres, world x, z, m
-    #: what the force plan tracks: (n, 3) COM x, z and pitch smoothed (StackGains.reference_smoothing), and rates
+    #: what the force plan tracks: (n, 3) COM x (smoothed: StackGains.reference_smoothing), z and pitch, and rates
     target: np.ndarray | None = None
     target_rate: np.ndarray | None = None
 
@@ -162,7 +166,7 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
     fb = rt.feet  # (n, 4, 2) trunk frame
     feet = np.stack([trunk[:, None, 0] + c[:, None] * fb[..., 0] - s[:, None] * fb[..., 1],
                      trunk[:, None, 1] + s[:, None] * fb[..., 0] + c[:, None] * fb[..., 1]], axis=-1)
-    target = smooth(np.concatenate([com, trunk[:, 2:3]], axis=1), smoothing, dt)
+    target = np.concatenate([smooth(com[:, :1], smoothing, dt), com[:, 1:], trunk[:, 2:3]], axis=1)
     return ReferencePlan(dt=dt, q=rt.q, qdot=rt.qdot, q_generator=np.asarray(traj.q), stance=np.asarray(traj.stance, bool),
                          trunk=trunk, com=com, com_rate=np.gradient(com, dt, axis=0),
                          pitch_rate=np.gradient(trunk[:, 2], dt), feet=feet, target=target,
@@ -334,6 +338,10 @@ def _make_system():
                 bound = np.array([0.25 * 9.81, 0.25 * 9.81, 0.25 * 9.81 / self.spec.body_length])
                 dist = np.clip(dist, -bound, bound)
             plan = self.mpc.solve(state, *problem, disturbance=dist)
+            if _DEBUG and abs(context.get_time() * 10 - round(context.get_time() * 10)) < 1e-6:
+                print(f"t {context.get_time():.2f} state-ref0 {np.round(state[:3] - self.plan.target[k0], 4)} "
+                      f"vel-ref {np.round(state[3:] - self.plan.target_rate[k0], 3)} dist {np.round(dist, 2)} "
+                      f"down {problem[2][0].astype(int)} f {np.round(plan.first.ravel())}")
             lever, height = problem[3][0], problem[4][0]
             a = self.mpc.acceleration(plan.first * problem[2][0][:, None], lever, height, dist)
             discrete.get_mutable_vector(self.groups["prediction"]).SetFromVector(

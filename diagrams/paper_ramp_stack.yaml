@@ -1,0 +1,21 @@
+# The paper ramp (0 -> 7.5 body lengths/s, walk to rotary gallop, 20 s) through the locomotion stack
+# (issue 12; beyond the paper): the generator's references retargeted to the flat ground over the whole
+# run (drake_gait/control/retarget.py), stance forces from a sagittal convex MPC along the retargeted
+# body trajectory, every joint tracking the retargeted references with PD gains from the robot's own
+# inertias (drake_gait/control/stack.py). `make report` runs it beside the paper-faithful ramp.
+#
+# The one value beyond the stack's defaults: eq (19)'s stance stride L (a generator parameter, not a
+# change of equation). The paper's 0.66 m is more than Table 3's legs sweep (~0.48 m at the front);
+# 0.48 m is the front feet's sweep (experiments/retarget/README.md, stride study). The paper-faithful
+# scenario keeps 0.66 m.
+description: "paper ramp through the locomotion stack (retargeted references, MPC stance forces), planar base"
+profile: paper-ramp
+duration: null          # the ramp's own length, 20 s
+generator: python
+params:
+  stance_stride: 0.48
+plant:
+  base: planar
+controller: !Stack {}
+meshcat:
+  record: true

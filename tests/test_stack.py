@@ -1,0 +1,105 @@
+"""The sagittal locomotion stack's parts (drake_gait.control.stack, sagittal_mpc; issue 12), without a
+simulation; the robot in the loop is tests/test_locomotion_stack.py."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_gait.control.kinematics import foot_jacobian
+from drake_gait.control.sagittal_mpc import GRAVITY, MpcWeights, SagittalMpc
+from drake_gait.control.stack import StackGains, leg_torques, smooth
+from drake_gait.robots import table3
+
+MASS, INERTIA = 21.0, 5.58
+
+
+def _four_down(knots=12):
+    down = np.ones((knots, 4), bool)
+    levers = np.tile([0.3, -0.3, 0.3, -0.3], (knots, 1))
+    heights = np.full((knots, 4), 0.45)
+    return down, levers, heights
+
+
+def test_mpc_holds_the_weight_when_standing():
+    mpc = SagittalMpc(MASS, INERTIA)
+    down, levers, heights = _four_down()
+    s0 = np.array([0.0, 0.45, 0.0, 0.0, 0.0, 0.0])
+    p_ref = np.tile([0.0, 0.45, 0.0], (12, 1))
+    plan = mpc.solve(s0, p_ref, np.zeros((12, 3)), down, levers, heights)
+    assert plan.success
+    assert plan.fz[0].sum() == pytest.approx(MASS * GRAVITY, rel=0.02)
+    assert np.abs(plan.fx[0]).max() < 1.0
+    np.testing.assert_allclose(plan.fz[0], MASS * GRAVITY / 4, rtol=0.05)
+
+
+def test_mpc_answers_a_nose_up_error_with_the_hind_feet_and_keeps_friction():
+    mpc = SagittalMpc(MASS, INERTIA)
+    down, levers, heights = _four_down()
+    s0 = np.array([0.0, 0.45, 0.1, 0.0, 0.0, 0.0])  # 0.1 rad nose up
+    plan = mpc.solve(s0, np.tile([0.0, 0.45, 0.0], (12, 1)), np.zeros((12, 3)), down, levers, heights)
+    hind, front = plan.fz[0, [1, 3]].sum(), plan.fz[0, [0, 2]].sum()
+    assert hind > front + 20.0
+    w = mpc.weights
+    assert np.all(np.abs(plan.fx) <= w.friction * plan.fz + 1e-3)
+    assert np.all(plan.fz[down] >= w.f_min - 0.1) and np.all(plan.fz <= w.f_max + 0.1)  # OSQP's tolerance
+    # the model's prediction moves the pitch toward the reference
+    assert mpc.predict(s0, plan, levers, heights)[-1, 2] < 0.1
+
+
+def test_mpc_flight_knots_and_bad_weights():
+    mpc = SagittalMpc(MASS, INERTIA)
+    down, levers, heights = _four_down()
+    down[3:6] = False  # a flight
+    plan = mpc.solve(np.array([0.0, 0.45, 0.0, 1.0, 0.0, 0.0]), np.tile([0.0, 0.45, 0.0], (12, 1)),
+                     np.tile([1.0, 0.0, 0.0], (12, 1)), down, levers, heights)
+    assert plan.success and np.all(plan.fz[3:6] == 0.0)
+    with pytest.raises(ValueError, match=r"^MpcWeights.f_min = 500 must be in \[0, f_max = 400.0\] N$"):
+        MpcWeights(f_min=500).validate()
+    with pytest.raises(ValueError, match="w_position"):
+        MpcWeights(w_position=[1.0, 2.0]).validate()
+    with pytest.raises(ValueError, match=r"^controller.gains.swing_frequency = -1 must be a finite number > 0$"):
+        StackGains(swing_frequency=-1).validate("controller.gains")
+
+
+def test_stance_torques_make_the_planned_foot_force_and_the_posture_term_makes_none():
+    leg = table3().legs[1]
+    q = np.array([0.3, -0.6, 0.4])
+    pitch = 0.1
+    f = np.array([-30.0, 150.0])
+    tau = leg_torques(leg, q, np.zeros(3), q, np.zeros(3), np.zeros(3), np.zeros(3), pitch, f)
+    j = foot_jacobian(leg, q)
+    c, s = math.cos(pitch), math.sin(pitch)
+    j_world = np.array([[c, -s], [s, c]]) @ j
+    # static: the foot pushes the ground with -f, so the ground pushes it with f
+    np.testing.assert_allclose(tau, -j_world.T @ f, atol=1e-9)
+    m = np.diag([0.5, 0.2, 0.01])
+    q_ref = q + np.array([0.05, -0.02, 0.1])
+    with_posture = leg_torques(leg, q, np.zeros(3), q_ref, np.zeros(3), np.zeros(3), np.zeros(3), pitch, f,
+                               posture=(m, 50.0, 0.7))
+    extra = with_posture - tau
+    # the posture torque lies along the leg's internal motion: it changes no foot force ((J J^T)^-1 J tau)
+    np.testing.assert_allclose(np.linalg.solve(j @ j.T, j @ extra), 0.0, atol=1e-9)
+    assert np.linalg.norm(extra) > 0.0
+
+
+def test_smooth_keeps_a_trend_and_removes_the_half_stride_swing():
+    t = np.arange(0.0, 4.0, 0.001)
+    trend = 0.5 * t + 0.1 * t * t
+    out = smooth(trend + 0.05 * np.sin(2 * np.pi * 2.8 * t), 0.12, 0.001)
+    inner = slice(500, -500)
+    # a Gaussian of sigma passes exp(-(2 pi f sigma)^2 / 2) of a sine (11 % at 2.8 Hz, 0.12 s) and adds
+    # a sigma^2 to a t^2 trend
+    assert np.abs(out - trend)[inner].max() < 0.05 * 0.11 + 0.1 * 0.12 ** 2 + 5e-4
+    np.testing.assert_allclose(smooth(0.5 * t, 0.12, 0.001), 0.5 * t, atol=1e-9)
+
+
+def test_stack_needs_the_planar_base():
+    from drake_gait.scenario import ScenarioError, load_scenario
+
+    with pytest.raises(ScenarioError, match="planar"):
+        load_scenario("diagrams/walk_stack.yaml", {"plant.base": "free"})
+    with pytest.raises(ScenarioError, match="controller.gains.mpc.f_min"):
+        load_scenario("diagrams/walk_stack.yaml", {"controller.gains.mpc.f_min": -1.0})
