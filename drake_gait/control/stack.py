@@ -51,7 +51,6 @@ from .retarget import RetargetConfig, retarget_offline
 from .sagittal_mpc import MpcWeights, SagittalMpc
 
 N_LEGS = 4
-_DEBUG = bool(__import__("os").environ.get("DG_STACK_DEBUG"))
 
 
 @dataclass
@@ -338,10 +337,6 @@ def _make_system():
                 bound = np.array([0.25 * 9.81, 0.25 * 9.81, 0.25 * 9.81 / self.spec.body_length])
                 dist = np.clip(dist, -bound, bound)
             plan = self.mpc.solve(state, *problem, disturbance=dist)
-            if _DEBUG and abs(context.get_time() * 10 - round(context.get_time() * 10)) < 1e-6:
-                print(f"t {context.get_time():.2f} state-ref0 {np.round(state[:3] - self.plan.target[k0], 4)} "
-                      f"vel-ref {np.round(state[3:] - self.plan.target_rate[k0], 3)} dist {np.round(dist, 2)} "
-                      f"down {problem[2][0].astype(int)} f {np.round(plan.first.ravel())}")
             lever, height = problem[3][0], problem[4][0]
             a = self.mpc.acceleration(plan.first * problem[2][0][:, None], lever, height, dist)
             discrete.get_mutable_vector(self.groups["prediction"]).SetFromVector(
