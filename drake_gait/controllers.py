@@ -6,6 +6,7 @@
     controller: !PitchBalance {kp: 0.5, kd: 0.05}       # trunk-pitch feedback on the references, then the plant PD
     controller: !StanceLayer {gains: {height: 0.44}}    # the stance layer (position mode), then the plant PD
     controller: !WholeBody {gains: {...}, joints: {...}, bands: [{start: 2.8, full: 3.2, gains: {...}}]}
+    controller: !Stack3d {gains: {clearance: 0.06}}     # the 3-D stack (robot table3_3d, free base; issue 13)
 
 Each is applied to the diagram by its own ``closed_loop._apply_<name>`` function. A dotted override
 (``--set controller.kp=12000``, a campaign grid key, a ``drake-gait tune`` space) sets a field of the type
@@ -19,6 +20,7 @@ in a mapping).
 from dataclasses import dataclass, field
 
 from .balance import StanceBand, StanceGains, default_stance_bands
+from .control.config3d import Stack3dGains
 from .whole_body import WholeBodyBand, WholeBodyGains
 
 
@@ -97,8 +99,21 @@ class WholeBody:
                 _renamed(joints.validate, f"{where}.bands[{i}].joints")
 
 
+@dataclass
+class Stack3d:
+    """The 3-D stack (:class:`drake_gait.control.stack3d.Stack3dController`; issue 13, beyond the paper): the
+    generator's schedule and references through a centroidal convex MPC, stance torques ``-J^T f``, swing and
+    ab/adduction from Raibert footholds, on the free-floating 3-D robot (scenario keys ``robot: table3_3d``,
+    ``plant.base: free``; the scenario's ``yaw_rate`` and ``lateral_speed`` feed its command inputs)."""
+
+    gains: Stack3dGains = field(default_factory=Stack3dGains)
+
+    def validate(self, where: str = "controller") -> None:
+        self.gains.validate(f"{where}.gains")
+
+
 #: the controller choices (the scenario's ``controller`` tags); the first is the default
-Controller = PlantPd | ExplicitPd | PitchBalance | StanceLayer | WholeBody
+Controller = PlantPd | ExplicitPd | PitchBalance | StanceLayer | WholeBody | Stack3d
 
 
 def _non_negative(config, names, where: str) -> None:
@@ -130,4 +145,4 @@ def stance_band(config) -> StanceBand | None:
     return config.bands[0] if config.bands else None
 
 
-__all__ = ["Controller", "ExplicitPd", "PitchBalance", "PlantPd", "StanceLayer", "WholeBody", "stance_band"]
+__all__ = ["Controller", "ExplicitPd", "PitchBalance", "PlantPd", "Stack3d", "StanceLayer", "WholeBody", "stance_band"]

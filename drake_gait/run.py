@@ -153,9 +153,21 @@ def add_loggers(builder: DiagramBuilder, ports: dict, period: float) -> dict[str
     return loggers
 
 
+def _is_3d(loaded: LoadedScenario) -> bool:
+    # the 3-D stack (controller !Stack3d; parse_scenario checks its robot and free base) has its own builder
+    from .controllers import Stack3d
+
+    return isinstance(loaded.scenario.controller, Stack3d)
+
+
 def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None) -> Built:
     """Build the scenario's diagram. ``generator`` (a system with GaitGenerator's output ports, and its ``speed``
-    input if it has one) replaces the scenario's; the benchmark uses that for its variants."""
+    input if it has one) replaces the scenario's; the benchmark uses that for its variants. Under
+    ``controller: !Stack3d`` the diagram is drake_gait.control.build3d's (a ``Built3d``)."""
+    if _is_3d(loaded):
+        from .control.build3d import build3d
+
+        return build3d(loaded, meshcat, generator)
     joint_map = QUADRUPED_JOINT_MAP
     builder = DiagramBuilder()
     source, t_cmd, v_cmd = speed_source(loaded)
@@ -215,15 +227,33 @@ def _add_ground_tile(meshcat: Meshcat, loaded: LoadedScenario) -> None:
     meshcat.SetCameraPose(np.array([0.6, -2.6, 0.9]), np.array([0.0, 0.0, 0.35]))
 
 
-def _follow_trunk(meshcat: Meshcat, t: np.ndarray, x: np.ndarray, fps: float) -> None:
+def _follow_trunk(meshcat: Meshcat, t: np.ndarray, x: np.ndarray, fps: float, y: np.ndarray | None = None) -> None:
     # The robot runs tens of metres and the orbit camera keeps looking at the origin: shift the whole
-    # scene back by the trunk's x in every recorded frame, so the camera travels with the robot.
+    # scene back by the trunk's x (and y, on the free base) in every recorded frame, so the camera travels
+    # with the robot.
     animation = meshcat.get_mutable_recording()
     if len(t) == 0:
         return
     for frame in range(int(t[-1] * fps) + 1):
         xf = float(np.interp(frame / fps, t, x))
-        animation.SetTransform(frame, "/drake", RigidTransform([-xf, 0.0, 0.0]))
+        yf = 0.0 if y is None else float(np.interp(frame / fps, t, y))
+        animation.SetTransform(frame, "/drake", RigidTransform([-xf, -yf, 0.0]))
+
+
+def _add_ground_tiles_xy(meshcat: Meshcat, x: np.ndarray, y: np.ndarray) -> None:
+    # The 3-D robot turns and drifts off _add_ground_tile's 3 m wide strip: a 1 m checkerboard under the
+    # trunk's whole path (known after the run; Meshcat keeps objects set after the recording in its page).
+    if len(x) == 0:
+        return
+    x0, x1 = int(math.floor(np.min(x))) - 3, int(math.ceil(np.max(x))) + 3
+    y0, y1 = int(math.floor(np.min(y))) - 3, int(math.ceil(np.max(y))) + 3
+    meshcat.Delete("/drake/ground_tiles")
+    for i in range(x0, x1):
+        for j in range(y0, y1):
+            shade = 0.78 if (i + j) % 2 else 0.68
+            path = f"/drake/ground_tiles/{i}_{j}"
+            meshcat.SetObject(path, Box(1.0, 1.0, 0.02), Rgba(shade, shade + 0.06, shade - 0.05, 1.0))
+            meshcat.SetTransform(path, RigidTransform([i + 0.5, j + 0.5, -0.01]))
 
 
 def _joint_columns(plant, model) -> tuple[np.ndarray, np.ndarray]:
@@ -236,6 +266,10 @@ def posed_simulator(loaded: LoadedScenario, built: Built) -> Simulator:
     """A Simulator of ``built.diagram`` with the robot posed in the generator's first sample (a peek at
     the first command), as the generator's initialization event will also output it; not yet
     initialized."""
+    if _is_3d(loaded):
+        from .control.build3d import posed_simulator3d
+
+        return posed_simulator3d(loaded, built)
     simulator = Simulator(built.diagram)
     u0 = float(built.command[0])
     first = TrajectoryGenerator(loaded.gait_params).peek(u0)
@@ -306,11 +340,18 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
     n = min(len(log.sample_times()) for log in logs.values())
     data = {name: d[:n] for name, d in data.items()}
     html = None
+    three_d = _is_3d(loaded)
     if built.visualizer is not None:
         built.meshcat.StopRecording()
-        _follow_trunk(built.meshcat, t[:n], data["trunk"][:, 0], fps)
+        if three_d:
+            _add_ground_tiles_xy(built.meshcat, data["trunk"][:, 0], data["trunk"][:, 1])
+        _follow_trunk(built.meshcat, t[:n], data["trunk"][:, 0], fps, data["trunk"][:, 1] if three_d else None)
         built.meshcat.PublishRecording()
         html = built.meshcat.StaticHtml()
+    if three_d:
+        from .control.build3d import run_result3d
+
+        return run_result3d(loaded, built, ctx, monitor, wall, t[:n], data, html)
     qcol, _ = _joint_columns(built.loop.plant, built.loop.model)
     ds = data["desired_state"]
     return RunResult(

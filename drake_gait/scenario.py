@@ -13,6 +13,7 @@ which must be real types, not strings.)
 """
 
 import copy
+import csv
 import dataclasses
 import difflib
 import json
@@ -25,15 +26,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
 from .closed_loop import FallCriterion, PlantConfig, validate_controller
-from .controllers import Controller, PlantPd
+from .controllers import Controller, PlantPd, Stack3d
 from .core.params import GaitParams, ParameterError, YamlLoader, yaml_error_line
 from .core.profiles import ProfileError, SpeedProfile, check_length, parse_profile
 from .disturbance import PushConfig
-from .robots import ROBOTS
+from .robots import ROBOTS, ROBOTS_3D
 from .systems.gait_generator import UPDATE_KINDS
 
 GENERATORS = ("python", "fmu")
@@ -75,6 +77,7 @@ class Scenario:
     #: checked by GaitParams.from_dict / GaitParams.load (yaml_load_typed never sees this key)
     params: Any = None
     #: the robot: a key of :data:`drake_gait.robots.ROBOTS` (its spec goes to the builder, controller and sensors)
+    #: or of :data:`~drake_gait.robots.ROBOTS_3D` (``table3_3d``: controller ``!Stack3d``, ``plant.base: free``)
     robot: str = "table3"
     #: the plant: physics, contact, base, pose
     plant: PlantConfig = field(default_factory=PlantConfig)
@@ -88,6 +91,12 @@ class Scenario:
     meshcat: MeshcatConfig = field(default_factory=MeshcatConfig)
     #: a horizontal push on the trunk (world frame; start null: none)
     push: PushConfig = field(default_factory=PushConfig)
+    #: commanded yaw rate, rad/s (+ = turn left), constant; or a ``yaw_rate`` column of a ``csv:`` profile.
+    #: An input of controller ``!Stack3d`` only
+    yaw_rate: float = 0.0
+    #: commanded lateral speed, m/s (+ = left, heading frame), constant; or a ``lateral_speed`` column of a
+    #: ``csv:`` profile. An input of controller ``!Stack3d`` only
+    lateral_speed: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -101,6 +110,23 @@ class LoadedScenario:
     profile: SpeedProfile
     duration: float
     fmu_path: Path | None
+    #: the ``csv:`` profile's command columns beyond ``speed``: name (:data:`COMMANDS`) -> (times s, values)
+    commands: dict = field(default_factory=dict)
+
+    def command(self, name: str) -> "float | tuple[np.ndarray, np.ndarray]":
+        """The scenario's ``name`` command (:data:`COMMANDS`: ``yaw_rate`` rad/s, ``lateral_speed`` m/s): the
+        profile CSV's column as ``(times, values)`` when it has one, else the scenario key's constant."""
+        if name not in COMMANDS:
+            raise KeyError(f"command {name!r} must be one of {', '.join(COMMANDS)}")
+        if name in self.commands:
+            t, v = self.commands[name]
+            # (a one-row CSV holds its value)
+            return (np.asarray(t, dtype=float), np.asarray(v, dtype=float)) if len(t) > 1 else float(v[0])
+        return float(getattr(self.scenario, name))
+
+
+#: the commands besides the forward speed (the 3-D stack's inputs): scenario key and CSV column -> unit
+COMMANDS = {"yaw_rate": "rad/s", "lateral_speed": "m/s"}
 
 
 def _type_name(tp) -> str:
@@ -365,6 +391,68 @@ def _profile(spec: str, duration: float | None, base: Path, params: GaitParams) 
         raise ScenarioError(f"key 'profile': {exc}") from None
 
 
+def _command_columns(spec: str, base: Path) -> dict:
+    """The :data:`COMMANDS` columns of a ``csv:`` profile (beside ``t`` and ``speed``, which
+    core.profiles.load_csv has checked): name -> (times, values), each value a finite number."""
+    if not spec.startswith("csv:"):
+        return {}
+    path = _resolve(base, spec[4:])
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    names = [n for n in COMMANDS if n in (rows[0] if rows else {})]
+    out = {}
+    for name in names:
+        t, v = [], []
+        for line, row in enumerate(rows, start=2):
+            raw = row[name]
+            try:
+                value = float(raw)
+            except (TypeError, ValueError):
+                value = math.nan
+            if not math.isfinite(value):
+                raise ScenarioError(f"key 'profile': speed profile CSV '{path}' line {line}: {name} = {raw!r} must be a "
+                                    f"finite number ({COMMANDS[name]})")
+            t.append(float(row["t"]))
+            v.append(value)
+        out[name] = (tuple(t), tuple(v))
+    return out
+
+
+def _check_robot_and_commands(scenario: Scenario, commands: Mapping, params: GaitParams) -> None:
+    """The 3-D stack's combinations: ``!Stack3d`` with a 3-D robot on the free base, a 3-D robot only under
+    ``!Stack3d``, and the yaw-rate and lateral-speed commands (keys or CSV columns) only to ``!Stack3d``."""
+    controller = scenario.controller
+    tag = f"!{type(controller).__name__}"
+    stack3d = isinstance(controller, Stack3d)
+    if stack3d and scenario.robot not in ROBOTS_3D:
+        raise ScenarioError(f"key 'robot' = {scenario.robot!r} must be one of {', '.join(ROBOTS_3D)} under controller "
+                            "!Stack3d (the 3-D stack drives the ab/adduction joints too)")
+    if scenario.robot in ROBOTS_3D and not stack3d:
+        raise ScenarioError(f"key 'robot' = {scenario.robot!r} (16 joints, with ab/adduction) runs only under controller "
+                            f"!Stack3d, not {tag} (the planar controllers drive the 12 sagittal joints)")
+    if stack3d and scenario.plant.base != "free":
+        raise ScenarioError(f"key 'plant.base' = {scenario.plant.base!r} must be 'free' under controller !Stack3d "
+                            "(the 3-D robot's trunk floats in 6 dof)")
+    for name, unit in COMMANDS.items():
+        value = getattr(scenario, name)
+        if value != 0.0 and not stack3d:
+            raise ScenarioError(f"key '{name}' = {value!r} {unit} needs controller !Stack3d, not {tag} (only the 3-D "
+                                f"stack has a {name} input)")
+        if name in commands and not stack3d:
+            raise ScenarioError(f"key 'profile': the CSV's '{name}' column needs controller !Stack3d, not {tag} (only "
+                                f"the 3-D stack has a {name} input)")
+        if name in commands and value != 0.0:
+            raise ScenarioError(f"key '{name}' = {value!r} {unit} and the profile CSV's '{name}' column both set the "
+                                "command: give one of them")
+    if abs(scenario.lateral_speed) > params.max_speed:
+        raise ScenarioError(f"key 'lateral_speed' = {scenario.lateral_speed!r} m/s must be within +-max_speed = "
+                            f"{params.max_speed:g} m/s (the parameters' max_speed)")
+    if "lateral_speed" in commands and np.max(np.abs(commands["lateral_speed"][1])) > params.max_speed:
+        raise ScenarioError(f"key 'profile': the CSV's 'lateral_speed' column reaches "
+                            f"{np.max(np.abs(commands['lateral_speed'][1])):g} m/s: it must stay within +-max_speed = "
+                            f"{params.max_speed:g} m/s (the parameters' max_speed)")
+
+
 def _source(where: "str | Mapping[str, str]", dotted: str) -> str:
     return where.get(dotted, "override") if isinstance(where, Mapping) else where
 
@@ -500,8 +588,8 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
             p = re.match(r"PlantConfig\.(\w+) (.*)", str(exc))
             raise ScenarioError(f"key '{m[1]}' {m[2]}" if m else f"key 'plant.{p[1]}' {p[2]}" if p
                                 else f"key 'controller': {exc}") from None
-        if scenario.robot not in ROBOTS:
-            raise ScenarioError(f"key 'robot' = {scenario.robot!r} must be one of {', '.join(ROBOTS)}")
+        if scenario.robot not in ROBOTS and scenario.robot not in ROBOTS_3D:
+            raise ScenarioError(f"key 'robot' = {scenario.robot!r} must be one of {', '.join([*ROBOTS, *ROBOTS_3D])}")
         try:
             scenario.push.validate()
         except ValueError as exc:
@@ -514,6 +602,8 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
             except ProfileError as exc:
                 raise ScenarioError(str(exc)) from None
         profile = _profile(scenario.profile, scenario.duration, base, gait_params)
+        commands = _command_columns(scenario.profile, base)
+        _check_robot_and_commands(scenario, commands, gait_params)
         fmu_path = None
         if scenario.generator == "fmu":
             fmu_path = _fmu_path(scenario.fmu, base)
@@ -527,7 +617,7 @@ def parse_scenario(text: str, path: Path, overrides: Mapping[str, Any] | None = 
         raise ScenarioError(f"scenario '{path}': {msg}") from None
     duration = scenario.duration if scenario.duration is not None else profile.duration
     return LoadedScenario(path=path, name=path.stem, scenario=scenario, gait_params=gait_params, profile=profile,
-                          duration=float(duration), fmu_path=fmu_path)
+                          duration=float(duration), fmu_path=fmu_path, commands=commands)
 
 
 def _fmu_path(spec: str, base: Path) -> Path:

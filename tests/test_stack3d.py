@@ -1,6 +1,6 @@
 """The 3-D stack (issue 13, items 2-3): its pure parts (schedule, torques, footholds, path) and short closed loops on the
-free-floating 3-D model (drake_gait.control.build3d). Issue 13's targets the stack does not reach yet are strict xfails
-carrying the measured number (experiments/stack3d/README.md has the longer runs)."""
+free-floating 3-D model (drake_gait.control.build3d, through drake_gait.run.simulate). Issue 13's targets the stack does
+not reach yet are strict xfails carrying the measured number (experiments/stack3d/README.md has the longer runs)."""
 
 import math
 
@@ -9,7 +9,7 @@ import pytest
 from pydrake.math import RollPitchYaw
 
 from drake_gait import metrics
-from drake_gait.control.build3d import build3d, loaded_3d, simulate3d
+from drake_gait.control.build3d import build3d, loaded_3d
 from drake_gait.control.leg3d import foot_jacobian_3d, foot_position_3d, stance_torques
 from drake_gait.control.stack3d import (
     Stack3dGains,
@@ -26,6 +26,8 @@ from drake_gait.control.stack3d import (
 )
 from drake_gait.core.params import GaitParams
 from drake_gait.robots.table3 import table3_3d
+from drake_gait.run import simulate
+from drake_gait.scenario import ScenarioError
 
 SPEC = table3_3d()
 PARAMS = GaitParams()
@@ -152,13 +154,11 @@ def test_bad_gains_are_one_line_value_errors():
         with pytest.raises(ValueError) as err:
             bad.validate()
         assert "\n" not in str(err.value) and "Stack3dGains" in str(err.value)
-    with pytest.raises(ValueError, match="yaw_rate") as err:
-        build3d(loaded_3d("constant:1.0", 1.0), yaw_rate=([0.0, 1.0], [0.0]))
+    with pytest.raises(ScenarioError, match="yaw_rate") as err:
+        loaded_3d("constant:1.0", 1.0, overrides={"yaw_rate": math.nan})
     assert "\n" not in str(err.value)
-    with pytest.raises(ValueError, match="until"):
-        simulate3d(loaded_3d("constant:1.0", 1.0), until=2.0)
-    with pytest.raises(ValueError, match="free base"):
-        build3d(loaded_3d("constant:1.0", 1.0, overrides={"plant.base": "planar"}))
+    with pytest.raises(ScenarioError, match="must be 'free' under controller !Stack3d"):
+        loaded_3d("constant:1.0", 1.0, overrides={"plant.base": "planar"})
 
 
 # ------------------------------------------------------------------------------------------------
@@ -167,7 +167,7 @@ def test_bad_gains_are_one_line_value_errors():
 
 
 def test_the_diagram_wires_every_stack_input_and_unconnected_commands_read_as_zero():
-    built = build3d(loaded_3d("constant:1.0", 1.0), yaw_rate=0.3)
+    built = build3d(loaded_3d("constant:1.0", 1.0, overrides={"yaw_rate": 0.3}))
     stack = built.stack
     assert {stack.get_input_port(i).get_name() for i in range(stack.num_input_ports())} == {
         "q_desired", "qdot_desired", "leg_phases", "stance", "speed", "yaw_rate", "lateral_speed", "plant_state"}
@@ -194,17 +194,17 @@ def test_the_diagram_wires_every_stack_input_and_unconnected_commands_read_as_ze
 
 @pytest.fixture(scope="module")
 def standing():
-    return simulate3d(loaded_3d("constant:0", 2.0, name="stand_3d"))
+    return simulate(loaded_3d("constant:0", 2.0, name="stand_3d"))
 
 
 @pytest.fixture(scope="module")
 def walk():
-    return simulate3d(loaded_3d("constant:1.19", 4.0, name="walk_3d"))
+    return simulate(loaded_3d("constant:1.19", 4.0, name="walk_3d"))
 
 
 @pytest.fixture(scope="module")
 def turn():
-    return simulate3d(loaded_3d("constant:1.5", 3.0, name="turn_3d"), yaw_rate=0.5)
+    return simulate(loaded_3d("constant:1.5", 3.0, name="turn_3d", overrides={"yaw_rate": 0.5}))
 
 
 def test_stands_two_seconds_on_the_free_base(standing):

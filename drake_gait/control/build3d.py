@@ -10,30 +10,31 @@ GaitGenerator -> :class:`~drake_gait.control.stack3d.Stack3dController` -> effor
     plant state -----------------------------------------------------------------------> plant_state
 
 The ground, the contact properties, the sensors (foot contact, foot height, trunk state), the effort-limit
-saturation and the fall monitor are drake_gait.closed_loop's own functions, called here; the speed source and
-the log layout are drake_gait.run's, so :func:`simulate3d` returns a :class:`drake_gait.run.RunResult` that
-drake_gait.report.compute_metrics reads (its ``torque`` is the 12 sagittal joints' net actuation; the four
-abduction torques, the MPC forces and the commands are in ``extras``). The fall criterion is the scenario's
-:class:`~drake_gait.closed_loop.FallCriterion`, which already holds issue 13's 3-D rule: |roll| or |pitch| >
+saturation and the fall monitor are drake_gait.closed_loop's own functions, called here; the speed source,
+the generator choice and the log layout are drake_gait.run's. A scenario selects this loop with
+``controller: !Stack3d`` (``robot: table3_3d``, ``plant.base: free``; diagrams/*_3d.yaml), and
+:func:`drake_gait.run.simulate` -- the one way a run is made -- builds it with :func:`build3d` and returns
+:func:`run_result3d`'s :class:`drake_gait.run.RunResult`, which drake_gait.report.compute_metrics reads (its
+``torque`` is the 12 sagittal joints' net actuation; the four abduction torques, the MPC forces and the
+commands are in ``extras``). The yaw-rate and lateral-speed commands are the scenario's (``yaw_rate``,
+``lateral_speed``, or the ``csv:`` profile's columns: LoadedScenario.command). The fall criterion is the
+scenario's :class:`~drake_gait.closed_loop.FallCriterion`, which holds issue 13's 3-D rule: |roll| or |pitch| >
 0.7 rad, trunk below 0.22 m, or a body other than a foot on the ground.
-
-Not yet a scenario key: the scenario files (diagrams/*_3d.yaml) and ``make report`` are to be wired by the
-configuration's owner; :func:`loaded_3d` builds a LoadedScenario for the free base from a profile string.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams
 from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
 from pydrake.multibody.tree import JointActuatorIndex
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import Diagram, DiagramBuilder
-from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource, VectorLogSink
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import ConstantVectorSource, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
 from ..closed_loop import (
@@ -43,26 +44,27 @@ from ..closed_loop import (
     TrunkStateSensor,
     _add_ground,
     _connect_through_effort_limits,
-    add_fall_monitor,
 )
+from ..controllers import Stack3d
 from ..core.generator import TrajectoryGenerator
 from ..core.params import JOINT_NAMES
 from ..disturbance import TrunkPush
 from ..model import JOINT_NAMES_3D, QUADRUPED_JOINT_MAP, add_quadruped, set_base_pose, set_leg_positions, standing_height
-from ..robots.table3 import table3_3d
-from ..run import RunResult, add_loggers, speed_source
+from ..robots import ROBOTS_3D
+from ..run import Built, RunResult, add_loggers, make_generator, speed_source
 from ..scenario import LoadedScenario, parse_scenario
-from ..systems import GaitGenerator
-from .stack3d import Stack3dController, Stack3dGains
+from .stack3d import Stack3dController
 
 
 def loaded_3d(profile: str, duration: float | None = None, name: str = "stack3d", description: str = "",
               overrides: dict | None = None) -> LoadedScenario:
-    """A LoadedScenario on the free base for ``profile`` (the scenario files' syntax: ``constant:1.19``,
-    ``paper-ramp``, ...): what a diagrams/*_3d.yaml will hold, without the file (not yet wired)."""
+    """A LoadedScenario of the 3-D stack (``robot: table3_3d``, ``plant.base: free``, ``controller: !Stack3d``,
+    default gains, no recording) for ``profile`` (the scenario files' syntax: ``constant:1.19``,
+    ``paper-ramp``, ...), with ``overrides`` (dotted scenario keys: ``{"yaw_rate": 0.5,
+    "controller.gains.clearance": 0.05}``): a diagrams/*_3d.yaml without the file, for tests and experiments."""
     text = (f"description: {description or profile + ', 3-D stack, free base'!r}\nprofile: {profile!r}\n"
-            f"duration: {'null' if duration is None else float(duration)}\ngenerator: python\n"
-            "plant:\n  base: free\nmeshcat:\n  record: false\n")
+            f"duration: {'null' if duration is None else float(duration)}\ngenerator: python\nrobot: table3_3d\n"
+            "plant:\n  base: free\ncontroller: !Stack3d {}\nmeshcat:\n  record: false\n")
     return parse_scenario(text, Path(f"{name}.yaml"), overrides)
 
 
@@ -79,36 +81,37 @@ def _command_source(value, name: str):
 
 
 @dataclass
-class Built3d:
-    diagram: Diagram
-    loop: ClosedLoop
-    stack: Stack3dController
-    generator: GaitGenerator
-    source: TrajectorySource
-    loggers: dict[str, VectorLogSink]
-    command_times: np.ndarray
-    command: np.ndarray
+class Built3d(Built):
+    """run.Built of the 3-D loop, with the stack (its MPC's solve counts) and the commands' sources."""
+
+    stack: Stack3dController | None = None
     extras: dict = field(default_factory=dict)
 
 
-def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stack3dGains | None = None) -> Built3d:
-    """The 3-D closed loop's diagram for ``loaded`` (its profile, generator parameters, plant physics,
-    push and log period; ``plant.base`` must be ``free``). ``yaw_rate`` (rad/s) and ``lateral_speed`` (m/s):
-    a constant or a ``(times, values)`` profile."""
+def build3d(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None) -> Built3d:
+    """The 3-D closed loop's diagram for ``loaded``: its profile and yaw-rate / lateral-speed commands
+    (LoadedScenario.command), generator (or ``generator``, as run.build), parameters, plant physics, push, log
+    period and ``controller: !Stack3d`` gains; ``plant.base`` must be ``free`` and ``robot`` a 3-D robot
+    (parse_scenario checks both). ``meshcat``: a MeshcatVisualizer on it (as run.build)."""
     config = loaded.scenario.plant
-    if config.base != "free":
-        raise ValueError(f"plant.base = {config.base!r}: the 3-D stack runs on the free base (build3d)")
-    spec = table3_3d()
+    controller = loaded.scenario.controller
+    if config.base != "free" or not isinstance(controller, Stack3d) or loaded.scenario.robot not in ROBOTS_3D:
+        raise ValueError(f"plant.base = {config.base!r}, controller !{type(controller).__name__}, robot "
+                         f"{loaded.scenario.robot!r}: the 3-D loop needs the free base, !Stack3d and a robot of "
+                         f"{', '.join(ROBOTS_3D)} (build3d)")
+    spec = ROBOTS_3D[loaded.scenario.robot]()
     builder = DiagramBuilder()
     source, t_cmd, v_cmd = speed_source(loaded)
     source.set_name("speed_command")
     builder.AddSystem(source)
-    yaw = builder.AddSystem(_command_source(yaw_rate, "yaw_rate"))
+    yaw = builder.AddSystem(_command_source(loaded.command("yaw_rate"), "yaw_rate"))
     yaw.set_name("yaw_rate_command")
-    lat = builder.AddSystem(_command_source(lateral_speed, "lateral_speed"))
+    lat = builder.AddSystem(_command_source(loaded.command("lateral_speed"), "lateral_speed"))
     lat.set_name("lateral_speed_command")
-    generator = builder.AddSystem(GaitGenerator(loaded.gait_params, QUADRUPED_JOINT_MAP, update=loaded.scenario.generator_update))
-    generator.set_name("gait_generator")
+    if generator is None:
+        generator = make_generator(loaded, QUADRUPED_JOINT_MAP)
+        generator.set_name("gait_generator")
+    builder.AddSystem(generator)
     builder.Connect(source.get_output_port(), generator.GetInputPort("speed"))
 
     plant, scene_graph = AddMultibodyPlant(
@@ -125,7 +128,8 @@ def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stac
         a.set_effort_limit(float(limit) * config.effort_scale)
     plant.Finalize()
 
-    stack = builder.AddSystem(Stack3dController(spec, plant, model, loaded.gait_params, QUADRUPED_JOINT_MAP, gains))
+    stack = builder.AddSystem(Stack3dController(spec, plant, model, loaded.gait_params, QUADRUPED_JOINT_MAP,
+                                                controller.gains))
     stack.set_name("stack3d")
     for name in ("q_desired", "qdot_desired", "leg_phases", "stance"):
         builder.Connect(generator.GetOutputPort(name), stack.GetInputPort(name))
@@ -167,11 +171,19 @@ def build3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stac
         "lateral_speed_command": lat.get_output_port(),
     }
     loggers = add_loggers(builder, ports, loaded.scenario.log_period)
+    visualizer = None
+    if meshcat is not None:
+        visualizer = MeshcatVisualizer.AddToBuilder(
+            builder, scene_graph, meshcat,
+            MeshcatVisualizerParams(publish_period=1.0 / loaded.scenario.meshcat.frames_per_second))
     diagram = builder.Build()
-    diagram.set_name(f"{loaded.name}_3d")
+    diagram.set_name(loaded.name)
     loop = ClosedLoop(plant=plant, scene_graph=scene_graph, model=model, controller=stack, foot_contact=feet,
-                      foot_height=heights, trunk_state=trunk, generator=generator, config=config, robot=spec)
-    return Built3d(diagram, loop, stack, generator, source, loggers, t_cmd, v_cmd)
+                      foot_height=heights, trunk_state=trunk, generator=generator, config=config,
+                      controller_config=controller, robot=spec)
+    return Built3d(diagram=diagram, loop=loop, generator=generator, source=source, loggers=loggers,
+                   joint_map=QUADRUPED_JOINT_MAP, meshcat=meshcat, visualizer=visualizer, command_times=t_cmd,
+                   command=v_cmd, stack=stack)
 
 
 def posed_simulator3d(loaded: LoadedScenario, built: Built3d) -> Simulator:
@@ -193,24 +205,12 @@ def posed_simulator3d(loaded: LoadedScenario, built: Built3d) -> Simulator:
     return simulator
 
 
-def simulate3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: Stack3dGains | None = None,
-               until: float | None = None) -> RunResult:
-    """Simulate the 3-D loop to ``loaded.duration`` (or to ``until``, s: the start of a long profile) or a fall
-    (run.simulate's loop, without Meshcat)."""
-    if until is not None and not 0.0 < until <= loaded.duration:
-        raise ValueError(f"until = {until!r} must be in (0, {loaded.duration}] s, the scenario's duration (simulate3d)")
-    built = build3d(loaded, yaw_rate, lateral_speed, gains)
-    simulator = posed_simulator3d(loaded, built)
-    ctx = simulator.get_mutable_context()
-    monitor = add_fall_monitor(simulator, built.loop, loaded.scenario.fall)
-    simulator.Initialize()
-    start = time.perf_counter()
-    simulator.AdvanceTo(loaded.duration if until is None else until)
-    wall = time.perf_counter() - start
-    logs = {name: sink.FindLog(ctx) for name, sink in built.loggers.items()}
-    n = min(len(log.sample_times()) for log in logs.values())
-    t = logs["command"].sample_times()[:n]
-    data = {name: log.data().T[:n] for name, log in logs.items()}
+def run_result3d(loaded: LoadedScenario, built: Built3d, ctx, monitor, wall: float, t: np.ndarray, data: dict,
+                 meshcat_html: str | None = None) -> RunResult:
+    """The RunResult of a 3-D run (run.simulate's last step for a Built3d): the logs ``data`` (name -> rows,
+    cut to the common length, at times ``t``) with the sagittal joints in the planar layout and the 3-D
+    signals (abduction angles and torques, their limits, the MPC forces and solve counts, the commands) in
+    ``extras``."""
     plant, model = built.loop.plant, built.loop.model
     qcol = np.array([plant.GetJointByName(j, model).position_start() for j in JOINT_NAMES])
     abcol = np.array([plant.GetJointByName(j, model).position_start() for j in JOINT_NAMES_3D[12:]])
@@ -221,12 +221,13 @@ def simulate3d(loaded: LoadedScenario, yaw_rate=0.0, lateral_speed=0.0, gains: S
         q_measured=QUADRUPED_JOINT_MAP.to_paper(data["state"][:, qcol]), desired_state=data["desired_state"],
         likelihoods=data["likelihoods"], stance=data["stance"], contact=data["contact"], torque=data["torque"][:, :12],
         trunk=data["trunk"], fall=monitor, sim_time=ctx.get_time(), wall_time=wall, diagram=built.diagram,
-        foot_height=data["foot_height"], effort_limit=limits[:12],
+        meshcat_html=meshcat_html, foot_height=data["foot_height"], effort_limit=limits[:12],
         extras={"abduction_q": data["state"][:, abcol], "abduction_torque": data["torque"][:, 12:],
                 "abduction_effort_limit": limits[12:], "mpc_forces": data["mpc_forces"],
                 "yaw_rate_command": data["yaw_rate_command"][:, 0],
                 "lateral_speed_command": data["lateral_speed_command"][:, 0],
-                "mpc_solves": solves, "mpc_failures": failures})
+                "mpc_solves": solves, "mpc_failures": failures, "final_trunk_x": float(data["trunk"][-1, 0])
+                if len(t) else math.nan})
 
 
-__all__ = ["Built3d", "build3d", "loaded_3d", "posed_simulator3d", "simulate3d"]
+__all__ = ["Built3d", "build3d", "loaded_3d", "posed_simulator3d", "run_result3d"]

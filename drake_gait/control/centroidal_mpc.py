@@ -54,50 +54,12 @@ import numpy as np
 from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
 
 from ..stride_plan import leg_schedule
+from .config3d import MpcConfig
 
 GRAVITY = 9.81
 N_LEGS = 4
 #: names of the 12 tracked state entries (the 13th, gravity, is not tracked)
 STATE_NAMES = ("roll", "pitch", "yaw", "x", "y", "z", "wx", "wy", "wz", "vx", "vy", "vz")
-
-
-@dataclass(frozen=True)
-class MpcConfig:
-    """The plan's horizon, weights and contact limits (every value beyond the paper; docs/paper-notes.md)."""
-
-    #: knots and knot length, s: 10 x 0.03 s = 0.3 s, a trot's stance at 1.5-2.5 m/s
-    horizon: int = 10
-    dt: float = 0.03
-    #: state weights Q in STATE_NAMES order: Cheetah 3's pattern ([DC18]: height and yaw heavy, velocities
-    #: light), with roll/pitch raised because Table 3's trunk inertia (4-6 kg m^2) makes a tilt slow to undo
-    weights: tuple[float, ...] = (25.0, 25.0, 10.0, 2.0, 2.0, 50.0, 1.0, 1.0, 0.3, 0.5, 0.5, 0.2)
-    #: force regulariser r, N^-2 (about u_static: see the module docstring)
-    force_weight: float = 1.0e-5
-    #: Coulomb friction of the pyramid (the model's contact has 1.0; margin for slip)
-    friction: float = 0.6
-    #: per-foot normal force bounds, N: f_min > 0 keeps a stance foot loaded (no lift-off in stance);
-    #: f_max ~ 2.5 m g / 2, a trot's diagonal pair carrying the full weight with margin
-    f_min: float = 2.0
-    f_max: float = 260.0
-    #: OSQP tolerances: tight, because the forces feed the torques directly
-    eps: float = 1.0e-6
-
-    def validate(self) -> None:
-        if not (isinstance(self.horizon, int) and self.horizon >= 1):
-            raise ValueError(f"horizon = {self.horizon!r} must be an int >= 1 (MpcConfig, drake_gait.control.centroidal_mpc)")
-        if not (self.dt > 0.0 and math.isfinite(self.dt)):
-            raise ValueError(f"dt = {self.dt!r} must be > 0 s (MpcConfig)")
-        w = np.asarray(self.weights, dtype=float)
-        if w.shape != (12,) or not np.all(np.isfinite(w)) or np.any(w < 0.0):
-            raise ValueError(f"weights = {self.weights!r} must be 12 finite values >= 0 in STATE_NAMES order (MpcConfig)")
-        if not self.force_weight > 0.0:
-            raise ValueError(f"force_weight = {self.force_weight!r} must be > 0 (MpcConfig: keeps the QP strictly convex)")
-        if not self.friction > 0.0:
-            raise ValueError(f"friction = {self.friction!r} must be > 0 (MpcConfig: the pyramid's mu)")
-        if not (0.0 <= self.f_min < self.f_max):
-            raise ValueError(f"f_min = {self.f_min!r}, f_max = {self.f_max!r} must satisfy 0 <= f_min < f_max, N (MpcConfig)")
-        if not self.eps > 0.0:
-            raise ValueError(f"eps = {self.eps!r} must be > 0 (MpcConfig: OSQP tolerance)")
 
 
 @dataclass(frozen=True)

@@ -53,7 +53,7 @@ Contract of :class:`Stack3dController`:
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -65,79 +65,16 @@ from .centroidal_mpc import (
     GRAVITY,
     BodyState,
     CentroidalMpc,
-    MpcConfig,
     VelocityCommand,
     contact_schedule,
     raibert_foothold,
     reference_from_command,
     rot_z,
 )
+from .config3d import Stack3dGains
 from .leg3d import abduction_angle, foot_position_3d, to_actuator_order
 
 N_LEGS = 4
-
-
-@dataclass(frozen=True)
-class Stack3dGains:
-    """The controller's rates and gains (every value beyond the paper)."""
-
-    #: MPC re-solve period, s (33 Hz, [DC18]'s 20-30 Hz)
-    mpc_period: float = 0.03
-    #: the plan's weights and bounds: MpcConfig's, with roll/pitch and the lateral position and speed weighed
-    #: heavier (a walk's lateral-pair supports tip the trunk within 0.2 s: measured, experiments/stack3d) and a
-    #: 15 N floor per stance foot (at 2 N the plan unloaded whole stance feet, which then lost contact)
-    mpc: MpcConfig = field(default_factory=lambda: MpcConfig(
-        weights=(50.0, 50.0, 10.0, 2.0, 20.0, 50.0, 2.0, 2.0, 0.3, 1.0, 2.0, 0.2), f_min=15.0))
-    #: the plan's body inertia as a multiple of the whole robot's at the standing pose (table3_3d().inertia):
-    #: Table 3's legs are 13 of its 21.4 kg, and a stance leg pivots about its foot rather than turning with
-    #: the trunk, so the single rigid body of [DC18] is a coarse model of this robot
-    #: 0.5 measured best on the paper ramp's start (experiments/stack3d/README.md)
-    inertia_scale: float = 0.5
-    #: swing joint PD (kinematic order: ab/adduction, then the sagittal joints proximal to distal), N m/rad and
-    #: N m s/rad: about 0.8 of critical damping on the inertias the joints see (~1, 1, 0.3, 0.1 kg m^2)
-    kp_swing: tuple[float, float, float, float] = (600.0, 1000.0, 600.0, 300.0)
-    kd_swing: tuple[float, float, float, float] = (40.0, 50.0, 25.0, 8.0)
-    #: swing foot clearance at mid-swing above the ground, m
-    clearance: float = 0.06
-    #: ab/adduction damping in stance, N m s/rad
-    kd_abduction: float = 5.0
-    #: stance posture PD in the foot Jacobian's null space, and the stance legs' joint damping
-    kp_posture: float = 300.0
-    kd_posture: float = 10.0
-    kd_stance: float = 1.0
-    #: Raibert feedback gain k, s; None = sqrt(h / g) (centroidal_mpc.raibert_foothold)
-    foothold_gain: float | None = None
-    #: the largest sagittal foothold shift, m (a clip: the swing reference stays the generator's shape)
-    max_foothold_shift: float = 0.15
-    #: lateral path feedback: m/s of lateral speed per m off the commanded path, and its largest value (track_path)
-    k_lateral: float = 1.0
-    max_lateral_correction: float = 0.3
-    #: a scheduled-stance foot higher than this above the ground (m, sphere bottom) is not yet (or no longer)
-    #: on it: the plan gives it no force and its leg reaches for the ground on the joint references
-    touchdown_height: float = 0.03
-    #: time constant of the height target's low-pass, s
-    height_filter: float = 0.3
-    #: COM height target, m (trunk at ~0.46 m); None = from the generator's stance legs
-    #: (height_from_references), which at a trot is the straight leg's: the stance feet then lose the ground
-    #: before their stance ends (measured: the trunk rose to 0.52 m, a leg's full reach)
-    height: float | None = 0.34
-
-    def validate(self) -> None:
-        if not (self.mpc_period > 0.0 and math.isfinite(self.mpc_period)):
-            raise ValueError(f"mpc_period = {self.mpc_period!r} must be > 0 s (Stack3dGains)")
-        for name in ("kp_swing", "kd_swing"):
-            v = np.asarray(getattr(self, name), dtype=float)
-            if v.shape != (4,) or not np.all(np.isfinite(v)) or np.any(v < 0.0):
-                raise ValueError(f"{name} = {getattr(self, name)!r} must be 4 finite gains >= 0: ab/adduction, then proximal "
-                                 "to distal (Stack3dGains)")
-        for name in ("clearance", "kd_abduction", "kp_posture", "kd_posture", "kd_stance",
-                     "max_foothold_shift", "height_filter", "k_lateral", "inertia_scale", "max_lateral_correction", "touchdown_height"):
-            v = getattr(self, name)
-            if not (math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"{name} = {v!r} must be a finite number >= 0 (Stack3dGains)")
-        if self.height is not None and not self.height > 0.0:
-            raise ValueError(f"height = {self.height!r} must be > 0 m or None (Stack3dGains)")
-        self.mpc.validate()
 
 
 # ---------------------------------------------------------------------------------------------
@@ -363,8 +300,6 @@ def _make_system():
             self.gains.validate()
             self.spec, self.params, self.joint_map = spec, params, joint_map
             self.layout = PlantLayout.of(plant, model, spec)
-            if not self.gains.inertia_scale > 0.0:
-                raise ValueError(f"inertia_scale = {self.gains.inertia_scale!r} must be > 0 (Stack3dGains)")
             self.mpc = CentroidalMpc(spec.mass, self.gains.inertia_scale * np.asarray(spec.inertia), self.gains.mpc)
             self._hips = np.array([[leg.hip_x, leg.hip_y, 0.0] for leg in spec.legs])
             for name, n in (("q_desired", 12), ("qdot_desired", 12), ("leg_phases", 4), ("stance", 4), ("speed", 1),

@@ -1,5 +1,6 @@
 """The 3-D stack's closed-loop runs (issue 13): walk, trot, the 1.5 m/s / 0.5 rad/s turn and the paper ramp on the
-free-floating 3-D model, with drake_gait.control.build3d.simulate3d and report.compute_metrics.
+free-floating 3-D model, through drake_gait.run.simulate (scenarios from drake_gait.control.build3d.loaded_3d) and
+report.compute_metrics.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack3d/run.py [--only walk,trot,turn,ramp] [--duration S]
 
@@ -26,8 +27,8 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent))
 
 from drake_gait import report  # noqa: E402
-from drake_gait.control.build3d import loaded_3d, simulate3d  # noqa: E402
-from drake_gait.control.stack3d import Stack3dGains  # noqa: E402
+from drake_gait.control.build3d import loaded_3d  # noqa: E402
+from drake_gait.run import simulate  # noqa: E402
 
 #: (name, profile, duration s or None for the profile's own, yaw rate rad/s)
 RUNS = (
@@ -99,12 +100,12 @@ def main(argv=None) -> int:
     unknown = set(names) - {r[0] for r in RUNS}
     if unknown:
         ap.error(f"--only: unknown run(s) {', '.join(sorted(unknown))}; choose from {', '.join(r[0] for r in RUNS)}")
-    gains = Stack3dGains()
     for name, profile, duration, yaw in RUNS:
         if name not in names:
             continue
-        loaded = loaded_3d(profile, args.duration or duration, name=f"{name}_3d")
-        run = simulate3d(loaded, yaw_rate=yaw, gains=gains)
+        loaded = loaded_3d(profile, args.duration or duration, name=f"{name}_3d", overrides={"yaw_rate": yaw})
+        gains = loaded.scenario.controller.gains
+        run = simulate(loaded)
         r = measures(run, yaw)
         print(_fmt(name, r), flush=True)
         if not args.no_append:
