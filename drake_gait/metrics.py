@@ -286,3 +286,57 @@ def debounce(contact, t, min_off: float = 0.03) -> np.ndarray:
             if later.size and t[later[0]] - t[a] < min_off:
                 out[a:later[0], i] = True
     return out.astype(float)
+
+
+# ---------------------------------------------------------------------------------------------
+# The free base (issue 13): attitude, heading, lateral drift, yaw rate
+# ---------------------------------------------------------------------------------------------
+
+#: the measured yaw rate is fitted after this many seconds (issue 13: "after the first 2 s")
+YAW_RATE_SETTLE = 2.0
+
+
+def angle_stats(angle) -> dict:
+    """``min``, ``max``, ``max_abs`` and ``rms`` of an angle log (rad; NaN for an empty log)."""
+    a = np.asarray(angle, dtype=float)
+    if a.size == 0:
+        return {"min": np.nan, "max": np.nan, "max_abs": np.nan, "rms": np.nan}
+    return {"min": float(a.min()), "max": float(a.max()), "max_abs": float(np.abs(a).max()),
+            "rms": float(np.sqrt(np.mean(a * a)))}
+
+
+def heading_change(yaw) -> float:
+    """The trunk's yaw at the last sample minus at the first, rad, unwrapped (a full turn is 2 pi, not 0)."""
+    y = np.unwrap(np.asarray(yaw, dtype=float))
+    return float(y[-1] - y[0]) if y.size else np.nan
+
+
+def lateral_drift(x, y, yaw) -> dict:
+    """The trunk's displacement in the frame of its initial heading ``yaw[0]`` (rad): ``along_m`` (forward
+    along the initial heading) and ``lateral_m`` (to its left), m, and ``ratio`` = ``|lateral| / |along|``
+    (NaN when the trunk moved less than 5 cm along). For a run commanded straight this is its drift off the
+    start line; for a turn it is where the turn took it."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    if x.size == 0:
+        return {"along_m": np.nan, "lateral_m": np.nan, "ratio": np.nan}
+    c, s = np.cos(float(yaw[0])), np.sin(float(yaw[0]))
+    dx, dy = x[-1] - x[0], y[-1] - y[0]
+    along, lateral = c * dx + s * dy, -s * dx + c * dy
+    return {"along_m": float(along), "lateral_m": float(lateral),
+            "ratio": float(abs(lateral) / abs(along)) if abs(along) > 0.05 else np.nan}
+
+
+def path_length(x, y) -> float:
+    """The length of the trunk's path in the ground plane, m (the sum of its logged x-y steps)."""
+    x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+    return float(np.sum(np.hypot(np.diff(x), np.diff(y)))) if x.size > 1 else 0.0
+
+
+def yaw_rate(t, yaw, after: float = YAW_RATE_SETTLE) -> float:
+    """The measured yaw rate, rad/s: the slope of a least-squares line through the unwrapped yaw over
+    ``t >= after`` (s; a turn's start-up left out). NaN with fewer than 0.5 s of samples there."""
+    t = np.asarray(t, dtype=float)
+    late = t >= after
+    if late.sum() < 2 or t[late][-1] - t[late][0] < 0.5:
+        return np.nan
+    return float(np.polyfit(t[late], np.unwrap(np.asarray(yaw, dtype=float))[late], 1)[0])

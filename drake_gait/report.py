@@ -8,6 +8,8 @@ The folder holds:
   measured joint angles, desired stance vs measured foot contact (the paper's Figure 19);
 * ``torque.png``, ``trunk.png`` -- joint torques against their effort limits, trunk pitch (the fall
   criterion) and height;
+* on the free base also ``attitude.png`` (roll, pitch and yaw against time, the fall bounds) and ``path.png``
+  (the trunk's path seen from above), and metrics.json's ``three_d`` section (:func:`three_d_metrics`);
 * ``metrics.json`` -- the numbers (see :func:`compute_metrics`; its ``units`` map gives every key's unit),
   ``logs.npz`` / ``logs.csv`` -- the logged signals;
 * ``index.html`` -- one page linking all of the above.
@@ -37,6 +39,8 @@ from .scenario import load_scenario  # noqa: E402
 
 ARTEFACTS = ("animation.html", "diagram.svg", "diagram.dot", "speed.png", "joints.png", "footfalls.png",
              "torque.png", "trunk.png", "metrics.json", "logs.npz", "logs.csv", "index.html")
+#: the free base's extra plots (written beside ARTEFACTS when ``plant.base`` is ``free``)
+ARTEFACTS_3D = ("attitude.png", "path.png")
 _GAIT_COLOURS = ("#1f77b4", "#2ca02c", "#ff7f0e", "#d62728", "#9467bd")
 
 
@@ -148,8 +152,61 @@ def compute_metrics(run: RunResult) -> dict:
                                            "effort limit"},
         "realtime_factor": run.realtime_factor,
         "wall_time_s": run.wall_time,
+        **({"three_d": three_d_metrics(run)} if scenario.plant.base == "free" else {}),
         "units": UNITS,
     })
+
+
+def _commanded(run: RunResult, name: str) -> np.ndarray:
+    """The logged ``yaw_rate`` / ``lateral_speed`` command (the 3-D stack's), else zeros (no such input)."""
+    value = run.extras.get(f"{name}_command")
+    return np.zeros(len(run.t)) if value is None else np.asarray(value, dtype=float)
+
+
+def three_d_metrics(run: RunResult) -> dict:
+    """metrics.json's ``three_d`` section for a free-base run (issue 13, items 4-5; every angle in rad):
+
+    * ``attitude_rad``: trunk roll, pitch and yaw (Drake's roll-pitch-yaw of the trunk frame) min, max,
+      max |.| and RMS over the run;
+    * ``heading_change_rad``: yaw at the end minus at the start, unwrapped;
+    * ``lateral_drift``: the displacement in the initial heading's frame (``along_m``, ``lateral_m``: + left)
+      and ``ratio`` = |lateral| / |along| (issue 13 asks < 0.05 at zero yaw rate and lateral speed);
+      ``path_length_m``: the x-y path's length;
+    * ``yaw_rate_radps``: the yaw rate measured after ``metrics.YAW_RATE_SETTLE`` s (a line fitted to the
+      unwrapped yaw over ``window_s``), the mean commanded one there and measured / commanded;
+    * ``lateral_speed_mps``: the mean commanded and measured (heading frame, + left) lateral speed there;
+    * ``fall_criterion``: the 3-D fall rule the run was checked against (the scenario's ``fall`` key);
+    * ``mpc``: the 3-D stack's MPC solves and OSQP failures (null under another controller).
+    """
+    t = run.t
+    roll, pitch, yaw = _col(run, "roll"), _col(run, "pitch"), _col(run, "yaw")
+    settle = metrics.YAW_RATE_SETTLE
+    late = t >= settle
+    yaw_cmd = _commanded(run, "yaw_rate")
+    lat_cmd = _commanded(run, "lateral_speed")
+    measured_rate = metrics.yaw_rate(t, yaw, settle)
+    commanded_rate = float(np.mean(yaw_cmd[late])) if late.any() else math.nan
+    vx, vy = _col(run, "vx"), _col(run, "vy")
+    v_lat = -np.sin(yaw) * vx + np.cos(yaw) * vy
+    c = run.fall.criterion
+    solves = run.extras.get("mpc_solves")
+    return {
+        "attitude_rad": {"roll": metrics.angle_stats(roll), "pitch": metrics.angle_stats(pitch),
+                         "yaw": metrics.angle_stats(yaw)},
+        "heading_change_rad": metrics.heading_change(yaw),
+        "lateral_drift": metrics.lateral_drift(_col(run, "x"), _col(run, "y"), yaw) if len(t) else
+        {"along_m": None, "lateral_m": None, "ratio": None},
+        "path_length_m": metrics.path_length(_col(run, "x"), _col(run, "y")),
+        "yaw_rate_radps": {"measured": measured_rate, "commanded": commanded_rate,
+                           "ratio": measured_rate / commanded_rate if commanded_rate else math.nan,
+                           "window_s": [settle, float(t[-1])] if late.any() else None},
+        "lateral_speed_mps": {"measured": float(np.mean(v_lat[late])) if late.any() else math.nan,
+                              "commanded": float(np.mean(lat_cmd[late])) if late.any() else math.nan},
+        "fall_criterion": (f"|roll| > {c.max_abs_roll} rad or |pitch| > {c.max_abs_pitch} rad, trunk below "
+                           f"{c.min_trunk_height} m" + (", or a body other than a foot on the ground" if c.body_contact
+                                                        else "")),
+        "mpc": None if solves is None else {"solves": solves, "failures": run.extras.get("mpc_failures")},
+    }
 
 
 #: the unit of every metrics.json key ("" for a count or a fraction, "text" for words)
@@ -172,6 +229,15 @@ UNITS = {
     "torque_saturation.<overall|per_joint.<joint>>": "fraction of samples (0-1)",
     "torque_saturation.effort_limit_nm.<joint>": "N m", "torque_saturation.criterion": "text",
     "realtime_factor": "simulated s per wall-clock s", "wall_time_s": "s",
+    # the free base only (three_d_metrics)
+    "three_d.attitude_rad.<roll|pitch|yaw>.<min|max|max_abs|rms>": "rad",
+    "three_d.heading_change_rad": "rad (unwrapped, + = left)",
+    "three_d.lateral_drift.along_m": "m (along the initial heading)",
+    "three_d.lateral_drift.lateral_m": "m (left of the initial heading)",
+    "three_d.lateral_drift.ratio": "|lateral| / |along| (1)", "three_d.path_length_m": "m",
+    "three_d.yaw_rate_radps.<measured|commanded>": "rad/s", "three_d.yaw_rate_radps.ratio": "measured / commanded (1)",
+    "three_d.yaw_rate_radps.window_s": "s", "three_d.lateral_speed_mps.<measured|commanded>": "m/s (heading frame, + left)",
+    "three_d.fall_criterion": "text", "three_d.mpc.<solves|failures>": "count",
 }
 
 
@@ -410,6 +476,67 @@ def plot_trunk(run: RunResult, path: Path) -> Path:
     return path
 
 
+def plot_attitude(run: RunResult, path: Path) -> Path:
+    """Trunk roll and pitch against the fall bounds, and yaw (unwrapped) against the commanded heading (the
+    integral of the commanded yaw rate from the initial yaw): the free base's attitude."""
+    crit = run.loaded.scenario.fall
+    fig, (ax_r, ax_p, ax_y) = plt.subplots(3, 1, figsize=(10, 7.6), sharex=True, constrained_layout=True)
+    for ax, name, bound in ((ax_r, "roll", crit.max_abs_roll), (ax_p, "pitch", crit.max_abs_pitch)):
+        _shade_bands(ax, run, legend=ax is ax_r)
+        ax.plot(run.t, _col(run, name), color="C0", lw=0.9, label=f"trunk {name}")
+        for sign in (1.0, -1.0):
+            ax.axhline(sign * bound, color="C3", ls="--", lw=1.0, label=f"fall bound +-{bound} rad" if sign > 0 else None)
+        ax.set_ylabel(f"{name} (rad)")
+        reach = max(1.15 * bound, 1.05 * float(np.nanmax(np.abs(_col(run, name)))) if len(run.t) else 0.0)
+        ax.set_ylim(-reach, reach)
+    yaw = np.unwrap(_col(run, "yaw")) if len(run.t) else _col(run, "yaw")
+    ax_y.plot(run.t, yaw, color="C0", lw=0.9, label="trunk yaw (unwrapped)")
+    if len(run.t):
+        cmd = _commanded(run, "yaw_rate")
+        heading = yaw[0] + np.concatenate([[0.0], np.cumsum(0.5 * (cmd[1:] + cmd[:-1]) * np.diff(run.t))])
+        ax_y.plot(run.t, heading, color="k", lw=1.2, ls="--", label="commanded heading")
+    ax_y.set_ylabel("yaw (rad, + left)")
+    ax_y.set_xlabel("time (s)")
+    for ax in (ax_r, ax_p, ax_y):
+        _mark_fall(ax, run)
+        _time_axis(ax, run)
+        ax.grid(alpha=0.3)
+    ax_y.legend(fontsize=8, loc="best")
+    ax_r.set_title(f"{run.loaded.name}: trunk roll, pitch (the fall criterion) and yaw (shading: gait plateaus)")
+    fig.legend(*ax_r.get_legend_handles_labels(), loc="outside lower center", fontsize=8, ncol=4, frameon=False)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def plot_path(run: RunResult, path: Path) -> Path:
+    """The trunk's path seen from above (world x forward, y left, equal axes), its heading marked every
+    second, start, end and fall marked."""
+    x, y, yaw = _col(run, "x"), _col(run, "y"), _col(run, "yaw")
+    fig, ax = plt.subplots(figsize=(9, 7), layout="constrained")
+    ax.plot(x, y, color="C0", lw=1.2, label="trunk path")
+    if len(run.t):
+        step = max(1, int(round(1.0 / run.loaded.scenario.log_period)))
+        k = np.arange(0, len(run.t), step)
+        ax.quiver(x[k], y[k], np.cos(yaw[k]), np.sin(yaw[k]), angles="xy", scale_units="xy", scale=4.0, width=0.004,
+                  color="C1", label="heading, every 1 s")
+        ax.plot(x[0], y[0], "o", color="k", label="start")
+        end = "fall" if run.fall.fallen else "end"
+        ax.plot(x[-1], y[-1], "X" if run.fall.fallen else "s", color="#b00000" if run.fall.fallen else "k", ms=9,
+                label=f"{end} ({run.t[-1]:.2f} s)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (m, world, forward at the start)")
+    ax.set_ylabel("y (m, world, left)")
+    drift = metrics.lateral_drift(x, y, yaw) if len(run.t) else {"lateral_m": math.nan}
+    ax.set_title(f"{run.loaded.name}: trunk path from above (lateral offset {drift['lateral_m']:+.2f} m, heading change "
+                 f"{metrics.heading_change(yaw) if len(run.t) else math.nan:+.2f} rad)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="best")
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 # ---------------------------------------------------------------------------------------------
 # Files
 # ---------------------------------------------------------------------------------------------
@@ -479,12 +606,20 @@ def _index_html(run: RunResult, m: dict, files: list[str]) -> str:
                '<p><a href="diagram.dot">block diagram (Graphviz source; install Graphviz for the drawing)</a></p>')
     anim = '<p><a href="animation.html">3-D animation (Meshcat)</a></p>' if "animation.html" in files else ""
     fell = f"yes, at {m['fall_time']:.3f} s ({m['fall_reason']})" if m["fell"] else "no"
+    d3 = m.get("three_d")
+    three_d = "" if d3 is None else (
+        f"<p>Free base: max |roll| {_fmt(d3['attitude_rad']['roll']['max_abs'])} rad, max |pitch| "
+        f"{_fmt(d3['attitude_rad']['pitch']['max_abs'])} rad; heading change {_fmt(d3['heading_change_rad'])} rad; "
+        f"lateral offset {_fmt(d3['lateral_drift']['lateral_m'])} m over {_fmt(d3['lateral_drift']['along_m'])} m "
+        f"(ratio {_fmt(d3['lateral_drift']['ratio'])}); yaw rate after {metrics.YAW_RATE_SETTLE:g} s "
+        f"{_fmt(d3['yaw_rate_radps']['measured'])} rad/s (commanded {_fmt(d3['yaw_rate_radps']['commanded'])}); "
+        f"path {_fmt(d3['path_length_m'])} m (attitude.png, path.png).</p>")
     return f"""<!doctype html><html><head><meta charset="utf-8"><title>{m['scenario']}</title></head>
 <body style="font-family:sans-serif;max-width:1300px;margin:auto">
 <h1>{m['scenario']}: {m['description']}</h1>
 <p>profile <code>{m['profile']}</code>, {m['simulated_s']:.2f} of {m['duration_s']:.2f} s simulated,
 generator {m['generator']}, {m['base']} base, {_fmt(m['realtime_factor'])}x real time.</p>
-<p>Fell: {fell}. Criterion: {m['fall_criterion']}.</p>
+<p>Fell: {fell}. Criterion: {m['fall_criterion']}.</p>{three_d}
 <p>Distance {_fmt(m['distance_m'])} m; joint RMS error {_fmt(m['joint_rms_error_rad']['overall'])} rad;
 contact agreement {_fmt(m['contact_agreement']['overall'])}; speed achieved / commanded
 {_fmt(m['mean_speed_mps']['overall']['ratio'])}; peak torque {_fmt(m['peak_torque_nm']['overall'])} N m;
@@ -523,6 +658,9 @@ def write_report(run: RunResult, out_dir: Path, progress: bool = False) -> dict[
              ("footfalls.png", lambda: written.append(plot_footfalls(run, out_dir / "footfalls.png"))),
              ("torque.png", lambda: written.append(plot_torque(run, out_dir / "torque.png"))),
              ("trunk.png", lambda: written.append(plot_trunk(run, out_dir / "trunk.png"))),
+             *([("attitude.png", lambda: written.append(plot_attitude(run, out_dir / "attitude.png"))),
+                ("path.png", lambda: written.append(plot_path(run, out_dir / "path.png")))]
+               if run.loaded.scenario.plant.base == "free" else []),
              ("metrics.json", metrics_file),
              ("logs.npz", lambda: written.append(write_logs(run, out_dir / "logs.npz"))),
              ("logs.csv", lambda: written.append(write_logs_csv(run, out_dir / "logs.csv")))]
@@ -578,8 +716,19 @@ def comparison(metrics_by_name: dict[str, dict]) -> dict:
                      "torque_saturation": sat["overall"],
                      "most_saturated_joint": None if worst is None else {"joint": worst,
                                                                           "fraction": sat["per_joint"][worst]},
-                     "realtime_factor": m["realtime_factor"], "bands": bands}
+                     "realtime_factor": m["realtime_factor"], "bands": bands,
+                     "three_d": _three_d_summary(m.get("three_d"))}
     return out
+
+
+def _three_d_summary(d3: dict | None) -> dict | None:
+    """The comparison's free-base numbers (None for a planar run)."""
+    if d3 is None:
+        return None
+    return {"max_abs_roll_rad": d3["attitude_rad"]["roll"]["max_abs"],
+            "max_abs_pitch_rad": d3["attitude_rad"]["pitch"]["max_abs"],
+            "heading_change_rad": d3["heading_change_rad"], "lateral_drift_ratio": d3["lateral_drift"]["ratio"],
+            "yaw_rate_radps": d3["yaw_rate_radps"]["measured"]}
 
 
 def _comparison_html(table: dict, links: dict[str, str]) -> str:
@@ -604,6 +753,16 @@ def _comparison_html(table: dict, links: dict[str, str]) -> str:
                                                                            for n in names]),
             row("most saturated joint (its samples at the limit)", [worst(n) for n in names]),
             row("real-time factor", [_fmt(table[n]["realtime_factor"]) for n in names])]
+    if any(table[n].get("three_d") for n in names):
+        def d3(n, key):
+            s = table[n].get("three_d")
+            return "n/a (planar base)" if s is None else _fmt(s[key])
+
+        rows += [row(label, [d3(n, key) for n in names]) for label, key in (
+            ("free base: max |roll| (rad)", "max_abs_roll_rad"), ("free base: max |pitch| (rad)", "max_abs_pitch_rad"),
+            ("free base: heading change (rad)", "heading_change_rad"),
+            ("free base: lateral drift / distance", "lateral_drift_ratio"),
+            (f"free base: yaw rate after {metrics.YAW_RATE_SETTLE:g} s (rad/s)", "yaw_rate_radps"))]
 
     def cells(gait, what):
         out = []
