@@ -10,6 +10,7 @@ SLOW_MODULES = frozenset({
     "test_locomotion_balanced",
     "test_locomotion_whole_body",
     "test_report_command",
+    "test_3d_runs",
 })
 
 

@@ -1,0 +1,147 @@
+"""The 3-D scenarios in closed loop through the one run path (drake-gait run / drake_gait.run.simulate; issue 13,
+items 3-5): a short walk's report with the free-base keys and plots, the lateral push both ways, and the paper
+ramp on the free base against issue 13's targets. The targets the 3-D stack does not reach are strict xfails
+carrying the measured number (experiments/stack3d/README.md). Marked slow (tests/conftest.py): ~1 min."""
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drake_gait import metrics
+from drake_gait.cli import main
+from drake_gait.core.params import GAITS
+from drake_gait.report import ARTEFACTS, ARTEFACTS_3D, UNITS, compute_metrics
+from drake_gait.run import simulate
+from drake_gait.scenario import load_scenario
+
+DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
+
+
+def test_drake_gait_run_on_a_short_3d_walk_writes_the_free_base_report(tmp_path):
+    out = tmp_path / "walk3d"
+    assert main(["run", str(DIAGRAMS / "walk_3d.yaml"), "--duration", "1.5", "--out", str(out), "--quiet"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == sorted(ARTEFACTS + ARTEFACTS_3D)
+    for name in ARTEFACTS_3D:
+        assert (out / name).stat().st_size > 10_000, name
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["base"] == "free" and m["simulated_s"] == pytest.approx(1.5) and m["fell"] is False
+    d3 = m["three_d"]
+    assert set(d3) == {"attitude_rad", "heading_change_rad", "lateral_drift", "path_length_m", "yaw_rate_radps",
+                       "lateral_speed_mps", "fall_criterion", "mpc"}
+    assert set(d3["attitude_rad"]) == {"roll", "pitch", "yaw"}
+    # the free robot stays up and goes forward on its heading over 1.5 s
+    assert d3["attitude_rad"]["roll"]["max_abs"] < 0.7 and d3["attitude_rad"]["pitch"]["max_abs"] < 0.7
+    assert d3["lateral_drift"]["along_m"] > 0.5 and d3["path_length_m"] >= d3["lateral_drift"]["along_m"]
+    assert abs(d3["heading_change_rad"]) < 0.35
+    assert d3["yaw_rate_radps"]["measured"] is None  # not 0.5 s of samples after the 2 s settling
+    assert d3["yaw_rate_radps"]["commanded"] is None and d3["lateral_speed_mps"]["commanded"] is None
+    assert "|roll| > 0.7 rad" in d3["fall_criterion"] and "a body other than a foot" in d3["fall_criterion"]
+    assert d3["mpc"]["solves"] == pytest.approx(1.5 / 0.03, abs=2) and d3["mpc"]["failures"] == 0
+    assert m["units"] == UNITS and "three_d.heading_change_rad" in UNITS
+    assert "Free base: max |roll|" in (out / "index.html").read_text()
+
+
+def _run_push(force_y: float):
+    loaded = load_scenario(DIAGRAMS / "push_3d.yaml", {"push.force_y": force_y})
+    return simulate(loaded, record=False)
+
+
+def test_a_0_2_s_push_of_40_n_to_the_right_does_not_fell_the_robot():
+    r = _run_push(-40.0)
+    assert not r.fall.fallen, r.fall.reason
+    assert r.sim_time == pytest.approx(4.0)
+    # the push acted: at its end the trunk's lateral speed (heading frame) is that of the same run unpushed
+    # less about the push's impulse over the robot's mass, 8 N s / 21.4 kg = 0.37 m/s (measured 0.35)
+    loaded = load_scenario(DIAGRAMS / "push_3d.yaml", {"push.start": None})
+    calm = simulate(dataclasses.replace(loaded, duration=2.3), record=False)
+
+    def lateral_speed(run, t):
+        k = int(np.searchsorted(run.t, t))
+        yaw = run.column("yaw")[k]
+        return -math.sin(yaw) * run.column("vx")[k] + math.cos(yaw) * run.column("vy")[k]
+
+    assert lateral_speed(r, 1.9) == pytest.approx(lateral_speed(calm, 1.9))  # the same run before the push
+    assert lateral_speed(r, 2.2) - lateral_speed(calm, 2.2) == pytest.approx(-0.37, abs=0.1)
+
+
+@pytest.mark.xfail(strict=True, reason="measured: fell at 3.61 s by roll (+0.71 rad), 1.4 s after the +40 N push to the "
+                   "left at 1.5 m/s (issue 13: a 0.2 s push of +-40 N mid-trot, no fall); at trot_3d's 2.69 m/s the "
+                   "stack already falls unpushed at 1.30 s")
+def test_a_0_2_s_push_of_40_n_to_the_left_does_not_fell_the_robot():
+    r = _run_push(40.0)
+    assert not r.fall.fallen, f"fell at {r.fall.time:.2f} s: {r.fall.reason}"
+
+
+@pytest.fixture(scope="module")
+def ramp():
+    run = simulate(load_scenario(DIAGRAMS / "paper_ramp_3d.yaml"), record=False)
+    return run, compute_metrics(run)
+
+
+@pytest.mark.xfail(strict=True, reason="measured: falls at 11.41 s (pitch -0.71 rad) in the walk-trot transition, "
+                   "2.74 m/s commanded (issue 13: no fall on the ramp)")
+def test_ramp_3d_does_not_fall(ramp):
+    run, _ = ramp
+    assert not run.fall.fallen, f"fell at {run.fall.time:.2f} s: {run.fall.reason}"
+
+
+def test_ramp_3d_reports_what_it_measured(ramp):
+    # whatever the verdict, the run went forward upright on its heading until it ended, and every MPC solve succeeded
+    run, m = ramp
+    d3 = m["three_d"]
+    assert m["distance_m"] > 2.0 and run.sim_time > 8.0
+    assert d3["mpc"]["failures"] == 0 and d3["mpc"]["solves"] >= int(run.sim_time / 0.03)
+    assert d3["yaw_rate_radps"]["commanded"] == 0.0 and math.isfinite(d3["yaw_rate_radps"]["measured"])
+
+
+@pytest.mark.xfail(strict=True, reason="measured 0.26 m sideways over 3.41 m (7.6 %) on the 3-D ramp up to its fall at "
+                   "11.4 s (issue 13: < 5 %)")
+def test_ramp_3d_lateral_drift_under_5_percent(ramp):
+    assert ramp[1]["three_d"]["lateral_drift"]["ratio"] < 0.05
+
+
+@pytest.mark.xfail(strict=True, reason="measured +16.2 deg (0.283 rad) on the 3-D ramp up to its fall at 11.4 s "
+                   "(issue 13: < 10 deg)")
+def test_ramp_3d_heading_change_under_10_degrees(ramp):
+    assert abs(math.degrees(ramp[1]["three_d"]["heading_change_rad"])) < 10.0
+
+
+@pytest.mark.xfail(strict=True, reason="measured 0.67 0.70 0.70 0.71 (LF LH RF RH) on the 3-D ramp up to its fall "
+                   "(issue 13: >= 0.9 per foot)")
+def test_ramp_3d_contact_agreement_per_foot(ramp):
+    assert min(ramp[1]["contact_agreement"]["per_foot"].values()) >= 0.9
+
+
+@pytest.mark.xfail(strict=True, reason="measured 0.313 rad RMS (walk band 0.257, trot 0.382) on the 3-D ramp (issue 13: "
+                   "within 0.2 rad): the swing is lifted to a 6 cm clearance and the trunk held lower")
+def test_ramp_3d_sagittal_joints_within_0_2_rad_rms(ramp):
+    assert ramp[1]["joint_rms_error_rad"]["overall"] <= 0.2
+
+
+@pytest.mark.xfail(strict=True, reason="measured achieved / commanded 0.57 in the walk band, -0.09 in the trot band "
+                   "(reached 10.2 s before the fall), the other bands not reached (issue 13: >= 0.8 per band)")
+def test_ramp_3d_speed_at_least_0_8_per_band(ramp):
+    bands = ramp[1]["mean_speed_mps"]
+    assert all(bands[g] is not None and bands[g]["ratio"] >= 0.8 for g in GAITS)
+
+
+@pytest.mark.xfail(strict=True, reason="measured: walk lands LF+LH, RH, RF and the trot LF, LH+RH (Table 2: LF RH RF LH "
+                   "and LF+RH, LH+RF); canter and gallops not reached before the fall (issue 13: Table 2's order in "
+                   "every band)")
+def test_ramp_3d_table2_footfall_order_in_every_band(ramp):
+    falls = ramp[1]["footfalls"]
+    assert all(falls[g] is not None and falls[g]["measured_order"] == falls[g]["expected_order"] for g in GAITS)
+
+
+def test_a_short_turn_follows_the_commanded_heading_for_its_first_second():
+    # 1.2 s of turn_3d: the heading reference advances at 0.5 rad/s from the start, the trunk follows it
+    loaded = load_scenario(DIAGRAMS / "turn_3d.yaml")
+    run = simulate(dataclasses.replace(loaded, duration=1.2), record=False)
+    assert not run.fall.fallen
+    yaw = np.unwrap(run.column("yaw"))
+    assert metrics.heading_change(yaw) > 0.3  # commanded 0.6 rad; measured ~0.45 rad
+    np.testing.assert_allclose(run.extras["yaw_rate_command"], 0.5)
