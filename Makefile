@@ -1,6 +1,7 @@
 # `make report`: set up (venv + package + graphviz) and run the paper's ramp through the
-# closed-loop diagram, writing report/, beside the same ramp with the whole-body stance layer
-# (report/compare/, report/comparison.html).  `make test`: set up and run the whole test suite (what
+# closed-loop diagram, writing report/, beside the same ramp with the whole-body stance layer and on the
+# free-floating 3-D robot with the 3-D stack (report/compare/, report/comparison.html; OPENBLAS_NUM_THREADS=1:
+# the 3-D stack's MPC is slower with OpenBLAS's threads).  `make test`: set up and run the whole test suite (what
 # CI runs).  `make test-fast`: the unit tests only (no test marked `slow`: no long closed-loop runs).
 # bash: the pip step reads PIPESTATUS (pip's own exit status behind the filter of its output)
 SHELL := /bin/bash
@@ -24,7 +25,8 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 	@echo "setup: done"
 
 report: setup
-	$(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_whole_body.yaml --out report
+	OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_whole_body.yaml \
+	  --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup
 	$(PY) -m pytest -q
