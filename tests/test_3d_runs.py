@@ -137,6 +137,13 @@ def test_ramp_3d_table2_footfall_order_in_every_band(ramp):
     assert all(falls[g] is not None and falls[g]["measured_order"] == falls[g]["expected_order"] for g in GAITS)
 
 
+@pytest.mark.xfail(strict=True, reason="measured: falls at 2.19 s by roll (+0.71 rad) at 0.95 m/s commanded, in the "
+                   "first steps from standstill, 0.59 m backward (issue 13: 0 -> 4.34 m/s in 10 s, held 10 s, no fall)")
+def test_gallop_held_3d_does_not_fall():
+    run = simulate(load_scenario(DIAGRAMS / "gallop_3d.yaml"), record=False)
+    assert not run.fall.fallen, f"fell at {run.fall.time:.2f} s: {run.fall.reason}"
+
+
 def test_a_short_turn_follows_the_commanded_heading_for_its_first_second():
     # 1.2 s of turn_3d: the heading reference advances at 0.5 rad/s from the start, the trunk follows it
     loaded = load_scenario(DIAGRAMS / "turn_3d.yaml")

@@ -13,7 +13,7 @@ import drake_gait.report as report
 from drake_gait import metrics
 from drake_gait.cli import main
 from drake_gait.controllers import Stack3d
-from drake_gait.core.profiles import Constant, SmoothRamp
+from drake_gait.core.profiles import Constant, Ramp, SmoothRamp
 from drake_gait.scenario import ScenarioError, load_scenario, parse_scenario, scenario_keys
 
 DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
@@ -53,9 +53,13 @@ def test_every_3d_scenario_file_loads_on_the_free_3d_robot_and_says_it_is_beyond
     ramp = loaded["paper_ramp_3d"]
     assert isinstance(ramp.profile, SmoothRamp) and ramp.duration == 20.0
     assert ramp.command("yaw_rate") == 0.0 and ramp.command("lateral_speed") == 0.0
-    for name, speed, duration in (("walk_3d", 1.19, 8.0), ("trot_3d", 2.69, 8.0), ("gallop_3d", 4.34, 10.0)):
+    for name, speed, duration in (("walk_3d", 1.19, 8.0), ("trot_3d", 2.69, 8.0)):
         assert isinstance(loaded[name].profile, Constant) and loaded[name].profile.speed == speed, name
         assert loaded[name].duration == duration
+    # the gallop held: 0 -> 4.34 m/s in 10 s, then 10 s more
+    gallop = loaded["gallop_3d"]
+    assert isinstance(gallop.profile, Ramp) and (gallop.profile.v0, gallop.profile.v1, gallop.profile.t_ramp) == (
+        0.0, 4.34, 10.0) and gallop.duration == 20.0
     turn = loaded["turn_3d"]
     assert turn.profile.speed == 1.5 and turn.command("yaw_rate") == 0.5 and turn.command("lateral_speed") == 0.0
     push = loaded["push_3d"].scenario.push
