@@ -285,7 +285,8 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
     callable gets the line. ``record``: the Meshcat animation (default: the scenario's ``meshcat.record``).
     ``generator`` replaces the scenario's generator system (:func:`build`; e.g. the offline stand-in
     ``closed_loop.trajectory_generator``). ``live``: watch in a browser (Meshcat's address on stderr;
-    paced at real time), recording too."""
+    paced at real time), recording too. Under ``controller: !Stack3d`` the diagram, first pose and result are
+    drake_gait.control.build3d's (the free-floating 3-D robot; its extras hold the 3-D signals)."""
     bar = None
     if progress is True and sys.stderr.isatty():
         from tqdm import tqdm

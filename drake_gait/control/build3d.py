@@ -25,7 +25,7 @@ scenario's :class:`~drake_gait.closed_loop.FallCriterion`, which holds issue 13'
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -82,10 +82,9 @@ def _command_source(value, name: str):
 
 @dataclass
 class Built3d(Built):
-    """run.Built of the 3-D loop, with the stack (its MPC's solve counts) and the commands' sources."""
+    """run.Built of the 3-D loop, with the stack (its MPC's solve counts: run_result3d)."""
 
     stack: Stack3dController | None = None
-    extras: dict = field(default_factory=dict)
 
 
 def build3d(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None) -> Built3d:
