@@ -3,6 +3,7 @@ free-floating 3-D model, through drake_gait.run.simulate (scenarios from drake_g
 report.compute_metrics.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack3d/run.py [--only walk,trot,turn,ramp] [--duration S]
+        [--set controller.gains.k_lateral=0.5 ...] [--tag NAME]
 
 Prints per run: the fall (time, reason), distance, lateral drift / distance, heading change, contact agreement
 per foot, the sagittal joints' RMS against the generator's references, achieved / commanded speed (overall and
@@ -22,6 +23,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent.parent))
@@ -95,21 +97,31 @@ def main(argv=None) -> int:
     ap.add_argument("--only", default="", help="comma-separated run names (walk, trot, turn, ramp)")
     ap.add_argument("--duration", type=float, default=None, help="override every run's duration, s")
     ap.add_argument("--no-append", action="store_true", help="do not append to results.jsonl")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a dotted scenario key for every run (VALUE read as YAML), e.g. controller.gains.k_lateral=0.5")
+    ap.add_argument("--tag", default="", help="a name for this variant in results.jsonl")
     args = ap.parse_args(argv)
     names = [n for n in args.only.split(",") if n] or [r[0] for r in RUNS]
+    sets = {}
+    for item in args.set:
+        key, eq, text = item.partition("=")
+        if not eq:
+            ap.error(f"--set '{item}': must be KEY=VALUE")
+        sets[key.strip()] = yaml.safe_load(text)
     unknown = set(names) - {r[0] for r in RUNS}
     if unknown:
         ap.error(f"--only: unknown run(s) {', '.join(sorted(unknown))}; choose from {', '.join(r[0] for r in RUNS)}")
     for name, profile, duration, yaw in RUNS:
         if name not in names:
             continue
-        loaded = loaded_3d(profile, args.duration or duration, name=f"{name}_3d", overrides={"yaw_rate": yaw})
+        loaded = loaded_3d(profile, args.duration or duration, name=f"{name}_3d", overrides={"yaw_rate": yaw, **sets})
         gains = loaded.scenario.controller.gains
         run = simulate(loaded)
         r = measures(run, yaw)
-        print(_fmt(name, r), flush=True)
+        print((f"({args.tag}) " if args.tag else "") + _fmt(name, r), flush=True)
         if not args.no_append:
-            line = {"run": name, "profile": profile, "duration_s": loaded.duration, "commit": _commit(),
+            line = {"run": name, "tag": args.tag, "sets": sets, "profile": profile, "duration_s": loaded.duration,
+                    "commit": _commit(),
                     "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
                     "gains": dataclasses.asdict(gains), **r}
             with open(HERE / "results.jsonl", "a") as fh:
