@@ -268,18 +268,20 @@ def unknown_key(full: str, key: str, prefix: str, names: list[str]) -> str:
             "scenario key)")
 
 
-def scenario_keys(schema=None, prefix: str = "") -> list[tuple[str, str, Any]]:
+def scenario_keys(schema=None, prefix: str = "", default=None) -> list[tuple[str, str, Any]]:
     """Every dotted scenario key below ``schema`` (default :class:`Scenario`) with its type and default,
-    as ``(key, type, default)``: what ``drake-gait run --help-keys`` prints."""
+    as ``(key, type, default)``: what ``drake-gait run --help-keys`` prints. ``default``: the instance whose
+    values are the defaults (a nested field's are its parent's, which may differ from its own class's:
+    Stack3dGains' ``mpc``); None = ``schema()``."""
     schema = schema or Scenario
     hints = typing.get_type_hints(schema)
     out = []
-    default = schema()
+    default = schema() if default is None else default
     for f in dataclasses.fields(schema):
         key = f"{prefix}{f.name}"
         tp = hints[f.name]
         if dataclasses.is_dataclass(tp):
-            out += scenario_keys(tp, key + ".")
+            out += scenario_keys(tp, key + ".", getattr(default, f.name))
         elif _is_tagged_union(tp):
             # each choice's keys, under its tag: "controller (!WholeBody).gains.kz"
             for option in typing.get_args(tp):

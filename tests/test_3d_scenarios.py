@@ -75,9 +75,12 @@ def test_stack3d_gains_are_dotted_scenario_keys():
     assert g.clearance == 0.05 and g.mpc.f_min == 10.0 and g.kp_swing == [500, 900, 500, 250] and g.height is None
     # a field the file does not set keeps the stack's default, inside the MPC's config too
     assert g.mpc.weights[0] == 50.0 and g.mpc_period == 0.03
-    keys = {k for k, _, _ in scenario_keys()}
+    keys = {k: default for k, _, default in scenario_keys()}
     assert {"controller (!Stack3d).gains.clearance", "controller (!Stack3d).gains.mpc.f_max", "yaw_rate",
-            "lateral_speed"} <= keys
+            "lateral_speed"} <= set(keys)
+    # --help-keys shows the stack's own MPC defaults, not MpcConfig's bare ones
+    assert keys["controller (!Stack3d).gains.mpc.f_min"] == 15.0 and keys["yaw_rate"] == 0.0
+    assert keys["controller (!Stack3d).gains.mpc.weights"][0] == 50.0 and keys["plant.friction"] == 1.0
 
 
 def test_profile_csv_columns_feed_the_stacks_command_ports(tmp_path):
