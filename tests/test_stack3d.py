@@ -20,7 +20,6 @@ from drake_gait.control.stack3d import (
     rpy_from_rotation,
     schedule_from_generator,
     stance_leg_torques,
-    support_sway_reference,
     swing_foot_target,
     swing_joint_targets,
     track_path,
@@ -134,26 +133,6 @@ def test_track_path_feeds_back_the_sideways_offset_and_keeps_the_heading():
     heading, _, _, yaw_ref = track_path(math.pi - 0.01, [0.0, 0.0], -math.pi + 0.02, [0.0, 0.0], 1.0, 0.0, 0.5, 0.04, 1.0, 0.3)
     assert heading == pytest.approx(math.pi + 0.01)
     assert yaw_ref == pytest.approx(-math.pi + 0.01)
-
-
-def test_support_sway_moves_the_lateral_reference_toward_the_stance_feet_only():
-    h = 3
-    ref = np.zeros((h, 12))
-    ref[:, 3] = [0.1, 0.2, 0.3]  # moving forward along x, heading 0
-    feet = np.broadcast_to(np.array([[0.4, 0.13, 0.0], [-0.2, 0.13, 0.0], [0.4, -0.13, 0.0], [-0.2, -0.13, 0.0]]),
-                           (h, 4, 3))
-    sched = np.array([[1, 1, 0, 0], [1, 1, 1, 1], [0, 0, 0, 0]], dtype=bool)  # left pair, all four, flight
-    np.testing.assert_array_equal(support_sway_reference(ref, sched, feet, 0.0), ref)
-    out = support_sway_reference(ref, sched, feet, 0.5)
-    np.testing.assert_allclose(out[:, 4], [0.065, 0.0, 0.0])  # half way to the left pair's line; centred; none
-    np.testing.assert_array_equal(out[:, 3], ref[:, 3])  # sideways only
-    np.testing.assert_array_equal(np.delete(out, 4, axis=1), np.delete(ref, 4, axis=1))
-    # heading +90 deg: sideways is -x
-    turned = ref.copy()
-    turned[:, 2] = math.pi / 2
-    turned[0, 3] = 0.3  # 0.2 m to the right of the left pair's centroid (x 0.1), seen along the heading
-    out = support_sway_reference(turned, sched, feet, 1.0)
-    assert out[0, 3] == pytest.approx(0.1) and out[0, 4] == pytest.approx(0.0, abs=1e-12)
 
 
 def test_body_state_and_rotations_match_drake():

@@ -99,9 +99,6 @@ class Stack3dGains:
     #: lateral path feedback: m/s of lateral speed per m off the commanded path, and its largest value (track_path)
     k_lateral: float = 1.0
     max_lateral_correction: float = 0.3
-    #: the MPC's lateral COM reference moved this fraction of the way toward each knot's stance-feet centroid
-    #: (stack3d.support_sway_reference; 0 = the commanded path only)
-    support_sway: float = 0.0
     #: a scheduled-stance foot higher than this above the ground (m, sphere bottom) is not yet (or no longer)
     #: on it: the plan gives it no force and its leg reaches for the ground on the joint references
     touchdown_height: float = 0.03
@@ -123,7 +120,7 @@ class Stack3dGains:
                 raise ValueError(f"{_key(where, name)} = {getattr(self, name)!r} must be 4 finite gains >= 0: "
                                  "ab/adduction, then proximal to distal (Stack3dGains)")
         for name in ("clearance", "kd_abduction", "kp_posture", "kd_posture", "kd_stance", "max_foothold_shift",
-                     "height_filter", "k_lateral", "max_lateral_correction", "touchdown_height", "support_sway"):
+                     "height_filter", "k_lateral", "max_lateral_correction", "touchdown_height"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{_key(where, name)} = {v!r} must be a finite number >= 0 (Stack3dGains)")

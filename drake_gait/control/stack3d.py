@@ -228,27 +228,6 @@ def abduction_reference(leg: LegSpec, rotation, p_trunk, target_world) -> float:
     return float(abduction_angle(leg, foot_trunk))
 
 
-def support_sway_reference(ref, sched, feet, fraction: float) -> np.ndarray:
-    """The MPC reference ``ref`` (H, 12; STATE_NAMES order) with each knot's COM position moved ``fraction`` of
-    the way sideways (perpendicular to the knot's reference yaw) toward the centroid of that knot's stance feet
-    (``sched`` (H, 4) bool, ``feet`` (H, 4, 3) world). A walk's lateral-pair supports (LF+LH or RF+RH alone for
-    ~0.15 s at 1.19 m/s) hold the COM's weight on a line beside it; a reference over the support lets the plan
-    sway the body onto that line ahead of it (the static-balance idea of a ZMP reference, applied to [DC18]'s
-    position reference) instead of fighting the roll it cannot undo. 0 leaves ``ref`` as it is."""
-    out = np.array(ref, dtype=float, copy=True)
-    if fraction == 0.0:
-        return out
-    feet = np.asarray(feet, dtype=float)
-    for k in range(len(out)):
-        on = np.asarray(sched[k], dtype=bool)
-        if not on.any():
-            continue
-        n = np.array([-math.sin(out[k, 2]), math.cos(out[k, 2])])
-        e = float(n @ (feet[k, on, :2].mean(axis=0) - out[k, 3:5]))
-        out[k, 3:5] += fraction * e * n
-    return out
-
-
 def track_path(heading: float, path_xy, yaw: float, p_xy, vx: float, vy: float, yaw_rate: float, period: float,
                k_lateral: float, max_correction: float) -> tuple[float, np.ndarray, float, float]:
     """One step of the commanded path: the commanded heading advances at ``yaw_rate`` and the path point at
@@ -402,7 +381,6 @@ def _make_system():
             ref_from = BodyState(rpy=(state.rpy[0], state.rpy[1], yaw_ref), position=state.position, omega=state.omega,
                                  velocity=state.velocity)
             ref = reference_from_command(ref_from, VelocityCommand(vx=vx, vy=vy, yaw_rate=wz, height=h), cfg.horizon, cfg.dt)
-            ref = support_sway_reference(ref, sched, feet_h, g.support_sway)
             plan = self.mpc.solve(state, ref, sched, feet_h)
             forces = plan.first
             discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(forces.ravel())
@@ -490,4 +468,4 @@ Stack3dController = _make_system()
 
 __all__ = ["PlantLayout", "Stack3dController", "Stack3dGains", "abduction_reference", "body_state", "height_from_references",
            "leg_kinematics", "quat_to_rotation", "rpy_from_rotation", "schedule_from_generator", "stance_leg_torques",
-           "support_sway_reference", "swing_foot_target", "swing_joint_targets", "swing_leg_torques", "track_path"]
+           "swing_foot_target", "swing_joint_targets", "swing_leg_torques", "track_path"]
