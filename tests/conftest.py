@@ -11,6 +11,7 @@ SLOW_MODULES = frozenset({
     "test_locomotion_whole_body",
     "test_report_command",
     "test_locomotion_stack",
+    "test_3d_runs",
 })
 
 
