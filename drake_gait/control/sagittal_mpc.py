@@ -124,8 +124,8 @@ class SagittalMpc:
         """Forces over the knots from the state ``s0`` (6: x, z, theta, vx, vz, omega) toward ``p_ref``,
         ``v_ref`` (knots, 3: the reference at each knot's end) with the legs ``down`` (knots, 4, bool) at
         levers ``levers`` (ahead of the COM, m) and ``heights`` (below it, m), each (knots, 4);
-        ``disturbance`` (3) an acceleration (m/s^2, m/s^2, rad/s^2) the model adds at every knot (what it
-        omits: the swing legs' reactions, the leg masses' own dynamics; estimated by the caller)."""
+        ``disturbance`` (3, or knots x 3) an acceleration (m/s^2, m/s^2, rad/s^2) the model adds at every knot
+        (what it omits: the swing legs' reactions, the leg masses' own dynamics; from the caller)."""
         w = self.weights
         down = np.asarray(down, bool)
         levers = np.asarray(levers, dtype=float)
@@ -133,7 +133,8 @@ class SagittalMpc:
         n_k = len(down)
         fx_out, fz_out = np.zeros((n_k, 4)), np.zeros((n_k, 4))
         b, c, legs, offset = self.accelerations(down, levers, heights)
-        c = c + np.repeat(np.asarray(disturbance, dtype=float), n_k)
+        d = np.broadcast_to(np.asarray(disturbance, dtype=float), (n_k, 3))
+        c = c + d.T.ravel()  # rows: x per knot, z per knot, theta per knot
         n = int(offset[-1])
         if n == 0:
             return MpcPlan(fx_out, fz_out, True)

@@ -75,15 +75,17 @@ class StackGains:
     #: time constant of the force plan's disturbance estimate, s (offset-free MPC: the rate the plan's
     #: one-period prediction misses by, low-passed, is added to its model; 0 = off)
     disturbance_filter: float = 0.3
+    #: the force plan includes the planned legs' reaction on the trunk's pitch (ReferencePlan.leg_momentum_rate)
+    leg_reaction: bool = True
     #: the force plan's horizon, weights and bounds
     mpc: MpcWeights = field(default_factory=MpcWeights)
 
     def validate(self, where: str = "StackGains") -> None:
-        for name in ("swing_frequency", "stance_frequency", "damping_ratio", "mpc_period", "touchdown_height"):
+        for name in ("swing_frequency", "damping_ratio", "mpc_period", "touchdown_height"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number > 0")
-        for name in ("reference_smoothing", "disturbance_filter"):
+        for name in ("stance_frequency", "reference_smoothing", "disturbance_filter"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number >= 0 s")
@@ -107,6 +109,10 @@ class ReferencePlan:
     #: what the force plan tracks: (n, 3) COM x (smoothed: StackGains.reference_smoothing), z and pitch, and rates
     target: np.ndarray | None = None
     target_rate: np.ndarray | None = None
+    #: (n,) N m: the rate of the legs' own angular momentum about the COM in the planned motion (the whole
+    #: robot's, nose up positive, minus the single rigid body's ``pitch_inertia * pitch_rate``): what the
+    #: swinging legs take out of the trunk's pitch (centroidal dynamics: dL/dt = sum r x f)
+    leg_momentum_rate: np.ndarray | None = None
 
     def index(self, t: float) -> int:
         """The sample at time ``t`` (clipped to the plan)."""
@@ -160,6 +166,7 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
         com_b[row] = (c[0], c[2])  # in the trunk frame (the base at the origin, level)
     t = np.arange(n) * dt
     cb = np.stack([np.interp(t, t[idx], com_b[:, a]) for a in range(2)], axis=1)
+    leg_l = _leg_momentum(plant, model, spec, trunk, rt.qdot * spec.sign, q_model, dt, idx)
     c, s = np.cos(trunk[:, 2]), np.sin(trunk[:, 2])
     com = np.stack([trunk[:, 0] + c * cb[:, 0] - s * cb[:, 1], trunk[:, 1] + s * cb[:, 0] + c * cb[:, 1]], axis=1)
     fb = rt.feet  # (n, 4, 2) trunk frame
@@ -169,7 +176,31 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
     return ReferencePlan(dt=dt, q=rt.q, qdot=rt.qdot, q_generator=np.asarray(traj.q), stance=np.asarray(traj.stance, bool),
                          trunk=trunk, com=com, com_rate=np.gradient(com, dt, axis=0),
                          pitch_rate=np.gradient(trunk[:, 2], dt), feet=feet, target=target,
-                         target_rate=np.gradient(target, dt, axis=0))
+                         target_rate=np.gradient(target, dt, axis=0),
+                         leg_momentum_rate=np.gradient(np.interp(t, t[idx], leg_l), dt))
+
+
+def _leg_momentum(plant, model, spec: QuadrupedSpec, trunk, qdot_model, q_model, dt: float, idx) -> np.ndarray:
+    """The legs' angular momentum about the COM (nose up positive, N m s) at the samples ``idx`` of a planned
+    motion: the whole robot's from the plant minus ``spec.pitch_inertia`` times the trunk's pitch rate."""
+    ctx = plant.CreateDefaultContext()
+    base = plant.GetJointByName(spec.base_joint, model)
+    joints = [plant.GetJointByName(name, model) for name in spec.joint_names]
+    rates = np.gradient(trunk, dt, axis=0)
+    out = np.empty(len(idx))
+    for row, k in enumerate(idx):
+        base.set_translation(ctx, trunk[k, :2])
+        base.set_rotation(ctx, float(trunk[k, 2]))
+        base.set_translational_velocity(ctx, rates[k, :2])
+        base.set_angular_velocity(ctx, float(rates[k, 2]))
+        for j, qk, vk in zip(joints, q_model[k], qdot_model[k]):
+            j.set_angle(ctx, float(qk))
+            j.set_angular_rate(ctx, float(vk))
+        com = plant.CalcCenterOfMassPositionInWorld(ctx, [model])
+        h = plant.CalcSpatialMomentumInWorldAboutPoint(ctx, [model], com).rotational()
+        # the planar joint turns about world -y for a nose-up pitch (Drake's RPY pitch is nose down)
+        out[row] = -h[1] - spec.pitch_inertia * rates[k, 2]
+    return out
 
 
 def plan_for_profile(loaded, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig | None = None) -> ReferencePlan:
@@ -261,6 +292,17 @@ def mpc_problem(plan: ReferencePlan, k0: int, knots: int, dt: float, state, feet
     return p_ref, v_ref, down, levers, heights
 
 
+def leg_reaction(plan: ReferencePlan, k0: int, knots: int, dt: float, inertia: float) -> np.ndarray:
+    """(knots, 3) accelerations the planned legs' swing adds to the single rigid body over the knots from
+    sample ``k0`` (x, z: none, the COM already moves with the legs; pitch: ``-dL_legs/dt / inertia``)."""
+    step = max(1, int(round(dt / plan.dt)))
+    ks = np.minimum(k0 + step * np.arange(knots), len(plan.q) - 1)
+    out = np.zeros((knots, 3))
+    if plan.leg_momentum_rate is not None:
+        out[:, 2] = -plan.leg_momentum_rate[ks] / inertia
+    return out
+
+
 def _make_system():
     from pydrake.systems.framework import BasicVector, LeafSystem
 
@@ -336,9 +378,11 @@ def _make_system():
                 # bounded: a fall or an impact must not wind it up (a quarter of g, and of g per body length)
                 bound = np.array([0.25 * 9.81, 0.25 * 9.81, 0.25 * 9.81 / self.spec.body_length])
                 dist = np.clip(dist, -bound, bound)
-            plan = self.mpc.solve(state, *problem, disturbance=dist)
+            react = leg_reaction(self.plan, k0, w.knots, w.dt, self.spec.pitch_inertia) if g.leg_reaction else 0.0
+            plan = self.mpc.solve(state, *problem, disturbance=dist + react)
             lever, height = problem[3][0], problem[4][0]
-            a = self.mpc.acceleration(plan.first * problem[2][0][:, None], lever, height, dist)
+            a = self.mpc.acceleration(plan.first * problem[2][0][:, None], lever, height,
+                                      dist + (react[0] if g.leg_reaction else 0.0))
             discrete.get_mutable_vector(self.groups["prediction"]).SetFromVector(
                 np.concatenate([state[3:] + a * g.mpc_period, [1.0]]))
             discrete.get_mutable_vector(self.groups["disturbance"]).SetFromVector(dist)
@@ -368,11 +412,12 @@ def _make_system():
             tau = np.empty(12)
             for i, leg in enumerate(self.spec.legs):
                 j = slice(3 * i, 3 * i + 3)
+                target = q_ref[j]
                 if down[i]:
-                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_stance[j], self.kd_stance[j],
+                    tau[j] = leg_torques(leg, q[j], qd[j], target, qd_ref[j], self.kp_stance[j], self.kd_stance[j],
                                          trunk[2], forces[i], self._posture[i])
                 else:
-                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_swing[j], self.kd_swing[j],
+                    tau[j] = leg_torques(leg, q[j], qd[j], target, qd_ref[j], self.kp_swing[j], self.kd_swing[j],
                                          trunk[2])
             output.SetFromVector(tau + hold)
 
