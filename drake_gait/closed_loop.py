@@ -27,7 +27,7 @@ from pydrake.multibody.plant import (
     MultibodyPlant,
     MultibodyPlantConfig,
 )
-from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains
+from pydrake.multibody.tree import JointActuatorIndex, PdControllerGains, SpatialInertia
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import PidController
 from pydrake.systems.framework import BasicVector, Diagram, DiagramBuilder, EventStatus, LeafSystem
@@ -76,6 +76,9 @@ class PlantConfig:
     initial_speed_from_command: bool = True
     #: a foot counts as in contact above this normal force, N
     contact_force_threshold: float = 1.0
+    #: scales the trunk's mass (robustness runs: a payload the controller does not know; its inertia scales with
+    #: it, the COM stays), set on the context when the run is initialized
+    trunk_mass_scale: float = 1.0
 
     def contact_params(self) -> ContactParams:
         # (float(): SceneGraph's proximity properties are typed; an int from Python code would be
@@ -89,6 +92,8 @@ class PlantConfig:
             raise ValueError(f"PlantConfig.base = {self.base!r} must be 'planar' or 'free'")
         if not self.time_step > 0.0:
             raise ValueError(f"PlantConfig.time_step = {self.time_step!r} must be > 0 s (SAP is discrete)")
+        if not (isinstance(self.trunk_mass_scale, (int, float)) and 0.5 <= self.trunk_mass_scale <= 2.0):
+            raise ValueError(f"PlantConfig.trunk_mass_scale = {self.trunk_mass_scale!r} must be in [0.5, 2]")
 
 
 def validate_controller(controller: Controller, config: PlantConfig) -> None:
@@ -549,6 +554,11 @@ def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float 
         # the stack's references start at the retargeted first sample, with the trunk where its plan has it
         plan = loop.stack.plan
         desired_state = loop.joint_map.desired_state(plan.q[0], plan.qdot[0])
+    if loop.config.trunk_mass_scale != 1.0:
+        trunk = plant.GetBodyByName(loop.robot.trunk, loop.model)
+        m = trunk.CalcSpatialInertiaInBodyFrame(plant.CreateDefaultContext())
+        k = float(loop.config.trunk_mass_scale)
+        trunk.SetSpatialInertiaInBodyFrame(pctx, SpatialInertia(k * m.get_mass(), m.get_com(), m.get_unit_inertia()))
     set_leg_positions(plant, pctx, loop.model, desired_state[:12])
     for joint, qd in zip((plant.GetJointByName(n, loop.model) for n in loop.robot.joint_names), desired_state[12:]):
         joint.set_angular_rate(pctx, float(qd))

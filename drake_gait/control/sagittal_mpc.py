@@ -42,7 +42,7 @@ class MpcWeights:
     dt: float = 0.025
     #: position and velocity weights per axis: x, z, theta (1/m^2 or 1/rad^2, and per (m/s)^2, (rad/s)^2)
     w_position: list[float] = field(default_factory=lambda: [50.0, 2000.0, 2000.0])
-    w_velocity: list[float] = field(default_factory=lambda: [20.0, 50.0, 20.0])
+    w_velocity: list[float] = field(default_factory=lambda: [100.0, 50.0, 20.0])
     #: force regularisers, 1/N^2
     r_fz: float = 1.0e-4
     r_fx: float = 5.0e-4
