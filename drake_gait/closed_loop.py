@@ -137,8 +137,9 @@ class FootContactSensor(LeafSystem):
     """Measured foot contact from the plant's contact results.
 
     Input ``contact_results``. Outputs ``foot_contact`` (4: 1.0 when the foot's sphere presses on
-    the ground with more than ``threshold`` N, LEGS order LF, LH, RF, RH) and
-    ``body_contact`` (1: 1.0 when any other body of the robot touches the ground: a fall). The feet are
+    the ground with more than ``threshold`` N, LEGS order LF, LH, RF, RH),
+    ``body_contact`` (1: 1.0 when any other body of the robot touches the ground: a fall) and ``foot_force``
+    (8: the ground's force on each foot, world fx and fz, N). The feet are
     ``robot``'s (default :func:`~drake_gait.robots.table3`).
     """
 
@@ -152,6 +153,23 @@ class FootContactSensor(LeafSystem):
         self.DeclareAbstractInputPort("contact_results", plant.get_contact_results_output_port().Allocate())
         self.DeclareVectorOutputPort("foot_contact", 4, self._calc_feet)
         self.DeclareVectorOutputPort("body_contact", 1, self._calc_body)
+        self.DeclareVectorOutputPort("foot_force", 8, self._calc_force)
+
+    def _calc_force(self, context, output: BasicVector) -> None:
+        """(fx, fz) per foot, N, world: the ground's force on the foot (LEGS order)."""
+        out = np.zeros(8)
+        results = self.get_input_port(0).Eval(context)
+        for k in range(results.num_point_pair_contacts()):
+            info = results.point_pair_contact_info(k)
+            a, b = int(info.bodyA_index()), int(info.bodyB_index())
+            # contact_force() is the force on body B
+            for body, sign in ((b, 1.0), (a, -1.0)):
+                i = self._feet.get(body)
+                if i is not None and self._world in (a, b):
+                    f = sign * np.asarray(info.contact_force())
+                    out[2 * i] += f[0]
+                    out[2 * i + 1] += f[2]
+        output.SetFromVector(out)
 
     def _pairs(self, context):
         results = self.get_input_port(0).Eval(context)

@@ -115,6 +115,7 @@ class RunResult:
     foot_height: np.ndarray | None = None  # (n, 4) measured, m (closed_loop.FootHeightSensor)
     effort_limit: np.ndarray | None = None  # (12,) the plant's actuator effort limits, N m, JOINT_NAMES order
     mpc_forces: np.ndarray | None = None  # (n, 8) under controller !Stack: the held force plan, (fx, fz) per leg, N, world
+    foot_force: np.ndarray | None = None  # (n, 8) under controller !Stack: the ground's force on each foot, (fx, fz), N, world
 
     @property
     def realtime_factor(self) -> float:
@@ -209,6 +210,7 @@ def build(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=None
     }
     if loop.stack is not None:
         ports["mpc_forces"] = loop.stack.GetOutputPort("mpc_forces")
+        ports["foot_force"] = loop.foot_contact.GetOutputPort("foot_force")
     loggers = add_loggers(builder, ports, loaded.scenario.log_period)
     visualizer = None
     if meshcat is not None:
@@ -369,7 +371,7 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         diagram=built.diagram, meshcat_html=html, foot_height=data["foot_height"],
         effort_limit=np.array([built.loop.plant.GetJointActuatorByName(n, built.loop.model).effort_limit()
                                for n in JOINT_NAMES]),
-        mpc_forces=data.get("mpc_forces"),
+        mpc_forces=data.get("mpc_forces"), foot_force=data.get("foot_force"),
         extras={"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
             built.loop.plant.GetMyContextFromRoot(ctx),
             built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])},

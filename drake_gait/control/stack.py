@@ -77,6 +77,8 @@ class StackGains:
     disturbance_filter: float = 0.3
     #: the force plan includes the planned legs' reaction on the trunk's pitch (ReferencePlan.leg_momentum_rate)
     leg_reaction: bool = True
+    #: a swing leg adds its computed torque M_leg(q) qdd_ref to the PD
+    swing_feedforward: bool = True
     #: the force plan's horizon, weights and bounds
     mpc: MpcWeights = field(default_factory=MpcWeights)
 
@@ -113,6 +115,8 @@ class ReferencePlan:
     #: robot's, nose up positive, minus the single rigid body's ``pitch_inertia * pitch_rate``): what the
     #: swinging legs take out of the trunk's pitch (centroidal dynamics: dL/dt = sum r x f)
     leg_momentum_rate: np.ndarray | None = None
+    #: (n, 12) rad/s^2, paper convention: the retargeted joints' acceleration (the swing's feedforward)
+    qddot: np.ndarray | None = None
 
     def index(self, t: float) -> int:
         """The sample at time ``t`` (clipped to the plan)."""
@@ -177,7 +181,8 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
                          trunk=trunk, com=com, com_rate=np.gradient(com, dt, axis=0),
                          pitch_rate=np.gradient(trunk[:, 2], dt), feet=feet, target=target,
                          target_rate=np.gradient(target, dt, axis=0),
-                         leg_momentum_rate=np.gradient(np.interp(t, t[idx], leg_l), dt))
+                         leg_momentum_rate=np.gradient(np.interp(t, t[idx], leg_l), dt),
+                         qddot=np.gradient(rt.qdot, dt, axis=0))
 
 
 def _leg_momentum(plant, model, spec: QuadrupedSpec, trunk, qdot_model, q_model, dt: float, idx) -> np.ndarray:
@@ -403,8 +408,15 @@ def _make_system():
         def _calc_actuation(self, context, output: BasicVector) -> None:
             x, q, qd, trunk, _ = self._split(context)
             # every leg holds its own weight (a stance leg then passes the planned force to the trunk unchanged)
-            self._plant.SetPositions(self._ctx, self._model, x[:len(x) // 2])
-            hold = -self._plant.CalcGravityGeneralizedForces(self._ctx)[self._jv - len(x) // 2]
+            nq = len(x) // 2
+            self._plant.SetPositions(self._ctx, self._model, x[:nq])
+            hold = -self._plant.CalcGravityGeneralizedForces(self._ctx)[self._jv - nq]
+            qdd_ref = None
+            if self.gains.swing_feedforward and self.plan.qddot is not None:
+                # the swing's computed torque M_leg(q) qdd_ref: a PD alone lags an accelerating reference by
+                # qdd / w^2 (2 cm at a hind foot's touchdown at 8 Hz), and the foot lands late
+                qdd_ref = self.joint_map.sign * self.plan.qddot[self.plan.index(context.get_time())]
+                mass = self._plant.CalcMassMatrix(self._ctx)
             q_ref, qd_ref = self.references(context.get_time())
             stance = self.GetInputPort("stance").Eval(context)
             down = self._down(world_feet(self.spec, q, trunk), stance)
@@ -419,6 +431,9 @@ def _make_system():
                 else:
                     tau[j] = leg_torques(leg, q[j], qd[j], target, qd_ref[j], self.kp_swing[j], self.kd_swing[j],
                                          trunk[2])
+                    if qdd_ref is not None and stance[i] < 0.5:
+                        vi = self._jv[j] - nq
+                        tau[j] += mass[np.ix_(vi, vi)] @ qdd_ref[j]
             output.SetFromVector(tau + hold)
 
         def solve_counts(self, context) -> tuple[int, int]:
