@@ -583,10 +583,6 @@ def initialize(loop: ClosedLoop, root_context, desired_state=None, speed: float 
     set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, 1.0)
     z0 = loop.config.initial_height or standing_height(plant, pctx, loop.model)
     vx = speed if loop.config.initial_speed_from_command else 0.0
-    if loop.stack is not None and loop.config.initial_speed_from_command:
-        # the stack's trunk starts at its plan's speed (the retargeted sweep's, not the command's)
-        plan = loop.stack.plan
-        vx = float((plan.trunk[min(10, len(plan.trunk) - 1), 0] - plan.trunk[0, 0]) / (min(10, len(plan.trunk) - 1) * plan.dt))
     pitch = 0.0
     if loop.stack is not None:
         set_base_pose(plant, pctx, loop.model, loop.config.base, 0.0, 1.0, float(loop.stack.plan.trunk[0, 2]))
