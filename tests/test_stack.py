@@ -43,7 +43,7 @@ def test_mpc_answers_a_nose_up_error_with_the_hind_feet_and_keeps_friction():
     hind, front = plan.fz[0, [1, 3]].sum(), plan.fz[0, [0, 2]].sum()
     assert hind > front + 20.0
     w = mpc.weights
-    assert np.all(np.abs(plan.fx) <= w.friction * plan.fz + 1e-3)
+    assert np.all(np.abs(plan.fx) <= w.friction * plan.fz + 0.1)  # OSQP's tolerance
     assert np.all(plan.fz[down] >= w.f_min - 0.1) and np.all(plan.fz <= w.f_max + 0.1)  # OSQP's tolerance
     # the model's prediction moves the pitch toward the reference
     assert mpc.predict(s0, plan, levers, heights)[-1, 2] < 0.1
