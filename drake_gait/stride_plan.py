@@ -94,6 +94,25 @@ def leg_schedule(phases, rate_stance: float, rate_swing: float, times) -> tuple[
     return st, sigma
 
 
+def friction_qp(solver, options, hess, grad, lo, hi, iz, ix, friction: float):
+    """Solve ``min 1/2 u' H u + g' u`` over box bounds ``lo <= u <= hi`` and the friction pyramid
+    ``|u[ix]| <= friction * u[iz]`` (each fore-aft force within its vertical force's budget) with ``solver``
+    (OSQP); returns ``(solved, u or None)``."""
+    n = len(grad)
+    pair = np.arange(len(iz))
+    rows = np.zeros((2 * len(iz), n))
+    rows[2 * pair, ix], rows[2 * pair + 1, ix] = 1.0, -1.0
+    rows[2 * pair, iz] = rows[2 * pair + 1, iz] = -friction
+    prog = MathematicalProgram()
+    u = prog.NewContinuousVariables(n, "u")
+    prog.AddQuadraticCost(hess, grad, u, is_convex=True)
+    prog.AddBoundingBoxConstraint(lo, hi, u)
+    prog.AddLinearConstraint(rows, np.full(len(rows), -np.inf), np.zeros(len(rows)), u)
+    result = solver.Solve(prog, None, options)
+    ok = bool(result.is_success())
+    return ok, (result.GetSolution(u) if ok else None)
+
+
 class StridePlanner:
     """The sagittal force plan (see the module docstring) for a trunk of ``mass`` (kg) and pitch
     ``inertia`` about its COM (kg m^2)."""
@@ -189,18 +208,7 @@ class StridePlanner:
         # friction budget: fx - mu fz <= 0 and -fx - mu fz <= 0 for every stance force pair
         iz = np.concatenate([np.arange(offset[k], offset[k] + len(lk)) for k, lk in enumerate(legs)])
         ix = iz + np.repeat([len(lk) for lk in legs], [len(lk) for lk in legs])
-        rows = np.zeros((2 * len(iz), n))
-        pair = np.arange(len(iz))
-        rows[2 * pair, ix], rows[2 * pair + 1, ix] = 1.0, -1.0
-        rows[2 * pair, iz] = rows[2 * pair + 1, iz] = -weights.friction
-        prog = MathematicalProgram()
-        u = prog.NewContinuousVariables(n, "u")
-        prog.AddQuadraticCost(hess, grad, u, is_convex=True)
-        prog.AddBoundingBoxConstraint(lo, hi, u)
-        prog.AddLinearConstraint(rows, np.full(len(rows), -np.inf), np.zeros(len(rows)), u)
-        result = self._solver.Solve(prog, None, self._options)
-        ok = result.is_success()
-        sol = result.GetSolution(u) if ok else None
+        ok, sol = friction_qp(self._solver, self._options, hess, grad, lo, hi, iz, ix, weights.friction)
         for k, lk in enumerate(legs):
             o, m = offset[k], len(lk)
             if ok:
@@ -211,4 +219,4 @@ class StridePlanner:
         return fz_out, fx_out, ok
 
 
-__all__ = ["PlanWeights", "StridePlanner", "leg_schedule"]
+__all__ = ["PlanWeights", "StridePlanner", "friction_qp", "leg_schedule"]

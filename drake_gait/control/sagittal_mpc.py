@@ -28,7 +28,9 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pydrake.solvers import MathematicalProgram, OsqpSolver, SolverOptions
+from pydrake.solvers import OsqpSolver, SolverOptions
+
+from ..stride_plan import friction_qp
 
 GRAVITY = 9.81
 
@@ -172,21 +174,10 @@ class SagittalMpc:
             grad[iz] -= 2.0 * w.r_fz * share
             lo[ix], hi[ix] = -w.f_max, w.f_max
             lo[iz], hi[iz] = w.f_min, w.f_max
-        # friction pyramid: fx - mu fz <= 0, -fx - mu fz <= 0
+        # friction pyramid: |fx| <= mu fz per foot down
         ix_all = np.concatenate([np.arange(offset[k], offset[k] + len(lk)) for k, lk in enumerate(legs)])
         iz_all = ix_all + np.repeat([len(lk) for lk in legs], [len(lk) for lk in legs])
-        pair = np.arange(len(ix_all))
-        rows_f = np.zeros((2 * len(ix_all), n))
-        rows_f[2 * pair, ix_all], rows_f[2 * pair + 1, ix_all] = 1.0, -1.0
-        rows_f[2 * pair, iz_all] = rows_f[2 * pair + 1, iz_all] = -w.friction
-        prog = MathematicalProgram()
-        u = prog.NewContinuousVariables(n, "u")
-        prog.AddQuadraticCost(hess, grad, u, is_convex=True)
-        prog.AddBoundingBoxConstraint(lo, hi, u)
-        prog.AddLinearConstraint(rows_f, np.full(len(rows_f), -np.inf), np.zeros(len(rows_f)), u)
-        result = self._solver.Solve(prog, None, self._options)
-        ok = bool(result.is_success())
-        sol = result.GetSolution(u) if ok else None
+        ok, sol = friction_qp(self._solver, self._options, hess, grad, lo, hi, iz_all, ix_all, w.friction)
         for k, lk in enumerate(legs):
             o, m = offset[k], len(lk)
             if ok:
