@@ -103,7 +103,7 @@ def validate_controller(controller: Controller, config: PlantConfig) -> None:
     # (PitchBalance's planar base is checked when the diagram is built, _apply_pitch_balance)
     if isinstance(controller, (StanceLayerConfig, WholeBody, Stack)) and config.base != "planar":
         raise ValueError(f"PlantConfig.base = {config.base!r} must be 'planar' under controller "
-                         f"!{type(controller).__name__} (the stance layer reads the planar joint)")
+                         f"!{type(controller).__name__} (it reads the planar joint)")
 
 
 @dataclass
