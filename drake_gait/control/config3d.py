@@ -86,8 +86,9 @@ class Stack3dGains:
     kd_swing: list[float] = field(default_factory=lambda: [40.0, 50.0, 25.0, 8.0])
     #: swing foot clearance at mid-swing above the ground, m
     clearance: float = 0.06
-    #: ab/adduction damping in stance, N m s/rad
-    kd_abduction: float = 5.0
+    #: ab/adduction damping in stance, N m s/rad: 20 measured best of 5, 20, 40 over experiments/stack3d/robustness.py's
+    #: eight perturbed runs (upright 65.4 of 88 s against 52.5 at 5; every walk kept up, the ramps unchanged on average)
+    kd_abduction: float = 20.0
     #: stance posture PD in the foot Jacobian's null space, and the stance legs' joint damping
     kp_posture: float = 300.0
     kd_posture: float = 10.0

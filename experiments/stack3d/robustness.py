@@ -5,7 +5,8 @@ by seconds with a small change anywhere), so gains are compared over several nea
 
 Runs, each through drake_gait.run.simulate (scenarios from drake_gait.control.build3d.loaded_3d): the walk at 1.19 m/s
 for 8 s at friction 1.0 and 0.8, the walk at 1.0 and 1.4 m/s for 8 s, the paper ramp (20 s) at friction 1.0 and
-0.9, the 1.5 m/s / 0.5 rad/s turn for 8 s, the 2.69 m/s trot for 8 s. Prints each run's fall time (or none), lateral
+0.9, the 1.5 m/s / 0.5 rad/s turn for 8 s, the 2.69 m/s trot for 8 s, and push_3d.yaml's lateral push (1.5 m/s,
+0.2 s at 2 s, 4 s) of +40 N and -40 N. Prints each run's fall time (or none), lateral
 drift / distance, heading change and (the turn) the yaw rate after 2 s, and the battery's total time upright; appends
 one JSON line to experiments/stack3d/robustness.jsonl.
 """
@@ -39,6 +40,8 @@ BATTERY = (
     ("ramp_mu0.9", "paper-ramp", None, {"plant.friction": 0.9}),
     ("turn", "constant:1.5", 8.0, {"yaw_rate": 0.5}),
     ("trot", "constant:2.69", 8.0, {}),
+    ("push+40", "constant:1.5", 4.0, {"push.start": 2.0, "push.force_y": 40.0}),
+    ("push-40", "constant:1.5", 4.0, {"push.start": 2.0, "push.force_y": -40.0}),
 )
 
 
