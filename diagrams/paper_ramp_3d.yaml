@@ -4,7 +4,7 @@
 # through a centroidal convex MPC, stance torques -J^T f, Raibert footholds and ab/adduction for lateral
 # balance; drake_gait/control/stack3d.py). The generator stays sagittal, as the paper's is; heading and
 # lateral speed are held at 0. `make report` runs it beside paper_ramp.yaml and paper_ramp_whole_body.yaml.
-# Status (experiments/stack3d/README.md): it falls in the walk-trot transition (about 11 s).
+# Status (experiments/stack3d/README.md): it falls at 9.8 s (2.2 m/s commanded, the walk band's end).
 description: paper ramp 0 -> 7.5 body lengths/s, free-floating 3-D robot, 3-D stack (beyond the paper)
 profile: paper-ramp
 duration: null
