@@ -158,3 +158,12 @@ def test_turn_3d_yaw_rate_within_15_percent_without_a_fall():
     assert d3["yaw_rate_radps"]["commanded"] == pytest.approx(0.5)
     assert d3["yaw_rate_radps"]["measured"] == pytest.approx(0.5, rel=0.15)
     assert d3["heading_change_rad"] > 1.5 * math.pi
+
+
+def test_the_fmu_generator_drives_the_3d_stack_as_the_python_one():
+    # generator: fmu on a 3-D scenario: the same diagram with the C generator in the Python one's place
+    runs = [simulate(dataclasses.replace(load_scenario(DIAGRAMS / "walk_3d.yaml", over), duration=0.3), record=False)
+            for over in ({"generator": "fmu"}, {})]
+    assert runs[0].loaded.scenario.generator == "fmu" and runs[0].sim_time == pytest.approx(0.3)
+    np.testing.assert_allclose(runs[0].trunk, runs[1].trunk, atol=1e-9)  # measured 3e-14
+    assert runs[0].extras["mpc_solves"] == runs[1].extras["mpc_solves"] == 11
