@@ -69,7 +69,7 @@ def test_csv_profile_relative_to_the_scenario(tmp_path):
 
 @pytest.mark.parametrize("text, message", [
     ("profil: paper-ramp\n", r"unknown key 'profil' \(did you mean profile\? \d+ keys; `drake-gait run --help-keys`"),
-    ("plant: {base: planar, tim_step: 0.001}\n", r"unknown key 'plant.tim_step' \(did you mean time_step\? 12 keys in plant"),
+    ("plant: {base: planar, tim_step: 0.001}\n", r"unknown key 'plant.tim_step' \(did you mean time_step\? 13 keys in plant"),
     # no close match among few keys: every key
     ("meshcat: {colour: red}\n", r"unknown key 'meshcat.colour' \(known in meshcat: record, frames_per_second\)"),
     # the stance gains have some thirty keys: the closest matches and where to see them all, on one short line
