@@ -1,7 +1,9 @@
 # `make report`: set up (venv + package + graphviz) and run the paper's ramp through the
-# closed-loop diagram, writing report/, beside the same ramp with the whole-body stance layer and on the
-# free-floating 3-D robot with the 3-D stack (report/compare/, report/comparison.html; OPENBLAS_NUM_THREADS=1:
-# the 3-D stack's MPC is slower with OpenBLAS's threads).  `make test`: set up and run the whole test suite (what
+# closed-loop diagram, writing report/, beside the same ramp through the locomotion stack, with the whole-body
+# stance layer and on the free-floating 3-D robot with the 3-D stack (report/compare/, report/comparison.html).
+# OPENBLAS_NUM_THREADS=1 for the runs and the tests: the MPCs' small matrices are slower with OpenBLAS's threads,
+# and the threads change the rounding, which the chaotic closed loops amplify (the stack's 4 s trot stays up with
+# one thread and falls at 1.16 s with them): one thread makes every run the same on every run of the suite.  `make test`: set up and run the whole test suite (what
 # CI runs).  `make test-fast`: the unit tests only (no test marked `slow`: no long closed-loop runs).
 # bash: the pip step reads PIPESTATUS (pip's own exit status behind the filter of its output)
 SHELL := /bin/bash
@@ -29,10 +31,10 @@ report: setup
 	  --compare diagrams/paper_ramp_whole_body.yaml --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup
-	$(PY) -m pytest -q
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q
 
 test-fast: setup
-	$(PY) -m pytest -q -m "not slow"
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m "not slow"
 
 lint: setup
 	$(VENV)/bin/ruff check .

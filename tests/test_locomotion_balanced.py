@@ -16,7 +16,7 @@ import pytest
 from drake_gait import metrics as M
 from drake_gait.balance import StanceBand, StanceBandGains, StanceGains, StanceLayer, _fk, _ik, _rates, default_stance_bands
 from drake_gait.closed_loop import PlantConfig, validate_controller
-from drake_gait.controllers import PitchBalance, PlantPd, Stack3d, WholeBody
+from drake_gait.controllers import PitchBalance, PlantPd, Stack, Stack3d, WholeBody
 from drake_gait.controllers import StanceLayer as StanceLayerConfig
 from drake_gait.core.params import GaitParams
 from drake_gait.run import simulate
@@ -97,7 +97,10 @@ def test_scenario_files_turn_the_layer_on_only_in_the_balanced_and_whole_body_sc
         assert isinstance(controller, WholeBody) == path.stem.endswith("_whole_body"), path.name
         # (the *_3d files drive the free-floating 3-D robot with the 3-D stack: tests/test_3d_scenarios.py)
         assert isinstance(controller, Stack3d) == path.stem.endswith("_3d"), path.name
-        assert isinstance(controller, PlantPd) == (not path.stem.endswith(("_balanced", "_whole_body", "_3d"))), path.name
+        # (the *_stack files run the locomotion stack: tests/test_locomotion_stack.py)
+        assert isinstance(controller, Stack) == path.stem.endswith("_stack"), path.name
+        assert isinstance(controller, PlantPd) == (not path.stem.endswith(("_balanced", "_whole_body", "_3d", "_stack"))), \
+            path.name
 
 
 def test_stance_layer_refuses_the_free_base():

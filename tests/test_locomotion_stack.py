@@ -74,7 +74,9 @@ def trot():
 
 
 def test_trot_stays_up_with_the_generators_joint_angles_within_a_band_bound(trot):
-    """The trot's band bound of issue 12 (0.20 rad; 0.15 is its bound over the whole ramp)."""
+    """The trot's band bound of issue 12 (0.20 rad; 0.15 is its bound over the whole ramp). Fragile: one
+    trajectory of a chaotic loop; with OpenBLAS's threads (other rounding; the Makefile runs the suite with one)
+    the same run falls at 1.16 s."""
     run, m = trot
     assert not m["fell"]
     assert m["joint_rms_error_rad"]["overall"] <= 0.20
