@@ -44,7 +44,7 @@ def main(argv=None) -> int:
     run = simulate(loaded, progress=lambda m: print(m, file=sys.stderr, flush=True))
     wall = time.perf_counter() - t0
     m = compute_metrics(run)
-    from drake_gait.model import QUADRUPED_JOINT_MAP  # noqa: I001
+    from drake_gait.model import QUADRUPED_JOINT_MAP
     q_rt = QUADRUPED_JOINT_MAP.to_paper(run.desired_state[:, :12])
     dev = float(np.sqrt(np.mean((q_rt - run.q_desired) ** 2)))
     track = float(np.sqrt(np.mean((run.q_measured - q_rt) ** 2)))
