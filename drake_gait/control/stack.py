@@ -411,27 +411,29 @@ def _make_system():
             nq = len(x) // 2
             self._plant.SetPositions(self._ctx, self._model, x[:nq])
             hold = -self._plant.CalcGravityGeneralizedForces(self._ctx)[self._jv - nq]
-            qdd_ref = None
-            if self.gains.swing_feedforward and self.plan.qddot is not None:
-                # the swing's computed torque M_leg(q) qdd_ref: a PD alone lags an accelerating reference by
-                # qdd / w^2 (2 cm at a hind foot's touchdown at 8 Hz), and the foot lands late
-                qdd_ref = self.joint_map.sign * self.plan.qddot[self.plan.index(context.get_time())]
-                mass = self._plant.CalcMassMatrix(self._ctx)
-            q_ref, qd_ref = self.references(context.get_time())
+            t = context.get_time()
+            q_ref, qd_ref = self.references(t)
             stance = self.GetInputPort("stance").Eval(context)
             down = self._down(world_feet(self.spec, q, trunk), stance)
             forces = context.get_discrete_state(self.groups["forces"]).value().reshape(N_LEGS, 2)
+            # the swing's computed torque M_leg(q) qdd_ref: a PD alone lags an accelerating reference by
+            # qdd / w^2 (2 cm at a hind foot's touchdown at 8 Hz), and the foot lands late; the mass matrix
+            # only when a leg swings
+            feedforward = (self.gains.swing_feedforward and self.plan.qddot is not None
+                           and bool(np.any(np.asarray(stance) < 0.5)))
+            if feedforward:
+                qdd_ref = self.joint_map.sign * self.plan.qddot[self.plan.index(t)]
+                mass = self._plant.CalcMassMatrix(self._ctx)
             tau = np.empty(12)
             for i, leg in enumerate(self.spec.legs):
                 j = slice(3 * i, 3 * i + 3)
-                target = q_ref[j]
                 if down[i]:
-                    tau[j] = leg_torques(leg, q[j], qd[j], target, qd_ref[j], self.kp_stance[j], self.kd_stance[j],
+                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_stance[j], self.kd_stance[j],
                                          trunk[2], forces[i], self._posture[i])
                 else:
-                    tau[j] = leg_torques(leg, q[j], qd[j], target, qd_ref[j], self.kp_swing[j], self.kd_swing[j],
+                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_swing[j], self.kd_swing[j],
                                          trunk[2])
-                    if qdd_ref is not None and stance[i] < 0.5:
+                    if feedforward and stance[i] < 0.5:
                         vi = self._jv[j] - nq
                         tau[j] += mass[np.ix_(vi, vi)] @ qdd_ref[j]
             output.SetFromVector(tau + hold)
