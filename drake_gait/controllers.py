@@ -110,8 +110,12 @@ class Stack:
 
     gains: StackGains = field(default_factory=StackGains)
     #: the retargeting; its forward corner at 1 Hz (the trunk's forward speed changes only as fast as ground
-    #: forces within friction make it: at the retargeting's own 3 Hz a 1.19 m/s walk asks 30 m/s^2)
-    retarget: RetargetConfig = field(default_factory=lambda: RetargetConfig(forward_corner_frequency=1.0))
+    #: forces within friction make it: at the retargeting's own 3 Hz a 1.19 m/s walk asks 30 m/s^2), and the
+    #: ground's limits on the trunk's acceleration (force_weight; without them a quarter of a trot's samples
+    #: ask the ground to pull the trunk down, which no force plan can track; 0.1 rad per m/s^2: the rows hold
+    #: within 0.5 m/s^2 and Gauss-Newton settles within its 80 iterations, at 1.0 it does not)
+    retarget: RetargetConfig = field(default_factory=lambda: RetargetConfig(
+        forward_corner_frequency=1.0, force_weight=0.1, iterations=80))
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")

@@ -109,3 +109,47 @@ def test_bad_config_is_one_clear_value_error(field, value):
     cfg = dataclasses.replace(RetargetConfig(), **{field: value})
     with pytest.raises(ValueError, match=rf"retarget\.{field} = .* is invalid: must be"):
         cfg.validate()
+
+
+def _second_derivative(y, t):
+    return np.gradient(np.gradient(y, t), t)
+
+
+def test_ground_limits_make_the_trunk_acceleration_one_the_ground_can_give(trot):
+    """With ``force_weight`` the trunk's planned acceleration needs no pull from the ground, stays within friction
+    and within ``max_support`` body weights while a foot is down, and is ballistic in flight (measured on the 2 s
+    trot: without the rows 24 % of its samples ask the ground to pull, z'' down to -33 m/s^2)."""
+    traj0, rt0 = trot
+    cfg = RetargetConfig(forward_corner_frequency=1.0, force_weight=0.1, iterations=80)
+    traj, rt = _retarget(2.69, cfg=cfg)
+    keep = traj.t >= 0.5
+    down = np.asarray(traj.stance).any(axis=1)
+    for label, r in (("without", rt0), ("with", rt)):
+        zdd = _second_derivative(r.body_z, traj.t)[keep]
+        xdd = _second_derivative(r.body_x, traj.t)[keep]
+        support = (zdd + 9.81)[down[keep]]
+        pull = float(np.mean(support < -0.5))
+        slip = float(np.mean(np.abs(xdd[down[keep]]) > cfg.friction * np.maximum(support, 0.0) + 0.5))
+        print(label, f"pull {pull:.3f}, beyond friction {slip:.3f}, z'' min {zdd.min():.1f}, max {zdd.max():.1f} m/s^2")
+    assert pull < 0.02 and slip < 0.05  # within 0.5 m/s^2 of the limits (the rows hold at 10 ms knots)
+    assert zdd.max() <= cfg.max_support * 9.81 - 9.81 + 2.0
+    # ballistic where the knots on both sides (10 ms apart) are in flight: z'' is linear between knots
+    inner = np.convolve((~down).astype(float), np.ones(21) / 21.0, mode="same") > 1.0 - 1e-9
+    flight = inner[keep]
+    assert flight.any() and np.all(np.abs(zdd[flight] + 9.81) < 1.0)
+    c = consistency(rt, traj, SPEC).select(keep)
+    assert c["height_max"] < 0.002 and c["slip_rms_max"] < 0.05  # still on the ground, without slip
+    assert np.sqrt(np.mean((rt.q - traj.q)[keep] ** 2)) < 0.15
+
+
+def test_speed_rows_hold_the_trunk_to_the_command():
+    """``speed_weight`` trades joint deviation for the commanded speed (2 s walk at 1.19 m/s)."""
+    traj, rt0 = _retarget(1.19, 2.0, RetargetConfig(forward_corner_frequency=1.0))
+    _, rt = _retarget(1.19, 2.0, RetargetConfig(forward_corner_frequency=1.0, speed_weight=1.0))
+    keep = traj.t >= 0.5
+
+    def ratio(r):
+        return float(np.mean(r.body_xdot[keep]) / np.mean(traj.speed[keep]))
+
+    print(f"speed / command: without {ratio(rt0):.3f}, with {ratio(rt):.3f}")
+    assert ratio(rt) > ratio(rt0) + 0.05 and abs(ratio(rt) - 1.0) < abs(ratio(rt0) - 1.0)

@@ -87,6 +87,22 @@ class RetargetConfig:
     clearance: float = 0.01
     #: weight of the flight rows (z'' = -g, theta'' = 0 while no foot is down), relative to lambda
     flight_weight: float = 1.0
+    #: weight of the trunk's forward speed against the commanded speed (the generator's smoothed ``speed``)
+    #: at every knot, rad per m/s (0: off): without it the nearest joints sweep the trunk at 0.46-0.76 of the
+    #: command (the generator's stance sweep on this robot's legs is shorter than eq 19's stride)
+    speed_weight: float = 0.0
+    #: weight of the ground's limits on the trunk's acceleration, rad per m/s^2 (0: off): with a foot down the
+    #: ground can only push (z'' + g >= 0) within friction (|x''| <= friction (z'' + g)) and up to
+    #: ``max_support``; with none down the trunk is ballistic (z'' = -g, x'' = 0, theta'' = 0, at this weight
+    #: instead of ``flight_weight``'s)
+    force_weight: float = 0.0
+    #: friction coefficient of those limits (the force plan's, MpcWeights.friction)
+    friction: float = 0.5
+    #: and the most the ground may carry, in body weights (z'' + g <= max_support g): the legs' push is bounded
+    max_support: float = 3.0
+    #: weight of the trunk's pitch acceleration against the bounds ``retarget_offline(pitch_bounds=...)`` gives
+    #: (what the feet down can balance of the swinging legs' reaction), rad per rad/s^2 (0: off)
+    pitch_weight: float = 0.0
 
     def validate(self, where: str = "retarget") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
@@ -102,6 +118,11 @@ class RetargetConfig:
             "blend_time": (lambda v: 0.0 < v <= 1.0, "must be in (0, 1] s"),
             "clearance": (lambda v: 0.0 <= v <= 0.2, "must be in [0, 0.2] m"),
             "flight_weight": (lambda v: v >= 0.0, "must be >= 0"),
+            "speed_weight": (lambda v: v >= 0.0, "must be >= 0 rad per m/s (0: off)"),
+            "force_weight": (lambda v: v >= 0.0, "must be >= 0 rad per m/s^2 (0: off)"),
+            "friction": (lambda v: 0.0 < v <= 2.0, "must be in (0, 2]"),
+            "max_support": (lambda v: v >= 1.0, "must be >= 1 body weight"),
+            "pitch_weight": (lambda v: v >= 0.0, "must be >= 0 rad per rad/s^2 (0: off)"),
         }
         for f in fields(self):
             ok, rule = rules[f.name]
@@ -337,7 +358,7 @@ def _targets(body, hold_x, r):
 
 
 class _Stage1:
-    def __init__(self, spec, cfg, t, qm, stance):
+    def __init__(self, spec, cfg, t, qm, stance, speed=None, pitch_bounds=None):
         self.spec, self.cfg = spec, cfg
         self.t = t
         dt = float(t[1] - t[0])
@@ -359,6 +380,51 @@ class _Stage1:
         self.smooth_w = np.sqrt(lam[None, :] * self.spline.h / dt) * np.where(flight, 1.0 + cfg.flight_weight, 1.0)[:, None]
         self.smooth_target = np.zeros((kc - 2, 3))
         self.smooth_target[flight, 0] = -GRAVITY
+        per_knot = np.sqrt(self.spline.h / dt)  # a knot's rows stand for h / dt samples
+        inside = knots <= t[-1]
+        if cfg.force_weight > 0.0:
+            self.smooth_w[flight] = np.maximum(self.smooth_w[flight], cfg.force_weight * per_knot)
+        self.force_w = np.where(~flight & inside, cfg.force_weight * per_knot, 0.0)
+        self.pitch_b = None
+        if cfg.pitch_weight > 0.0 and pitch_bounds is not None:
+            pb = np.asarray(pitch_bounds, dtype=float)
+            self.pitch_b = np.stack([np.interp(knots, t, pb[:, 0]), np.interp(knots, t, pb[:, 1])], axis=1)
+            self.pitch_w = np.where(inside, cfg.pitch_weight * per_knot, 0.0)
+            # in flight the bounds meet (no foot to balance the legs): the flight row asks their middle
+            self.smooth_target[flight, 1] = self.pitch_b[flight].mean(axis=1)
+        self.speed_rows = None
+        if cfg.speed_weight > 0.0 and speed is not None:
+            seg, w = self.spline.basis(knots[inside], order=1)
+            v = np.interp(knots[inside], t, np.asarray(speed, dtype=float))
+            self.speed_rows = (seg, w, v, cfg.speed_weight * per_knot)
+
+    def _ground_rows(self, ctrl):
+        """The ground's limit rows (:attr:`RetargetConfig.force_weight`) at each knot with a foot down: hinge
+        residuals (knots, 4) of ``-(z'' + g)``, ``x'' - mu (z'' + g)``, ``-x'' - mu (z'' + g)``,
+        ``z'' + g - max_support g`` where positive, and their coefficients on the knot's (z'', x'') (4, 2)."""
+        h2 = self.spline.h ** 2
+        dd = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / h2
+        support = dd[:, 0] + GRAVITY
+        mu = self.cfg.friction
+        viol = np.stack([-support, dd[:, 2] - mu * support, -dd[:, 2] - mu * support,
+                         support - self.cfg.max_support * GRAVITY], axis=1)
+        coef = np.array([[-1.0, 0.0], [-mu, 1.0], [-mu, -1.0], [1.0, 0.0]])  # on (z'', x'')
+        active = (viol > 0.0) & (self.force_w[:, None] > 0.0)
+        res = np.where(active, viol, 0.0) * self.force_w[:, None]
+        return res, active, coef
+
+    def _pitch_rows(self, ctrl):
+        """Hinge residuals (knots, 2) of ``theta'' - upper`` and ``lower - theta''`` where positive (weighted), the
+        rows' sign on theta'' (2,) and which are active (knots, 2)."""
+        dd = (ctrl[:-2, 1] - 2.0 * ctrl[1:-1, 1] + ctrl[2:, 1]) / self.spline.h ** 2
+        viol = np.stack([dd - self.pitch_b[:, 1], self.pitch_b[:, 0] - dd], axis=1)
+        active = (viol > 0.0) & (self.pitch_w[:, None] > 0.0)
+        return np.where(active, viol, 0.0) * self.pitch_w[:, None], np.array([1.0, -1.0]), active
+
+    def _speed_residuals(self, ctrl):
+        seg, w, v, wt = self.speed_rows
+        xd = np.einsum("mj,mj->m", w, ctrl[seg[:, None] + np.arange(4), 2])
+        return wt * (xd - v)
 
     def residuals(self, ctrl, holds_x, q, jacobian: bool):
         """Cost at (control points, footholds, stance-row joints ``q`` (m, 3)) and, with ``jacobian``, the
@@ -410,6 +476,14 @@ class _Stage1:
         smooth = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / self.spline.h ** 2 - self.smooth_target
         sres = self.smooth_w * smooth
         cost += float(np.sum(sres ** 2))
+        gres, gactive, gcoef = self._ground_rows(ctrl)
+        cost += float(np.sum(gres ** 2))
+        vres = self._speed_residuals(ctrl) if self.speed_rows is not None else None
+        if vres is not None:
+            cost += float(np.sum(vres ** 2))
+        pres = self._pitch_rows(ctrl) if self.pitch_b is not None else None
+        if pres is not None:
+            cost += float(np.sum(pres[0] ** 2))
         if not jacobian:
             return cost, None, None
         nu = 3 * self.spline.count
@@ -428,6 +502,27 @@ class _Stage1:
             ub = 3 * (kk[:, None] + np.arange(3)) + c
             ab = self.smooth_w[:, c:c + 1] * np.array([1.0, -2.0, 1.0]) / self.spline.h ** 2
             ne.add(ub, np.full(len(kk), -1), ab, np.zeros(len(kk)), sres[:, c])
+        # the ground's limits: rows on the z and x second differences of knots k, k+1, k+2
+        second = np.array([1.0, -2.0, 1.0]) / self.spline.h ** 2
+        for r in range(4):
+            on = gactive[:, r]
+            if not on.any():
+                continue
+            kr = kk[on]
+            ub = np.concatenate([3 * (kr[:, None] + np.arange(3)) + 0, 3 * (kr[:, None] + np.arange(3)) + 2], axis=1)
+            wt = self.force_w[on][:, None]
+            ab = np.concatenate([wt * gcoef[r, 0] * second, wt * gcoef[r, 1] * second], axis=1)
+            ne.add(ub, np.full(len(kr), -1), ab, np.zeros(len(kr)), gres[on, r])
+        if pres is not None:
+            for r in range(2):
+                on = pres[2][:, r]
+                if on.any():
+                    kr = kk[on]
+                    ab = self.pitch_w[on][:, None] * pres[1][r] * second
+                    ne.add(3 * (kr[:, None] + np.arange(3)) + 1, np.full(len(kr), -1), ab, np.zeros(len(kr)), pres[0][on, r])
+        if vres is not None:
+            seg, w, _, wt = self.speed_rows
+            ne.add(3 * (seg[:, None] + np.arange(4)) + 2, np.full(len(seg), -1), wt * w, np.zeros(len(seg)), vres)
 
         def back(db, dh):
             """The joints' Gauss-Newton step given the body's and footholds': dq = A_qq^-1 (W^2 J^T dp - g_q)."""
@@ -609,9 +704,11 @@ def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance):
     return q
 
 
-def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = None) -> RetargetResult:
+def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = None, pitch_bounds=None) -> RetargetResult:
     """Retarget a :class:`~drake_gait.core.generator.GaitTrajectory` for ``spec`` (see the module docstring).
 
+    ``pitch_bounds`` (n, 2: lower, upper per sample, rad/s^2), with ``cfg.pitch_weight`` > 0, bounds the trunk's
+    pitch acceleration (the caller's balance of the legs' reaction: :func:`drake_gait.control.stack.reference_plan`).
     Keeps ``traj``'s samples, phases and stance flags; raises ValueError for an invalid ``cfg`` or a
     trajectory of fewer than 4 samples."""
     cfg = cfg or RetargetConfig()
@@ -625,7 +722,10 @@ def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = Non
     n = len(t)
     r = spec.foot_radius
     feet = np.stack([foot_position(leg, qm[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
-    stage = _Stage1(spec, cfg, t, qm, stance)
+    if pitch_bounds is not None and np.shape(pitch_bounds) != (len(t), 2):
+        raise ValueError(f"pitch_bounds has shape {np.shape(pitch_bounds)}: it must be ({len(t)}, 2), one (lower, upper) "
+                         "per sample (retarget_offline)")
+    stage = _Stage1(spec, cfg, t, qm, stance, getattr(traj, "speed", None), pitch_bounds)
     ctrl, holds_x = stage.solve(feet, stance, qm)
     body = stage.spline.evaluate(ctrl, t)
     rate = stage.spline.evaluate(ctrl, t, order=1)

@@ -149,8 +149,47 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
                    smoothing: float = 0.12, com_stride: int = 5) -> ReferencePlan:
     """Retarget the generator's trajectory ``traj`` (a ``GaitTrajectory``) for ``spec`` and add the robot's COM
     along it, computed with ``plant`` (the planar model instance ``model``) every ``com_stride`` samples and
-    interpolated between; the force plan's target is the COM and pitch smoothed over ``smoothing`` s."""
-    rt = retarget_offline(traj, spec, cfg)
+    interpolated between; the force plan's target is the COM and pitch smoothed over ``smoothing`` s.
+
+    With ``cfg.pitch_weight`` > 0 the retargeting runs twice: the second bounds the trunk's pitch acceleration
+    to what the first plan's feet can balance of its legs' reaction (:func:`pitch_bounds`), so the trunk pitches
+    where the ground cannot hold it level (centroidal dynamics: the legs' momentum rate plus the trunk's is
+    the feet's moment about the COM)."""
+    cfg = cfg or RetargetConfig()
+    plan = _plan(retarget_offline(traj, spec, cfg), traj, spec, plant, model, smoothing, com_stride)
+    if cfg.pitch_weight > 0.0:
+        bounds = pitch_bounds(plan, spec, cfg.friction)
+        plan = _plan(retarget_offline(traj, spec, cfg, bounds), traj, spec, plant, model, smoothing, com_stride)
+    return plan
+
+
+def pitch_bounds(plan: ReferencePlan, spec: QuadrupedSpec, friction: float, margin: float = 0.8,
+                 sigma: float = 0.01) -> np.ndarray:
+    """(n, 2) bounds on the trunk's pitch acceleration, rad/s^2, that the feet down in ``plan`` can balance: the
+    moment about the COM that the plan's vertical force ``F = m (z'' + g)`` gives at the feet's levers, ``[F
+    min X - mu F H, F max X + mu F H]`` (shrunk about its middle to ``margin`` of its width: the force plan's
+    headroom), less the legs' own momentum rate, over the pitch inertia; in flight both are ``-dL_legs/dt / I``.
+    Rates from the plan's sampled COM and momentum smoothed over ``sigma`` s."""
+    dt = plan.dt
+    com = smooth(plan.com, sigma, dt)
+    acc = np.gradient(np.gradient(com, dt, axis=0), dt, axis=0)
+    force = np.maximum(spec.mass * (acc[:, 1] + 9.81), 0.0)
+    lever = plan.feet[..., 0] - com[:, None, 0]
+    height = np.maximum(com[:, None, 1] - plan.feet[..., 1], 0.0)
+    down = plan.stance
+    any_down = down.any(axis=1)
+    big = np.where(any_down, np.where(down, lever, -np.inf).max(axis=1), 0.0)
+    small = np.where(any_down, np.where(down, lever, np.inf).min(axis=1), 0.0)
+    h = np.where(down, height, 0.0).max(axis=1)
+    lo = force * small - friction * force * h
+    hi = force * big + friction * force * h
+    mid, half = 0.5 * (lo + hi), 0.5 * margin * (hi - lo)
+    legs = smooth(plan.leg_momentum_rate, sigma, dt)
+    return np.stack([mid - half - legs, mid + half - legs], axis=1) / spec.pitch_inertia
+
+
+def _plan(rt, traj, spec: QuadrupedSpec, plant, model, smoothing: float, com_stride: int) -> ReferencePlan:
+    """:func:`reference_plan`'s plan from one retargeting ``rt``."""
     dt = float(traj.t[1] - traj.t[0])
     n = len(rt.q)
     x0 = float(rt.body_x[0])
