@@ -17,23 +17,81 @@ def foot_position(leg: LegSpec, q) -> np.ndarray:
     """Foot centre (x, z) in the trunk frame for model angles ``q`` (..., 3): shape (..., 2)."""
     q = np.asarray(q, dtype=float)
     a = np.cumsum(q, axis=-1)
-    seg = np.asarray(leg.segments)
-    x = leg.hip_x - np.sum(seg * np.sin(a), axis=-1)
-    z = -np.sum(seg * np.cos(a), axis=-1)
-    return np.stack([x, z], axis=-1)
+    return _position(leg, np.sin(a), np.cos(a))
 
 
 def foot_jacobian(leg: LegSpec, q) -> np.ndarray:
     """d(x, z)/dq of :func:`foot_position`: shape (..., 2, 3)."""
     q = np.asarray(q, dtype=float)
     a = np.cumsum(q, axis=-1)
-    seg = np.asarray(leg.segments)
-    dx = -seg * np.cos(a)  # d x / d a_k
-    dz = seg * np.sin(a)
-    # a_k depends on q_j for j <= k: column j sums the segments from j on
-    jx = np.flip(np.cumsum(np.flip(dx, -1), -1), -1)
-    jz = np.flip(np.cumsum(np.flip(dz, -1), -1), -1)
-    return np.stack([jx, jz], axis=-2)
+    return _jacobian(leg, np.sin(a), np.cos(a))
+
+
+def foot_position_and_jacobian(leg: LegSpec, q) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`foot_position` and :func:`foot_jacobian` at the same ``q`` (one sine and cosine of the angles)."""
+    q = np.asarray(q, dtype=float)
+    a = np.cumsum(q, axis=-1)
+    s, c = np.sin(a), np.cos(a)
+    return _position(leg, s, c), _jacobian(leg, s, c)
+
+
+# The sums over a leg's three segments are written out left to right, ((k0 + k1) + k2): the order numpy's sum and
+# cumulative sum over three elements take, so these give the same bits as the np.sum / flipped np.cumsum they
+# replace (what the closed loops' chaos needs), without their per-call cost.
+def _position(leg: LegSpec, s, c) -> np.ndarray:
+    """Foot centre (..., 2) from the sines ``s`` and cosines ``c`` (..., 3) of the absolute segment angles."""
+    l1, l2, l3 = leg.segments
+    out = np.empty(s.shape[:-1] + (2,))
+    out[..., 0] = leg.hip_x - ((l1 * s[..., 0] + l2 * s[..., 1]) + l3 * s[..., 2])
+    out[..., 1] = -((l1 * c[..., 0] + l2 * c[..., 1]) + l3 * c[..., 2])
+    return out
+
+
+def _jacobian(leg: LegSpec, s, c) -> np.ndarray:
+    """Foot Jacobian (..., 2, 3) from the sines ``s`` and cosines ``c`` (..., 3) of the absolute segment angles."""
+    l1, l2, l3 = leg.segments
+    # d x / d a_k = -l_k cos a_k, d z / d a_k = l_k sin a_k; a_k depends on q_j for j <= k: column j sums the
+    # segments from j on (from the distal end inward)
+    dx1, dx2, dx3 = -l1 * c[..., 0], -l2 * c[..., 1], -l3 * c[..., 2]
+    dz1, dz2, dz3 = l1 * s[..., 0], l2 * s[..., 1], l3 * s[..., 2]
+    out = np.empty(s.shape[:-1] + (2, 3))
+    out[..., 0, 2] = dx3
+    out[..., 0, 1] = dx3 + dx2
+    out[..., 0, 0] = (dx3 + dx2) + dx1
+    out[..., 1, 2] = dz3
+    out[..., 1, 1] = dz3 + dz2
+    out[..., 1, 0] = (dz3 + dz2) + dz1
+    return out
+
+
+def leg_trig(q) -> tuple[list[float], list[float]]:
+    """Sines and cosines (lists of Python floats) of the absolute segment angles of legs with model angles ``q``
+    (a flat sequence of 3 per leg), by the same numpy sine and cosine as :func:`foot_position` (the same bits):
+    the inputs of :func:`leg_position` and :func:`leg_jacobian`, one leg's three at a time."""
+    q = [float(v) for v in q]
+    a = []
+    for i in range(0, len(q), 3):
+        a1 = q[i]
+        a2 = a1 + q[i + 1]
+        a.extend((a1, a2, a2 + q[i + 2]))
+    a = np.array(a)
+    return np.sin(a).tolist(), np.cos(a).tolist()
+
+
+def leg_position(leg: LegSpec, s, c) -> tuple[float, float]:
+    """One leg's foot centre (x, z) in the trunk frame from the sines ``s`` and cosines ``c`` (3) of its absolute
+    segment angles (:func:`leg_trig`), in scalars: the same values as :func:`foot_position`."""
+    l1, l2, l3 = leg.segments
+    return (leg.hip_x - ((l1 * s[0] + l2 * s[1]) + l3 * s[2]), -((l1 * c[0] + l2 * c[1]) + l3 * c[2]))
+
+
+def leg_jacobian(leg: LegSpec, s, c) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+    """One leg's foot Jacobian rows (d x / dq, d z / dq) from :func:`leg_trig`'s sines and cosines, in scalars: the
+    same values as :func:`foot_jacobian`."""
+    l1, l2, l3 = leg.segments
+    dx3, dz3 = -l3 * c[2], l3 * s[2]
+    dx2, dz2 = dx3 + -l2 * c[1], dz3 + l2 * s[1]
+    return (dx2 + -l1 * c[0], dx2, dx3), (dz2 + l1 * s[0], dz2, dz3)
 
 
 def nearest_ik(leg: LegSpec, q0, target, iterations: int = 8, damping: float = 1e-4,
@@ -162,8 +220,8 @@ def projected_ik(leg: LegSpec, q0, target, q_start=None, iterations: int = 30, t
     q = np.array(q0 if q_start is None else q_start, dtype=float, copy=True)
     eye = damping * np.eye(2)
     for _ in range(iterations):
-        j = foot_jacobian(leg, q)
-        e = target - foot_position(leg, q)
+        p, j = foot_position_and_jacobian(leg, q)
+        e = target - p
         d = q0 - q
         lam = _solve2(j @ np.swapaxes(j, -1, -2) + eye, e - np.einsum("...ij,...j->...i", j, d))
         dq = d + np.einsum("...ji,...j->...i", j, lam)

@@ -46,7 +46,7 @@ import numpy as np
 from ..core.generator import generate
 from ..joint_map import JointMap
 from ..robots.spec import QuadrupedSpec
-from .kinematics import foot_jacobian, foot_position
+from .kinematics import leg_jacobian, leg_position, leg_trig
 from .retarget import RetargetConfig, retarget_offline
 from .sagittal_mpc import MpcWeights, SagittalMpc
 
@@ -248,30 +248,60 @@ def leg_torques(leg, q, qd, q_ref, qd_ref, kp, kd, pitch: float, force=None, pos
     foot Jacobian ``J``: the leg's internal shape, which the ground does not hold); ``posture = (M, w, zeta)``
     (the leg's 3 x 3 mass-matrix block, rad/s, damping ratio) replaces the PD along it by one at ``w`` on
     the motion's own inertia ``n^T M n``."""
-    e, ed = q_ref - q, qd_ref - qd
-    tau = kp * e + kd * ed
-    if force is not None:
-        j = foot_jacobian(leg, q)
-        c, s = math.cos(pitch), math.sin(pitch)
-        f_trunk = np.array([c * force[0] + s * force[1], -s * force[0] + c * force[1]])
-        tau = tau - j.T @ f_trunk
-        if posture is not None:
-            m, w, zeta = posture
-            n = np.cross(j[0], j[1])
-            n /= max(np.linalg.norm(n), 1e-12)
-            inertia = float(n @ m @ n)
-            tau = tau + n * (inertia * (w * w * (n @ e) + 2.0 * zeta * w * (n @ ed)) - n @ (kp * e + kd * ed))
-    return tau
+    s, c = leg_trig(q)
+    if posture is not None:
+        posture = (np.asarray(posture[0], dtype=float).tolist(), float(posture[1]), float(posture[2]))
+    return np.array(_leg_torques(leg, s, c, _floats(q), _floats(qd), _floats(q_ref), _floats(qd_ref), _floats(kp),
+                                 _floats(kd), float(pitch), None if force is None else _floats(force), posture))
+
+
+def _floats(v) -> list[float]:
+    return np.asarray(v, dtype=float).tolist()
+
+
+def _leg_torques(leg, s, c, q, qd, q_ref, qd_ref, kp, kd, pitch: float, force, posture) -> list[float]:
+    """:func:`leg_torques` in Python floats (the closed loop's hot path: numpy's per-call cost on 3-vectors was
+    most of a step): every argument a list of floats (``s``, ``c`` the leg's :func:`~drake_gait.control.kinematics.leg_trig`
+    at ``q``; ``posture``'s mass block nested lists). Each product and sum is taken in the order numpy and BLAS
+    take them on 3-vectors (``J^T f``, the cross product, the norm, ``n^T M n`` and the dot products), so the
+    torques are the same bits as the array formulation's."""
+    e = [q_ref[0] - q[0], q_ref[1] - q[1], q_ref[2] - q[2]]
+    ed = [qd_ref[0] - qd[0], qd_ref[1] - qd[1], qd_ref[2] - qd[2]]
+    pd = [kp[0] * e[0] + kd[0] * ed[0], kp[1] * e[1] + kd[1] * ed[1], kp[2] * e[2] + kd[2] * ed[2]]
+    if force is None:
+        return pd
+    (jx0, jx1, jx2), (jz0, jz1, jz2) = leg_jacobian(leg, s, c)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    f0, f1 = force
+    ft0, ft1 = cp * f0 + sp * f1, -sp * f0 + cp * f1
+    tau = [pd[0] - (jx0 * ft0 + jz0 * ft1), pd[1] - (jx1 * ft0 + jz1 * ft1), pd[2] - (jx2 * ft0 + jz2 * ft1)]
+    if posture is None:
+        return tau
+    m, w, zeta = posture
+    n0, n1, n2 = jx1 * jz2 - jx2 * jz1, jx2 * jz0 - jx0 * jz2, jx0 * jz1 - jx1 * jz0
+    norm = max(math.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-12)
+    n0, n1, n2 = n0 / norm, n1 / norm, n2 / norm
+    nm = [n0 * m[0][k] + n1 * m[1][k] + n2 * m[2][k] for k in range(3)]
+    inertia = nm[0] * n0 + nm[1] * n1 + nm[2] * n2
+    ne = n0 * e[0] + n1 * e[1] + n2 * e[2]
+    ned = n0 * ed[0] + n1 * ed[1] + n2 * ed[2]
+    npd = n0 * pd[0] + n1 * pd[1] + n2 * pd[2]
+    corr = inertia * (w * w * ne + 2.0 * zeta * w * ned) - npd
+    return [tau[0] + n0 * corr, tau[1] + n1 * corr, tau[2] + n2 * corr]
 
 
 def world_feet(spec: QuadrupedSpec, q_model, trunk) -> np.ndarray:
     """(4, 2) foot sphere centres in the world for model joints ``q_model`` (12) and trunk (x, z, pitch)."""
-    x, z, th = trunk
-    c, s = math.cos(th), math.sin(th)
-    out = np.empty((N_LEGS, 2))
+    return np.array(_world_feet(spec, *leg_trig(q_model), *_floats(trunk)))
+
+
+def _world_feet(spec: QuadrupedSpec, s, c, x: float, z: float, th: float) -> list[tuple[float, float]]:
+    """:func:`world_feet` in Python floats from :func:`~drake_gait.control.kinematics.leg_trig`'s ``s``, ``c`` (12)."""
+    ct, st = math.cos(th), math.sin(th)
+    out = []
     for i, leg in enumerate(spec.legs):
-        fx, fz = foot_position(leg, q_model[3 * i:3 * i + 3])
-        out[i] = (x + c * fx - s * fz, z + s * fx + c * fz)
+        fx, fz = leg_position(leg, s[3 * i:3 * i + 3], c[3 * i:3 * i + 3])
+        out.append((x + ct * fx - st * fz, z + st * fx + ct * fz))
     return out
 
 
@@ -339,8 +369,9 @@ def _make_system():
             self.mpc = SagittalMpc(spec.mass, spec.pitch_inertia, self.gains.mpc)
             w_sw = 2.0 * math.pi * self.gains.swing_frequency
             self._posture = [(m, w_sw, self.gains.damping_ratio) for m in leg_mass_blocks(plant, model, spec, q0)]
-            self.DeclareVectorInputPort("stance", N_LEGS)
-            self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+            self._stance_in = self.DeclareVectorInputPort("stance", N_LEGS)
+            self._state_in = self.DeclareVectorInputPort("plant_state", plant.num_multibody_states())
+            self._init_hot_path(nq)
             self.groups = {"forces": self.DeclareDiscreteState(np.zeros(2 * N_LEGS)),
                            "solves": self.DeclareDiscreteState(np.zeros(2)),
                            # the plan's prediction of (vx, vz, omega) at the next solve, and whether it is set
@@ -353,9 +384,29 @@ def _make_system():
             self.DeclareVectorOutputPort("desired_state", 24, self._calc_desired)
             self.DeclareStateOutputPort("mpc_forces", self.groups["forces"])
 
+        def _init_hot_path(self, nq: int) -> None:
+            # the actuation's constants, read once: the references in model convention (the same elementwise
+            # sign * q + offset as JointMap.to_model, row by row), the gains and mass blocks as Python floats,
+            # the joints' columns of the plant's generalized forces and mass matrix
+            jm, plan = self.joint_map, self.plan
+            self._q_ref_model = jm.sign * np.asarray(plan.q) + jm.offset
+            self._qd_ref_model = jm.sign * np.asarray(plan.qdot)
+            self._qdd_ref_model = None if plan.qddot is None else jm.sign * np.asarray(plan.qddot)
+            self._gains_by_leg = [tuple(g[3 * i:3 * i + 3].tolist() for g in
+                                        (self.kp_stance, self.kd_stance, self.kp_swing, self.kd_swing))
+                                  for i in range(N_LEGS)]
+            self._posture_lists = [(np.asarray(m, dtype=float).tolist(), float(w), float(z)) for m, w, z in self._posture]
+            self._jv_generalized = self._jv - nq
+            self._mass_blocks = [np.ix_(self._jv_generalized[3 * i:3 * i + 3], self._jv_generalized[3 * i:3 * i + 3])
+                                 for i in range(N_LEGS)]
+            # Drake evaluates the actuation again at an unchanged state when a sensor reads the plant's contact
+            # results after a step and the generator's update then invalidates the port (a third of the calls):
+            # the last inputs and the torques they gave
+            self._memo_key, self._memo_tau = None, None
+
         # -- measurement -------------------------------------------------------------------------
         def _split(self, context):
-            x = np.asarray(self.GetInputPort("plant_state").Eval(context), dtype=float)
+            x = np.asarray(self._state_in.Eval(context), dtype=float)
             return x, x[self._jq], x[self._jv], x[self._bq:self._bq + 3], x[self._bv:self._bv + 3]
 
         def _down(self, feet, stance) -> np.ndarray:
@@ -370,7 +421,7 @@ def _make_system():
             omega = x[self._bv + 2]
             state = np.array([com[0], com[2], trunk[2], vcom[0], vcom[2], omega])
             feet = world_feet(self.spec, q, trunk)
-            down_now = self._down(feet, self.GetInputPort("stance").Eval(context))
+            down_now = self._down(feet, self._stance_in.Eval(context))
             k0 = self.plan.index(context.get_time())
             w = self.gains.mpc
             problem = mpc_problem(self.plan, k0, w.knots, w.dt, state, feet, down_now)
@@ -406,37 +457,57 @@ def _make_system():
             output.SetFromVector(np.concatenate([q, qd]))
 
         def _calc_actuation(self, context, output: BasicVector) -> None:
-            x, q, qd, trunk, _ = self._split(context)
+            x = np.asarray(self._state_in.Eval(context), dtype=float)
+            stance = np.asarray(self._stance_in.Eval(context), dtype=float)
+            forces = context.get_discrete_state(self.groups["forces"]).value()
+            t = context.get_time()
+            # the torques are a function of these alone (the plan, gains and mass blocks are fixed): the bytes
+            # compared, so a repeated evaluation returns exactly what the computation would
+            key = (t, x.tobytes(), stance.tobytes(), forces.tobytes())
+            if key != self._memo_key:
+                self._memo_tau = self._torques(x, stance, forces.tolist(), t)
+                self._memo_key = key
+            output.SetFromVector(self._memo_tau)
+
+        def _torques(self, x, stance, forces, t: float) -> np.ndarray:
+            """The actuation (12) for the plant state ``x``, generator flags ``stance``, held forces ``forces``
+            (8, as a list) at time ``t``: the module docstring's joint control."""
             # every leg holds its own weight (a stance leg then passes the planned force to the trunk unchanged)
             nq = len(x) // 2
             self._plant.SetPositions(self._ctx, self._model, x[:nq])
-            hold = -self._plant.CalcGravityGeneralizedForces(self._ctx)[self._jv - nq]
-            t = context.get_time()
-            q_ref, qd_ref = self.references(t)
-            stance = self.GetInputPort("stance").Eval(context)
-            down = self._down(world_feet(self.spec, q, trunk), stance)
-            forces = context.get_discrete_state(self.groups["forces"]).value().reshape(N_LEGS, 2)
+            hold = -self._plant.CalcGravityGeneralizedForces(self._ctx)[self._jv_generalized]
+            k = self.plan.index(t)
+            q_ref, qd_ref = self._q_ref_model[k].tolist(), self._qd_ref_model[k].tolist()
+            q, qd = x[self._jq].tolist(), x[self._jv].tolist()
+            trunk = x[self._bq:self._bq + 3].tolist()
+            s, c = leg_trig(q)
+            feet = _world_feet(self.spec, s, c, *trunk)
+            flags = stance.tolist()
+            lift = self.spec.foot_radius
             # the swing's computed torque M_leg(q) qdd_ref: a PD alone lags an accelerating reference by
             # qdd / w^2 (2 cm at a hind foot's touchdown at 8 Hz), and the foot lands late; the mass matrix
             # only when a leg swings
-            feedforward = (self.gains.swing_feedforward and self.plan.qddot is not None
-                           and bool(np.any(np.asarray(stance) < 0.5)))
+            feedforward = (self.gains.swing_feedforward and self._qdd_ref_model is not None
+                           and any(f < 0.5 for f in flags))
             if feedforward:
-                qdd_ref = self.joint_map.sign * self.plan.qddot[self.plan.index(t)]
+                qdd_ref = self._qdd_ref_model[k]
                 mass = self._plant.CalcMassMatrix(self._ctx)
-            tau = np.empty(12)
+            tau = []
             for i, leg in enumerate(self.spec.legs):
                 j = slice(3 * i, 3 * i + 3)
-                if down[i]:
-                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_stance[j], self.kd_stance[j],
-                                         trunk[2], forces[i], self._posture[i])
+                kp_st, kd_st, kp_sw, kd_sw = self._gains_by_leg[i]
+                down = flags[i] > 0.5 and feet[i][1] - lift < self.gains.touchdown_height
+                if down:
+                    tau_i = _leg_torques(leg, s[j], c[j], q[j], qd[j], q_ref[j], qd_ref[j], kp_st, kd_st, trunk[2],
+                                         forces[2 * i:2 * i + 2], self._posture_lists[i])
                 else:
-                    tau[j] = leg_torques(leg, q[j], qd[j], q_ref[j], qd_ref[j], self.kp_swing[j], self.kd_swing[j],
-                                         trunk[2])
-                    if feedforward and stance[i] < 0.5:
-                        vi = self._jv[j] - nq
-                        tau[j] += mass[np.ix_(vi, vi)] @ qdd_ref[j]
-            output.SetFromVector(tau + hold)
+                    tau_i = _leg_torques(leg, s[j], c[j], q[j], qd[j], q_ref[j], qd_ref[j], kp_sw, kd_sw, trunk[2],
+                                         None, None)
+                    if feedforward and flags[i] < 0.5:
+                        ff = (mass[self._mass_blocks[i]] @ qdd_ref[j]).tolist()
+                        tau_i = [tau_i[0] + ff[0], tau_i[1] + ff[1], tau_i[2] + ff[2]]
+                tau.extend(tau_i)
+            return np.array(tau) + hold
 
         def solve_counts(self, context) -> tuple[int, int]:
             """(MPC solves, OSQP failures) so far in ``context``."""
