@@ -8,6 +8,8 @@ absolute angle of segment k is ``a_k = q_1 + ... + q_k`` and the segment points 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..robots.spec import LegSpec
@@ -219,6 +221,9 @@ def projected_ik(leg: LegSpec, q0, target, q_start=None, iterations: int = 30, t
     target = np.asarray(target, dtype=float)
     q = np.array(q0 if q_start is None else q_start, dtype=float, copy=True)
     eye = damping * np.eye(2)
+    if q0.shape == (3,) and target.shape == (2,) and q.shape == (3,):
+        q = _projected_ik_one(leg, q0, target, q, iterations, tol, eye, max_step)
+        return q, np.linalg.norm(foot_position(leg, q) - target, axis=-1)
     for _ in range(iterations):
         p, j = foot_position_and_jacobian(leg, q)
         e = target - p
@@ -231,3 +236,34 @@ def projected_ik(leg: LegSpec, q0, target, q_start=None, iterations: int = 30, t
             break
     miss = np.linalg.norm(foot_position(leg, q) - target, axis=-1)
     return q, miss
+
+
+def _projected_ik_one(leg: LegSpec, q0, target, q, iterations: int, tol: float, eye, max_step: float) -> np.ndarray:
+    """:func:`projected_ik`'s iteration for one sample (``q0``, ``q`` (3), ``target`` (2)) in Python floats, the
+    retargeting's sample-by-sample re-solves spending most of their time in numpy's per-call cost on 3-vectors.
+    The same operations in the same order: the foot, its Jacobian and :func:`_solve2` written out (their order
+    is numpy's elementwise one), ``J J^T`` and the two contractions by the same numpy calls on the same shapes
+    (BLAS and einsum sum in their own orders), and the norm's squares summed left to right (numpy's reduction
+    over three), so the answer is the same bits as the array iteration's."""
+    qz, tg, qs = q0.tolist(), target.tolist(), q.tolist()
+    for _ in range(iterations):
+        s, c = leg_trig(qs)
+        px, pz = leg_position(leg, s, c)
+        j = np.array(leg_jacobian(leg, s, c))
+        e0, e1 = tg[0] - px, tg[1] - pz
+        d = [qz[0] - qs[0], qz[1] - qs[1], qz[2] - qs[2]]
+        (a00, a01), (a10, a11) = (j @ np.swapaxes(j, -1, -2) + eye).tolist()
+        jd0, jd1 = np.einsum("...ij,...j->...i", j, np.array(d)).tolist()
+        b0, b1 = e0 - jd0, e1 - jd1
+        det = a00 * a11 - a01 * a10
+        lam = np.array([(a11 * b0 - a01 * b1) / det, (a00 * b1 - a10 * b0) / det])
+        jl0, jl1, jl2 = np.einsum("...ji,...j->...i", j, lam).tolist()
+        dq = [d[0] + jl0, d[1] + jl1, d[2] + jl2]
+        norm = math.sqrt(dq[0] * dq[0] + dq[1] * dq[1] + dq[2] * dq[2])
+        # np.maximum / np.minimum, NaN included (they pass a NaN on; Python's max and min need not)
+        scale = max_step / (norm if not norm < 1e-12 else 1e-12)
+        scale = scale if not scale > 1.0 else 1.0
+        qs = [qs[0] + dq[0] * scale, qs[1] + dq[1] * scale, qs[2] + dq[2] * scale]
+        if norm < tol and abs(e0) < tol and abs(e1) < tol:
+            break
+    return np.array(qs)
