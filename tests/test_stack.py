@@ -8,9 +8,17 @@ import math
 import numpy as np
 import pytest
 
-from drake_gait.control.kinematics import foot_jacobian
+from drake_gait.control.kinematics import (
+    foot_jacobian,
+    foot_position,
+    foot_position_and_jacobian,
+    leg_jacobian,
+    leg_position,
+    leg_trig,
+    projected_ik,
+)
 from drake_gait.control.sagittal_mpc import GRAVITY, MpcWeights, SagittalMpc
-from drake_gait.control.stack import StackGains, leg_torques, smooth
+from drake_gait.control.stack import StackGains, leg_torques, smooth, world_feet
 from drake_gait.robots import table3
 
 MASS, INERTIA = 21.0, 5.58
@@ -103,3 +111,31 @@ def test_stack_needs_the_planar_base():
         load_scenario("diagrams/walk_stack.yaml", {"plant.base": "free"})
     with pytest.raises(ScenarioError, match="controller.gains.mpc.f_min"):
         load_scenario("diagrams/walk_stack.yaml", {"controller.gains.mpc.f_min": -1.0})
+
+
+def test_the_hot_paths_scalar_kinematics_and_one_sample_ik_agree_with_the_array_functions():
+    # the closed loop and the retargeting's re-solves use the scalar forms: the same sines, cosines and sums
+    # in the same order as the array functions, so the same values (the loops are chaotic: roundoff matters)
+    spec = table3()
+    rng = np.random.default_rng(0)
+    for leg in spec.legs:
+        q = rng.uniform(-2.0, 2.0, (50, 3))
+        for qk in q:
+            s, c = leg_trig(qk)
+            np.testing.assert_array_equal(leg_position(leg, s, c), foot_position(leg, qk))
+            np.testing.assert_array_equal(np.array(leg_jacobian(leg, s, c)), foot_jacobian(leg, qk))
+        p, j = foot_position_and_jacobian(leg, q)
+        np.testing.assert_array_equal(p, foot_position(leg, q))
+        np.testing.assert_array_equal(j, foot_jacobian(leg, q))
+        target = foot_position(leg, q) + rng.uniform(-0.01, 0.01, (len(q), 2))
+        batch, miss = projected_ik(leg, q, target, iterations=40, tol=1e-11)
+        for k in range(len(q)):
+            one, miss_one = projected_ik(leg, q[k], target[k], iterations=40, tol=1e-11)
+            np.testing.assert_allclose(one, batch[k], atol=1e-9)
+            assert abs(miss_one - miss[k]) < 1e-9
+    q12, trunk = rng.uniform(-1.0, 1.0, 12), np.array([0.3, 0.5, 0.1])
+    feet = world_feet(spec, q12, trunk)
+    for i, leg in enumerate(spec.legs):
+        fx, fz = foot_position(leg, q12[3 * i:3 * i + 3])
+        c, s = math.cos(trunk[2]), math.sin(trunk[2])
+        np.testing.assert_array_equal(feet[i], [trunk[0] + c * fx - s * fz, trunk[1] + s * fx + c * fz])
