@@ -33,7 +33,9 @@ Contract of :class:`StackController`:
   track), ``mpc_forces`` (8: per leg (fx, fz), N, world, the held plan);
 * discrete state in named groups (:attr:`StackController.groups`): ``forces`` (8), ``solves`` (2: solves,
   OSQP failures); updated every ``mpc_period`` and at initialization;
-* planar base only (the trunk moves in x, z and pitch); legs LF, LH, RF, RH; SI units, radians.
+* planar base only (the trunk moves in x, z and pitch); legs LF, LH, RF, RH; SI units, radians;
+* the plan is read at construction (the actuation keeps its references in model convention): replace the
+  controller, not its ``plan``.
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads :class:`StackGains`' field types.)
 """
@@ -262,9 +264,11 @@ def _floats(v) -> list[float]:
 def _leg_torques(leg, s, c, q, qd, q_ref, qd_ref, kp, kd, pitch: float, force, posture) -> list[float]:
     """:func:`leg_torques` in Python floats (the closed loop's hot path: numpy's per-call cost on 3-vectors was
     most of a step): every argument a list of floats (``s``, ``c`` the leg's :func:`~drake_gait.control.kinematics.leg_trig`
-    at ``q``; ``posture``'s mass block nested lists). Each product and sum is taken in the order numpy and BLAS
-    take them on 3-vectors (``J^T f``, the cross product, the norm, ``n^T M n`` and the dot products), so the
-    torques are the same bits as the array formulation's."""
+    at ``q``; ``posture``'s mass block nested lists). Each product and sum is taken in the order the array
+    formulation took it: numpy's elementwise operations and cross product by their definition, and the 3-term
+    contractions that went through BLAS (``J^T f``, the norm, ``n^T M n``, the dot products) left to right without
+    fused multiply-adds, which is what OpenBLAS's ddot and dgemv (transposed) give for them (checked bit for bit
+    on this project's machine: the closed-loop logs are unchanged); elsewhere they may differ by a rounding."""
     e = [q_ref[0] - q[0], q_ref[1] - q[1], q_ref[2] - q[2]]
     ed = [qd_ref[0] - qd[0], qd_ref[1] - qd[1], qd_ref[2] - qd[2]]
     pd = [kp[0] * e[0] + kd[0] * ed[0], kp[1] * e[1] + kd[1] * ed[1], kp[2] * e[2] + kd[2] * ed[2]]
