@@ -52,16 +52,16 @@ def test_walk_stays_up_and_executes_the_generators_joint_angles(walk):
     assert run.mpc_forces is not None and np.all(np.isfinite(run.mpc_forces))
 
 
-@pytest.mark.xfail(strict=True, reason="measured (4 s walk): contact agreement LF 0.66 LH 0.90 RF 0.71 RH 0.92: the front "
-                   "feet carry 58-60 N of a planned 85-90 N and lose the ground at 50-80 % of their stance "
-                   "(experiments/stack/README.md); issue 12 asks 0.9 per foot")
+@pytest.mark.xfail(strict=True, reason="measured (4 s walk): contact agreement LF 0.72 LH 0.87 RF 0.75 RH 0.87: the front "
+                   "feet lose the ground in mid/late stance, where the force plan unloads them to hold the pitch against "
+                   "the swinging legs' reaction (experiments/stack/README.md); issue 12 asks 0.9 per foot")
 def test_walk_contact_agreement(walk):
     _, m = walk
     assert min(m["contact_agreement"]["per_foot"].values()) >= 0.9
 
 
-@pytest.mark.xfail(strict=True, reason="measured: trunk speed 0.66 of the 1.19 m/s command at stance_stride 0.48 (the "
-                   "retargeted sweep gives 0.79; experiments/retarget stride study: 0.30 m gives >= 0.8 but the walk's pitch "
+@pytest.mark.xfail(strict=True, reason="measured: trunk speed 0.63 of the 1.19 m/s command at stance_stride 0.48 (the "
+                   "retargeted sweep gives 0.66; experiments/retarget stride study: 0.30 m gives >= 0.8 but the walk's pitch "
                    "then swings 0.2 rad and the front feet lose the ground); issue 12 asks >= 0.8")
 def test_walk_speed(walk):
     _, m = walk
@@ -82,8 +82,9 @@ def test_trot_stays_up_with_the_generators_joint_angles_within_a_band_bound(trot
     assert m["joint_rms_error_rad"]["overall"] <= 0.20
 
 
-@pytest.mark.xfail(strict=True, reason="measured (4 s trot at 2.69 m/s): agreement LF 0.63 LH 0.82 RF 0.61 RH 0.77, speed 0.46 of the "
-                   "command (the retargeted sweep: 0.78); issue 12 asks 0.9 per foot and 0.8")
+@pytest.mark.xfail(strict=True, reason="measured (4 s trot at 2.69 m/s): agreement LF 0.76 LH 0.75 RF 0.72 RH 0.72, speed 0.30 of the "
+                   "command (the retargeted sweep: 0.49): the trunk hops out of phase with the schedule, its feet down "
+                   "for a third of their stance; issue 12 asks 0.9 per foot and 0.8")
 def test_trot_contact_and_speed(trot):
     _, m = trot
     assert min(m["contact_agreement"]["per_foot"].values()) >= 0.9 and m["mean_speed_ratio"] >= 0.8
@@ -94,16 +95,16 @@ def ramp():
     return _run("diagrams/paper_ramp_stack.yaml")
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the stack falls at 16.9 s on the paper ramp (rotary gallop, pitch; the "
-                   "paper-faithful loop at 17.4 s); joints 0.131 rad RMS from the generator's until then (walk 0.111, "
-                   "trot 0.125, canter 0.184, transverse 0.161, rotary 0.184); the trunk lags its plan from the trot on")
+@pytest.mark.xfail(strict=True, reason="measured: the stack falls at 16.2 s on the paper ramp (transverse gallop, pitch; the "
+                   "paper-faithful loop at 17.4 s); joints 0.126 rad RMS from the generator's until then (walk 0.111, "
+                   "trot 0.143, canter 0.138, transverse 0.141); the trunk lags its plan from the trot on (speed 0.27)")
 def test_ramp_no_fall(ramp):
     _, m = ramp
     assert not m["fell"]
 
 
-@pytest.mark.xfail(strict=True, reason="measured: contact agreement per foot over the ramp LF 0.67 LH 0.74 RF 0.72 RH 0.79 "
-                   "(until the fall at 16.9 s; walk band 0.71 0.84 0.77 0.89); issue 12 asks 0.9")
+@pytest.mark.xfail(strict=True, reason="measured: contact agreement per foot over the ramp LF 0.70 LH 0.76 RF 0.77 RH 0.83 "
+                   "(until the fall at 16.2 s; walk band 0.75 0.83 0.82 0.92); issue 12 asks 0.9")
 def test_ramp_contact_agreement(ramp):
     _, m = ramp
     assert min(m["contact_agreement"]["per_foot"].values()) >= 0.9
