@@ -28,18 +28,13 @@ import os
 
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import argparse  # noqa: E402
-import dataclasses  # noqa: E402
-import statistics  # noqa: E402
 import sys  # noqa: E402
-import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-from drake_gait.run import simulate  # noqa: E402
-from drake_gait.scenario import load_scenario  # noqa: E402
+from benchmarks.side_by_side import alternate, arguments  # noqa: E402
 
 RUNS = (("stack", ROOT / "diagrams" / "paper_ramp_stack.yaml"),
         ("paper-faithful loop", ROOT / "diagrams" / "paper_ramp.yaml"))
@@ -48,32 +43,10 @@ TARGET = 1.5
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--duration", type=float, default=20.0, help="simulated span of the 20 s ramp, s (its first part)")
-    ap.add_argument("--repeat", type=int, default=1, help="alternate the pair this many times (the median is printed)")
-    args = ap.parse_args(argv)
-    if not (0.0 < args.duration <= 20.0) or args.repeat < 1:
-        ap.error(f"--duration {args.duration} must be in (0, 20] s and --repeat {args.repeat} >= 1")
-    loop_walls: dict[str, list[float]] = {name: [] for name, _ in RUNS}
-    outside: dict[str, list[float]] = {name: [] for name, _ in RUNS}
-    for k in range(args.repeat):
-        for name, path in RUNS:
-            loaded = dataclasses.replace(load_scenario(path), duration=args.duration)
-            start = time.perf_counter()
-            run = simulate(loaded, record=False)
-            total = time.perf_counter() - start
-            rtf = run.realtime_factor
-            # a fall ends the run early: the wall time the span would take at this run's real-time factor
-            wall = args.duration / rtf
-            note = f", fell at {run.fall.time:.2f} s: wall scaled to {args.duration:g} s" if run.fall.fallen else ""
-            print(f"[{k + 1}/{args.repeat}] {name:20s} ({path.name}): simulated {run.sim_time:6.2f} s in "
-                  f"{run.wall_time:6.1f} s wall in AdvanceTo, {rtf:5.2f}x real time; outside AdvanceTo (build, "
-                  f"plan, pose) {total - run.wall_time:5.1f} s{note}", flush=True)
-            loop_walls[name].append(wall)
-            outside[name].append(total - run.wall_time)
+    args = arguments(__doc__.splitlines()[0], 20.0, argv)
+    loop, outside = alternate(RUNS, args.duration, args.repeat)
     (ns, _), (npf, _) = RUNS
-    ws, wp = statistics.median(loop_walls[ns]), statistics.median(loop_walls[npf])
-    bs, bp = statistics.median(outside[ns]), statistics.median(outside[npf])
+    ws, wp, bs, bp = loop[ns], loop[npf], outside[ns], outside[npf]
     ratio, ratio_total = ws / wp, (ws + bs) / (wp + bp)
     print(f"over the first {args.duration:g} s of the paper ramp: {ns} {args.duration / ws:.2f}x real time, {npf} "
           f"{args.duration / wp:.2f}x real time (AdvanceTo)")
