@@ -56,6 +56,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.linalg._umath_linalg import svd_s as _svd_s
 
 from ..core.equations import stance_time as eq19_stance_time
 from ..core.params import GaitParams
@@ -72,7 +73,7 @@ from .centroidal_mpc import (
     rot_z,
 )
 from .config3d import Stack3dGains
-from .leg3d import abduction_angle, foot_position_3d, to_actuator_order
+from .leg3d import abduction_angle, foot_position_3d
 
 N_LEGS = 4
 
@@ -84,10 +85,18 @@ N_LEGS = 4
 
 def quat_to_rotation(q_wxyz) -> np.ndarray:
     """The rotation matrix of a unit quaternion (w, x, y, z), as Drake's free body stores it."""
-    w, x, y, z = np.asarray(q_wxyz, dtype=float) / np.linalg.norm(q_wxyz)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+    return np.array(_rotation_rows(*(float(v) for v in q_wxyz)))
+
+
+def _rotation_rows(w: float, x: float, y: float, z: float) -> list[list[float]]:
+    """:func:`quat_to_rotation` in Python floats, rows as lists. The norm is the 4-term dot product summed left to
+    right, which is what numpy's ``norm`` (BLAS ddot) gives for it on this project's machine (checked bit for bit;
+    elsewhere it may differ by a rounding); the rest is elementwise, so the same in floats as in numpy."""
+    n = math.sqrt(((w * w + x * x) + y * y) + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]]
 
 
 def rpy_from_rotation(r) -> np.ndarray:
@@ -140,7 +149,12 @@ def leg_kinematics(leg: LegSpec, q) -> tuple[np.ndarray, np.ndarray]:
     """(foot position (3), Jacobian (3, 4)) in the trunk frame for one leg at ``q`` (4, kinematic order):
     leg3d.foot_position_3d and foot_jacobian_3d for a single pose in scalar arithmetic (the same formulas; the
     torques are computed at every 1 ms plant step, where the vectorised forms cost ~10x more; tested equal)."""
-    q_ab, q1, q2, q3 = (float(v) for v in q)
+    p, j = _leg_kinematics_floats(leg, *(float(v) for v in q))
+    return np.array(p), np.array(j)
+
+
+def _leg_kinematics_floats(leg: LegSpec, q_ab: float, q1: float, q2: float, q3: float) -> tuple[list[float], list[list[float]]]:
+    """:func:`leg_kinematics` as Python floats: (foot position (3), Jacobian rows (3 x 4)) as lists."""
     l1, l2, l3 = leg.segments
     a1, a2, a3 = q1, q1 + q2, q1 + q2 + q3
     s1, s2, s3, c1, c2, c3 = math.sin(a1), math.sin(a2), math.sin(a3), math.cos(a1), math.cos(a2), math.cos(a3)
@@ -149,10 +163,10 @@ def leg_kinematics(leg: LegSpec, q) -> tuple[np.ndarray, np.ndarray]:
     jx = (-(l1 * c1 + l2 * c2 + l3 * c3), -(l2 * c2 + l3 * c3), -l3 * c3)
     jz = (l1 * s1 + l2 * s2 + l3 * s3, l2 * s2 + l3 * s3, l3 * s3)
     ca, sa = math.cos(q_ab), math.sin(q_ab)
-    p = np.array([leg.hip_x + sx, leg.hip_y - sz * sa, sz * ca])
-    j = np.array([[0.0, jx[0], jx[1], jx[2]],
-                  [-sz * ca, -jz[0] * sa, -jz[1] * sa, -jz[2] * sa],
-                  [-sz * sa, jz[0] * ca, jz[1] * ca, jz[2] * ca]])
+    p = [leg.hip_x + sx, leg.hip_y - sz * sa, sz * ca]
+    j = [[0.0, jx[0], jx[1], jx[2]],
+         [-sz * ca, -jz[0] * sa, -jz[1] * sa, -jz[2] * sa],
+         [-sz * sa, jz[0] * ca, jz[1] * ca, jz[2] * ca]]
     return p, j
 
 
@@ -173,6 +187,49 @@ def stance_leg_torques(leg: LegSpec, q, qd, force_world, rotation, q_ref, qd_ref
     tau = tau + null @ err
     tau[1:] -= kd_damping * qd[1:]
     tau[0] -= kd_abduction * qd[0]
+    return tau
+
+
+def _pinv(a: np.ndarray) -> np.ndarray:
+    """``np.linalg.pinv(a)`` (default ``rcond``) for a real 2-D ``a`` without its wrappers' per-call cost: the same
+    LAPACK call and the same array operations in the same order, so the same bits. A non-converged SVD (NaN
+    singular values) goes to ``np.linalg.pinv`` itself, which raises its LinAlgError."""
+    u, s, vt = _svd_s(a, signature="d->ddd")
+    cutoff = 1e-15 * s.max()
+    if not cutoff == cutoff:
+        return np.linalg.pinv(a)
+    large = s > cutoff
+    s = np.divide(1, s, where=large, out=s)
+    s[~large] = 0
+    return np.matmul(vt.T, np.multiply(s[:, None], u.T))
+
+
+def _stance_leg_torques_floats(leg: LegSpec, q, qd, force_world, rot_rows, q_ref, qd_ref, kp_posture: float,
+                               kd_posture: float, kd_damping: float, kd_abduction: float) -> list[float]:
+    """:func:`stance_leg_torques` in Python floats (the closed loop's hot path: numpy's per-call cost on 3- and
+    4-vectors was most of a step): ``q``, ``qd`` (4), ``force_world`` (3), ``q_ref``, ``qd_ref`` (3) lists of
+    floats, ``rot_rows`` R_WB's rows as lists. Each product and sum is taken in the order numpy took it: the
+    elementwise operations by their definition; ``R^T f`` and ``J^T f`` (numpy's transposed views) summed left to
+    right (``-J`` negated first, as numpy's ``-j.T`` is), and ``null(J) e`` (a C-ordered 4 x 4 times a 4-vector)
+    as ``(n_0 e_0 + n_2 e_2) + (n_1 e_1 + n_3 e_3)``, which is what OpenBLAS's dgemv gives for them on this
+    project's machine (checked bit for bit on random inputs and in the closed-loop logs); elsewhere they may differ
+    by a rounding. The null-space projector itself is numpy's (:func:`_pinv`: an SVD)."""
+    _, j = _leg_kinematics_floats(leg, *q)
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot_rows
+    f0, f1, f2 = force_world
+    g0, g1, g2 = r00 * f0 + r10 * f1 + r20 * f2, r01 * f0 + r11 * f1 + r21 * f2, r02 * f0 + r12 * f1 + r22 * f2
+    j0, j1, j2 = j
+    ja = np.array(j)
+    null = (np.eye(4) - _pinv(ja) @ ja).tolist()
+    e0 = 0.0
+    e1 = kp_posture * (q_ref[0] - q[1]) + kd_posture * (qd_ref[0] - qd[1])
+    e2 = kp_posture * (q_ref[1] - q[2]) + kd_posture * (qd_ref[1] - qd[2])
+    e3 = kp_posture * (q_ref[2] - q[3]) + kd_posture * (qd_ref[2] - qd[3])
+    tau = []
+    for k in range(4):
+        n = null[k]
+        t = ((-j0[k]) * g0 + (-j1[k]) * g1 + (-j2[k]) * g2) + ((n[0] * e0 + n[2] * e2) + (n[1] * e1 + n[3] * e3))
+        tau.append(t - (kd_abduction if k == 0 else kd_damping) * qd[k])
     return tau
 
 
@@ -218,6 +275,12 @@ def swing_leg_torques(q, qd, q_target, qd_ref, kp, kd) -> np.ndarray:
     the sagittal reference rates ``qd_ref`` (3; the roll's rate target is zero), gains ``kp``/``kd`` (4)."""
     qd_r = np.concatenate([[0.0], np.asarray(qd_ref, dtype=float)])
     return np.asarray(kp) * (np.asarray(q_target) - np.asarray(q)) + np.asarray(kd) * (qd_r - np.asarray(qd))
+
+
+def _pd_floats(q_target, q, qd_target, qd, kp, kd) -> list[float]:
+    """:func:`swing_leg_torques` in Python floats (elementwise, so the same bits): ``kp (q_target - q) + kd
+    (qd_target - qd)`` over lists of four; ``qd_target`` includes the roll's zero."""
+    return [kp[k] * (q_target[k] - q[k]) + kd[k] * (qd_target[k] - qd[k]) for k in range(4)]
 
 
 def abduction_reference(leg: LegSpec, rotation, p_trunk, target_world) -> float:
@@ -325,8 +388,27 @@ def _make_system():
             self.DeclareVectorOutputPort("abduction_reference", N_LEGS, self._calc_ab_ref)
 
         # -- inputs ------------------------------------------------------------------------------
+            self._init_hot_path(plant.num_positions())
+
+        def _init_hot_path(self, nq: int) -> None:
+            # the actuation's constants, read once: the input ports, the plant-state columns of the legs' joints,
+            # the gains as Python floats
+            self._ports = {name: self.GetInputPort(name) for name in
+                           ("q_desired", "qdot_desired", "leg_phases", "stance", "speed", "yaw_rate", "lateral_speed",
+                            "plant_state")}
+            lay = self.layout
+            self._q_cols = lay.q_index.tolist()
+            self._v_cols = (lay.v_index + nq).tolist()
+            self._sign, self._offset = self.joint_map.sign, self.joint_map.offset
+            g = self.gains
+            self._kp_swing, self._kd_swing = [float(v) for v in g.kp_swing], [float(v) for v in g.kd_swing]
+            # Drake evaluates the actuation a second time at unchanged inputs within a step (a sensor reading the
+            # plant's contact results after the discrete update; ~0.6 of the steps): the last inputs and the
+            # torques they gave
+            self._memo_key, self._memo_tau = None, None
+
         def _in(self, context, name: str, default: float | None = None) -> np.ndarray:
-            port = self.GetInputPort(name)
+            port = self._ports[name]
             if default is not None and not port.HasValue(context):
                 return np.array([default])
             return np.asarray(port.Eval(context), dtype=float)
@@ -414,7 +496,18 @@ def _make_system():
 
         # -- torques -----------------------------------------------------------------------------
         def _calc_actuation(self, context, output: BasicVector) -> None:
-            output.SetFromVector(self.torques(context))
+            inputs = tuple(self._in(context, name, default) for name, default in
+                           (("plant_state", None), ("q_desired", None), ("qdot_desired", None), ("stance", None),
+                            ("leg_phases", None), ("speed", None)))
+            held = tuple(context.get_discrete_state(self.groups[name]).value() for name in
+                         ("forces", "abduction_ref", "command_ref", "height"))
+            # the torques are a function of these alone (the spec, gains and joint map are fixed): the bytes
+            # compared, so a repeated evaluation returns exactly what the computation would
+            key = tuple(a.tobytes() for a in inputs + held)
+            if key != self._memo_key:
+                self._memo_tau = self._torques(*inputs, *held)
+                self._memo_key = key
+            output.SetFromVector(self._memo_tau)
 
         def _calc_ab_ref(self, context, output: BasicVector) -> None:
             ab = context.get_discrete_state(self.groups["abduction_ref"]).value().copy()
@@ -422,39 +515,69 @@ def _make_system():
             output.SetFromVector(ab)
 
         def torques(self, context) -> np.ndarray:
+            """The actuation (16, actuator order) at ``context`` (the ``actuation`` port's value, not memoized)."""
+            return self._torques(*(self._in(context, name) for name in
+                                   ("plant_state", "q_desired", "qdot_desired", "stance", "leg_phases", "speed")),
+                                 *(context.get_discrete_state(self.groups[name]).value() for name in
+                                   ("forces", "abduction_ref", "command_ref", "height")))
+
+        def _torques(self, x, q_desired, qdot_desired, stance, phases, speed, forces, ab_ref, command_ref,
+                     height) -> np.ndarray:
+            """The actuation (16, actuator order) for the plant state ``x``, the generator's outputs (paper
+            convention), the forward speed command and the held plan (the discrete groups of the same names):
+            the module docstring's items 3-5, computed in Python floats with numpy's operation order (see
+            _stance_leg_torques_floats) where numpy's per-call cost dominated."""
             g = self.gains
-            rot, p, w, v, q, qd = self.layout.split(self._in(context, "plant_state"))
-            q_ref, qd_ref = self._references(context)
-            stance = self._in(context, "stance")
-            phases = self._in(context, "leg_phases")
-            forces = context.get_discrete_state(self.groups["forces"]).value().reshape(N_LEGS, 3)
-            ab_ref = context.get_discrete_state(self.groups["abduction_ref"]).value()
-            vx = self._commands(context)[0]
-            yaw, vy = context.get_discrete_state(self.groups["command_ref"]).value()
-            # the Raibert feedback step k (v - v_des), forward in the heading frame
-            h = float(context.get_discrete_state(self.groups["height"]).value()[0])
+            lay = self.layout
+            nq, b, bv = lay.nq, lay.base_q, lay.base_v
+            xl = x.tolist()
+            rows = _rotation_rows(*xl[b:b + 4])
+            rot = np.array(rows)
+            pz = xl[b + 6]
+            v0, v1, v2 = xl[nq + bv + 3:nq + bv + 6]
+            q = [[xl[c] for c in cols] for cols in self._q_cols]
+            qd = [[xl[c] for c in cols] for cols in self._v_cols]
+            # JointMap.to_model's elementwise sign * q + offset
+            q_ref = (self._sign * q_desired + self._offset).tolist()
+            qd_ref = (self._sign * qdot_desired).tolist()
+            flags, ph = stance.tolist(), phases.tolist()
+            f = forces.tolist()
+            vx = float(speed[0])
+            yaw, vy = command_ref.tolist()
+            # the Raibert feedback step k (v - v_des), forward in the heading frame: row 0 of R_z(yaw)^T (a
+            # transposed view in numpy, summed left to right) times v, less the command
+            h = float(height[0])
             k = math.sqrt(h / GRAVITY) if g.foothold_gain is None else g.foothold_gain
-            v_err = rot_z(yaw).T @ v - np.array([vx, vy, 0.0])
-            tau = np.zeros((N_LEGS, 4))
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            v_err0 = (cy * v0 + sy * v1 + 0.0 * v2) - vx
+            radius = self.spec.foot_radius
+            kp, kd = self._kp_swing, self._kd_swing
+            tau = []
             for i, leg in enumerate(self.spec.legs):
-                if stance[i] > 0.5:
-                    p_foot, _ = leg_kinematics(leg, q[i])
-                    if (rot @ p_foot)[2] + p[2] - self.spec.foot_radius >= g.touchdown_height:
+                qi, qdi = q[i], qd[i]
+                qr, qdr = q_ref[3 * i:3 * i + 3], qd_ref[3 * i:3 * i + 3]
+                if flags[i] > 0.5:
+                    p_foot, _ = _leg_kinematics_floats(leg, *qi)
+                    # a C-ordered 3 x 3 times a vector: numpy's own (its BLAS sum order is not a plain one)
+                    if float((rot @ np.array(p_foot))[2]) + pz - radius >= g.touchdown_height:
                         # reach for the ground on the joint references (a foot lifted by a bounce comes back
                         # down with them; at the planned height most stance references reach below the ground)
-                        q_target = np.concatenate([[q[i, 0]], q_ref[i]])
-                        tau[i] = swing_leg_torques(q[i], qd[i], q_target, qd_ref[i], g.kp_swing, g.kd_swing)
+                        tau.append(_pd_floats([qi[0]] + qr, qi, [0.0] + qdr, qdi, kp, kd))
                         continue
-                    tau[i] = stance_leg_torques(leg, q[i], qd[i], forces[i], rot, q_ref[i], qd_ref[i], g.kp_posture,
-                                                g.kd_posture, g.kd_stance, g.kd_abduction)
+                    tau.append(_stance_leg_torques_floats(leg, qi, qdi, f[3 * i:3 * i + 3], rows, qr, qdr,
+                                                          g.kp_posture, g.kd_posture, g.kd_stance, g.kd_abduction))
                     continue
-                sigma = min(max((float(phases[i]) % (2.0 * math.pi) - math.pi) / math.pi, 0.0), 1.0)
-                # the Raibert step, ramped in over the swing so the lift-off does not jump
-                dx = sigma * float(np.clip(k * v_err[0], -g.max_foothold_shift, g.max_foothold_shift))
-                p_des = swing_foot_target(leg, q_ref[i], float(ab_ref[i]), rot, p, sigma, g.clearance, dx, self.spec.foot_radius)
-                q_target = swing_joint_targets(leg, q_ref[i], float(ab_ref[i]), p_des)
-                tau[i] = swing_leg_torques(q[i], qd[i], q_target, qd_ref[i], g.kp_swing, g.kd_swing)
-            return to_actuator_order(tau)
+                sigma = min(max((ph[i] % (2.0 * math.pi) - math.pi) / math.pi, 0.0), 1.0)
+                # the Raibert step, ramped in over the swing so the lift-off does not jump (np.clip's bounds order)
+                dx = sigma * min(max(k * v_err0, -g.max_foothold_shift), g.max_foothold_shift)
+                ab = float(ab_ref[i])
+                qr_arr = np.array(qr)
+                p_des = swing_foot_target(leg, qr_arr, ab, rot, xl[b + 4:b + 7], sigma,
+                                          g.clearance, dx, radius)
+                q_target = swing_joint_targets(leg, qr_arr, ab, p_des).tolist()
+                tau.append(_pd_floats(q_target, qi, [0.0] + qdr, qdi, kp, kd))
+            # to_actuator_order: the sagittal joints leg by leg, then the abduction joints
+            return np.array([t for row in tau for t in row[1:]] + [row[0] for row in tau])
 
         def solve_counts(self, context) -> tuple[int, int]:
             """(MPC solves, OSQP failures) so far in ``context``."""
