@@ -204,8 +204,18 @@ def _pinv(a: np.ndarray) -> np.ndarray:
     return np.matmul(vt.T, np.multiply(s[:, None], u.T))
 
 
+def _stance_projector(leg: LegSpec, q) -> tuple[list[list[float]], list[list[float]]]:
+    """(foot Jacobian J (3 x 4), ``I - J^+ J`` (4 x 4)) as nested lists of floats for one leg at ``q`` (4 floats,
+    kinematic order): what :func:`stance_leg_torques` computes from the joint angles alone (numpy's own arithmetic
+    for the projector), so a caller may reuse it at an unchanged ``q``."""
+    _, j = _leg_kinematics_floats(leg, *q)
+    ja = np.array(j)
+    return j, (np.eye(4) - _pinv(ja) @ ja).tolist()
+
+
 def _stance_leg_torques_floats(leg: LegSpec, q, qd, force_world, rot_rows, q_ref, qd_ref, kp_posture: float,
-                               kd_posture: float, kd_damping: float, kd_abduction: float) -> list[float]:
+                               kd_posture: float, kd_damping: float, kd_abduction: float,
+                               projector=None) -> list[float]:
     """:func:`stance_leg_torques` in Python floats (the closed loop's hot path: numpy's per-call cost on 3- and
     4-vectors was most of a step): ``q``, ``qd`` (4), ``force_world`` (3), ``q_ref``, ``qd_ref`` (3) lists of
     floats, ``rot_rows`` R_WB's rows as lists. Each product and sum is taken in the order numpy took it: the
@@ -213,14 +223,13 @@ def _stance_leg_torques_floats(leg: LegSpec, q, qd, force_world, rot_rows, q_ref
     right (``-J`` negated first, as numpy's ``-j.T`` is), and ``null(J) e`` (a C-ordered 4 x 4 times a 4-vector)
     as ``(n_0 e_0 + n_2 e_2) + (n_1 e_1 + n_3 e_3)``, which is what OpenBLAS's dgemv gives for them on this
     project's machine (checked bit for bit on random inputs and in the closed-loop logs); elsewhere they may differ
-    by a rounding. The null-space projector itself is numpy's (:func:`_pinv`: an SVD)."""
-    _, j = _leg_kinematics_floats(leg, *q)
+    by a rounding. The null-space projector itself is numpy's (:func:`_pinv`: an SVD); ``projector``: that of
+    :func:`_stance_projector` at this ``q``, if the caller has it (None: computed here)."""
+    j, null = _stance_projector(leg, q) if projector is None else projector
     (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot_rows
     f0, f1, f2 = force_world
     g0, g1, g2 = r00 * f0 + r10 * f1 + r20 * f2, r01 * f0 + r11 * f1 + r21 * f2, r02 * f0 + r12 * f1 + r22 * f2
     j0, j1, j2 = j
-    ja = np.array(j)
-    null = (np.eye(4) - _pinv(ja) @ ja).tolist()
     e0 = 0.0
     e1 = kp_posture * (q_ref[0] - q[1]) + kd_posture * (qd_ref[0] - qd[1])
     e2 = kp_posture * (q_ref[1] - q[2]) + kd_posture * (qd_ref[1] - qd[2])
@@ -402,10 +411,8 @@ def _make_system():
             self._sign, self._offset = self.joint_map.sign, self.joint_map.offset
             g = self.gains
             self._kp_swing, self._kd_swing = [float(v) for v in g.kp_swing], [float(v) for v in g.kd_swing]
-            # Drake evaluates the actuation a second time at unchanged inputs within a step (a sensor reading the
-            # plant's contact results after the discrete update; ~0.6 of the steps): the last inputs and the
-            # torques they gave
-            self._memo_key, self._memo_tau = None, None
+            # _torques's quantities of the plant state alone, and the state they are for
+            self._state_key, self._state = None, None
 
         def _in(self, context, name: str, default: float | None = None) -> np.ndarray:
             port = self._ports[name]
@@ -496,18 +503,7 @@ def _make_system():
 
         # -- torques -----------------------------------------------------------------------------
         def _calc_actuation(self, context, output: BasicVector) -> None:
-            inputs = tuple(self._in(context, name, default) for name, default in
-                           (("plant_state", None), ("q_desired", None), ("qdot_desired", None), ("stance", None),
-                            ("leg_phases", None), ("speed", None)))
-            held = tuple(context.get_discrete_state(self.groups[name]).value() for name in
-                         ("forces", "abduction_ref", "command_ref", "height"))
-            # the torques are a function of these alone (the spec, gains and joint map are fixed): the bytes
-            # compared, so a repeated evaluation returns exactly what the computation would
-            key = tuple(a.tobytes() for a in inputs + held)
-            if key != self._memo_key:
-                self._memo_tau = self._torques(*inputs, *held)
-                self._memo_key = key
-            output.SetFromVector(self._memo_tau)
+            output.SetFromVector(self.torques(context))
 
         def _calc_ab_ref(self, context, output: BasicVector) -> None:
             ab = context.get_discrete_state(self.groups["abduction_ref"]).value().copy()
@@ -515,7 +511,7 @@ def _make_system():
             output.SetFromVector(ab)
 
         def torques(self, context) -> np.ndarray:
-            """The actuation (16, actuator order) at ``context`` (the ``actuation`` port's value, not memoized)."""
+            """The actuation (16, actuator order) at ``context``: the ``actuation`` port's value."""
             return self._torques(*(self._in(context, name) for name in
                                    ("plant_state", "q_desired", "qdot_desired", "stance", "leg_phases", "speed")),
                                  *(context.get_discrete_state(self.groups[name]).value() for name in
@@ -530,13 +526,19 @@ def _make_system():
             g = self.gains
             lay = self.layout
             nq, b, bv = lay.nq, lay.base_q, lay.base_v
-            xl = x.tolist()
-            rows = _rotation_rows(*xl[b:b + 4])
-            rot = np.array(rows)
+            key = x.tobytes()
+            if key != self._state_key:
+                # what depends on the plant state alone, kept for the next evaluation: within a step Drake
+                # evaluates the actuation again at the same plant state after the generator's update (for the
+                # plant's contact results), and the stance legs' projectors (an SVD each) are most of the cost
+                xl = x.tolist()
+                rows = _rotation_rows(*xl[b:b + 4])
+                q = [[xl[c] for c in cols] for cols in self._q_cols]
+                self._state_key = key
+                self._state = (xl, rows, np.array(rows), q, [[xl[c] for c in cols] for cols in self._v_cols], {})
+            xl, rows, rot, q, qd, legs = self._state
             pz = xl[b + 6]
             v0, v1, v2 = xl[nq + bv + 3:nq + bv + 6]
-            q = [[xl[c] for c in cols] for cols in self._q_cols]
-            qd = [[xl[c] for c in cols] for cols in self._v_cols]
             # JointMap.to_model's elementwise sign * q + offset
             q_ref = (self._sign * q_desired + self._offset).tolist()
             qd_ref = (self._sign * qdot_desired).tolist()
@@ -557,15 +559,20 @@ def _make_system():
                 qi, qdi = q[i], qd[i]
                 qr, qdr = q_ref[3 * i:3 * i + 3], qd_ref[3 * i:3 * i + 3]
                 if flags[i] > 0.5:
-                    p_foot, _ = _leg_kinematics_floats(leg, *qi)
-                    # a C-ordered 3 x 3 times a vector: numpy's own (its BLAS sum order is not a plain one)
-                    if float((rot @ np.array(p_foot))[2]) + pz - radius >= g.touchdown_height:
+                    if i not in legs:
+                        p_foot, _ = _leg_kinematics_floats(leg, *qi)
+                        # a C-ordered 3 x 3 times a vector: numpy's own (its BLAS sum order is not a plain one)
+                        legs[i] = [float((rot @ np.array(p_foot))[2]), None]
+                    if legs[i][0] + pz - radius >= g.touchdown_height:
                         # reach for the ground on the joint references (a foot lifted by a bounce comes back
                         # down with them; at the planned height most stance references reach below the ground)
                         tau.append(_pd_floats([qi[0]] + qr, qi, [0.0] + qdr, qdi, kp, kd))
                         continue
+                    if legs[i][1] is None:
+                        legs[i][1] = _stance_projector(leg, qi)
                     tau.append(_stance_leg_torques_floats(leg, qi, qdi, f[3 * i:3 * i + 3], rows, qr, qdr,
-                                                          g.kp_posture, g.kd_posture, g.kd_stance, g.kd_abduction))
+                                                          g.kp_posture, g.kd_posture, g.kd_stance, g.kd_abduction,
+                                                          legs[i][1]))
                     continue
                 sigma = min(max((ph[i] % (2.0 * math.pi) - math.pi) / math.pi, 0.0), 1.0)
                 # the Raibert step, ramped in over the swing so the lift-off does not jump (np.clip's bounds order)
