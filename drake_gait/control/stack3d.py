@@ -56,6 +56,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.linalg._umath_linalg import solve1 as _solve1
 from numpy.linalg._umath_linalg import svd_s as _svd_s
 
 from ..core.equations import stance_time as eq19_stance_time
@@ -279,6 +280,51 @@ def swing_joint_targets(leg: LegSpec, q_ref, q_ab_ref: float, p_des, iterations:
     return q
 
 
+def _swing_foot_target_floats(leg: LegSpec, q_ref, q_ab_ref: float, rot: np.ndarray, p_trunk_z: float, sigma: float,
+                              clearance: float, dx: float, ground_z: float) -> list[float]:
+    """:func:`swing_foot_target` in Python floats: ``q_ref`` (3) a list, ``rot`` R_WB as an array, the result a list.
+    ``R p`` (a C-ordered 3 x 3 times a vector) stays numpy's own, as its BLAS sum order is not a plain one;
+    ``R^T dz`` (numpy's transposed view) is summed left to right, which is what OpenBLAS gives for it on this
+    project's machine (checked bit for bit); the rest is elementwise."""
+    p, _ = _leg_kinematics_floats(leg, q_ab_ref, *q_ref)
+    p_des = [p[0] + dx, p[1] + 0.0, p[2] + 0.0]
+    z_world = float((rot @ np.array(p_des))[2] + p_trunk_z)
+    z_min = ground_z + clearance * math.sin(math.pi * min(max(sigma, 0.0), 1.0))
+    if z_world < z_min:
+        dz = z_min - z_world
+        r = rot.tolist()
+        p_des = [p_des[k] + ((r[0][k] * 0.0 + r[1][k] * 0.0) + r[2][k] * dz) for k in range(3)]
+    return p_des
+
+
+#: swing_joint_targets's default damping term lambda^2 I (its expression, so the same bits)
+_DLS_DAMPING = 0.05 * 0.05 * np.eye(3)
+
+
+def _swing_joint_targets_floats(leg: LegSpec, q_ref, q_ab_ref: float, p_des, lo, hi, iterations: int = 6) -> list[float]:
+    """:func:`swing_joint_targets` (default damping) in Python floats: ``q_ref`` (3), ``p_des`` (3) and the joint
+    limits ``lo``, ``hi`` (4, kinematic order) lists; the result a list. ``J J^T`` and the 3 x 3 solve stay numpy's
+    (LAPACK's dgesv through numpy's own gufunc); ``e . e`` and ``J^T x`` (numpy's ddot and transposed view) are
+    summed left to right, which is what OpenBLAS gives for them on this project's machine (checked bit for bit);
+    the rest, with np.clip's ``min(max(x, lo), hi)``, is elementwise."""
+    q = [q_ab_ref, *q_ref]
+    t0, t1, t2 = p_des
+    for _ in range(iterations):
+        p, j = _leg_kinematics_floats(leg, *q)
+        e0, e1, e2 = t0 - p[0], t1 - p[1], t2 - p[2]
+        if e0 * e0 + e1 * e1 + e2 * e2 < 1.0e-8:
+            break
+        ja = np.array(j)
+        x = _solve1(ja @ ja.T + _DLS_DAMPING, np.array([e0, e1, e2]), signature="dd->d")
+        if not np.all(np.isfinite(x)):
+            # numpy's own solve, which raises its LinAlgError for a singular matrix
+            x = np.linalg.solve(ja @ ja.T + _DLS_DAMPING, np.array([e0, e1, e2]))
+        x0, x1, x2 = x.tolist()
+        j0, j1, j2 = j
+        q = [min(max(q[k] + (j0[k] * x0 + j1[k] * x1 + j2[k] * x2), lo[k]), hi[k]) for k in range(4)]
+    return q
+
+
 def swing_leg_torques(q, qd, q_target, qd_ref, kp, kd) -> np.ndarray:
     """Torques (4, kinematic order) of a swing leg: joint PD toward ``q_target`` (swing_joint_targets) with
     the sagittal reference rates ``qd_ref`` (3; the roll's rate target is zero), gains ``kp``/``kd`` (4)."""
@@ -411,6 +457,8 @@ def _make_system():
             self._sign, self._offset = self.joint_map.sign, self.joint_map.offset
             g = self.gains
             self._kp_swing, self._kd_swing = [float(v) for v in g.kp_swing], [float(v) for v in g.kd_swing]
+            self._limits = [([float(leg.abduction.lower)] + [float(v) for v in leg.lower],
+                             [float(leg.abduction.upper)] + [float(v) for v in leg.upper]) for leg in self.spec.legs]
             # _torques's quantities of the plant state alone, and the state they are for
             self._state_key, self._state = None, None
 
@@ -578,10 +626,8 @@ def _make_system():
                 # the Raibert step, ramped in over the swing so the lift-off does not jump (np.clip's bounds order)
                 dx = sigma * min(max(k * v_err0, -g.max_foothold_shift), g.max_foothold_shift)
                 ab = float(ab_ref[i])
-                qr_arr = np.array(qr)
-                p_des = swing_foot_target(leg, qr_arr, ab, rot, xl[b + 4:b + 7], sigma,
-                                          g.clearance, dx, radius)
-                q_target = swing_joint_targets(leg, qr_arr, ab, p_des).tolist()
+                p_des = _swing_foot_target_floats(leg, qr, ab, rot, pz, sigma, g.clearance, dx, radius)
+                q_target = _swing_joint_targets_floats(leg, qr, ab, p_des, *self._limits[i])
                 tau.append(_pd_floats(q_target, qi, [0.0] + qdr, qdi, kp, kd))
             # to_actuator_order: the sagittal joints leg by leg, then the abduction joints
             return np.array([t for row in tau for t in row[1:]] + [row[0] for row in tau])
