@@ -15,6 +15,10 @@ from drake_gait.control.build3d import build3d, loaded_3d
 from drake_gait.control.leg3d import foot_jacobian_3d, foot_position_3d, stance_torques
 from drake_gait.control.stack3d import (
     Stack3dGains,
+    _pinv,
+    _stance_leg_torques_floats,
+    _swing_foot_target_floats,
+    _swing_joint_targets_floats,
     abduction_reference,
     body_state,
     leg_kinematics,
@@ -68,6 +72,38 @@ def test_scalar_leg_kinematics_equal_leg3d():
             np.testing.assert_allclose(p, foot_position_3d(leg, q), atol=1e-14)
             np.testing.assert_allclose(j, foot_jacobian_3d(leg, q), atol=1e-14)
 
+
+
+def test_the_float_hot_path_equals_the_array_functions():
+    # the closed loop's per-step path (Python floats in numpy's operation order): equal to the array functions to
+    # a rounding anywhere, and bit for bit on this project's machine (the 3-D logs are checked unchanged there)
+    rng = np.random.default_rng(13)
+    for n in range(200):
+        leg = SPEC.legs[n % 4]
+        q, qd, f = rng.uniform(-0.8, 0.8, 4), rng.standard_normal(4), 100.0 * rng.standard_normal(3)
+        quat = np.array([1.0, 0.0, 0.0, 0.0]) + 0.3 * rng.standard_normal(4)
+        w, x, y, z = quat / np.linalg.norm(quat)
+        rot = quat_to_rotation(quat)
+        np.testing.assert_allclose(rot, [[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                                         [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                                         [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]], atol=1e-15)
+        q_ref, qd_ref = rng.uniform(-0.8, 0.8, 3), rng.standard_normal(3)
+        fast = _stance_leg_torques_floats(leg, q.tolist(), qd.tolist(), f.tolist(), rot.tolist(), q_ref.tolist(),
+                                          qd_ref.tolist(), 300.0, 10.0, 1.0, 20.0)
+        np.testing.assert_allclose(fast, stance_leg_torques(leg, q, qd, f, rot, q_ref, qd_ref, 300.0, 10.0, 1.0, 20.0),
+                                   rtol=1e-12, atol=1e-9)
+        j = rng.standard_normal((3, 4))
+        np.testing.assert_allclose(_pinv(j), np.linalg.pinv(j), atol=1e-14)
+        ab, sigma, dx, z_trunk = rng.uniform(-0.3, 0.3), rng.uniform(-0.2, 1.2), rng.uniform(-0.15, 0.15), rng.uniform(0.2, 0.5)
+        target = swing_foot_target(leg, q_ref, ab, rot, np.array([0.3, 0.1, z_trunk]), sigma, 0.06, dx, 0.02)
+        fast_target = _swing_foot_target_floats(leg, q_ref.tolist(), ab, rot, z_trunk, sigma, 0.06, dx, 0.02)
+        np.testing.assert_allclose(fast_target, target, atol=1e-15)
+        lo, hi = [leg.abduction.lower, *leg.lower], [leg.abduction.upper, *leg.upper]
+        np.testing.assert_allclose(_swing_joint_targets_floats(leg, q_ref.tolist(), ab, target.tolist(), lo, hi),
+                                   swing_joint_targets(leg, q_ref, ab, target), atol=1e-12)
+    # an SVD that does not converge raises numpy's own error, as np.linalg.pinv does
+    with pytest.raises(np.linalg.LinAlgError):
+        _pinv(np.full((3, 4), np.nan))
 
 def test_stance_torques_are_minus_j_transpose_f_and_the_posture_term_moves_no_force():
     rng = np.random.default_rng(4)
