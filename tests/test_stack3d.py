@@ -101,8 +101,8 @@ def test_the_float_hot_path_equals_the_array_functions():
         lo, hi = [leg.abduction.lower, *leg.lower], [leg.abduction.upper, *leg.upper]
         np.testing.assert_allclose(_swing_joint_targets_floats(leg, q_ref.tolist(), ab, target.tolist(), lo, hi),
                                    swing_joint_targets(leg, q_ref, ab, target), atol=1e-12)
-    # an SVD that does not converge raises numpy's own error, as np.linalg.pinv does
-    with pytest.raises(np.linalg.LinAlgError):
+    # an SVD that does not converge raises numpy's own error, as np.linalg.pinv does (after numpy's warning)
+    with pytest.raises(np.linalg.LinAlgError), pytest.warns(RuntimeWarning):
         _pinv(np.full((3, 4), np.nan))
 
 def test_stance_torques_are_minus_j_transpose_f_and_the_posture_term_moves_no_force():

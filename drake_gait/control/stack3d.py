@@ -194,7 +194,8 @@ def stance_leg_torques(leg: LegSpec, q, qd, force_world, rotation, q_ref, qd_ref
 def _pinv(a: np.ndarray) -> np.ndarray:
     """``np.linalg.pinv(a)`` (default ``rcond``) for a real 2-D ``a`` without its wrappers' per-call cost: the same
     LAPACK call and the same array operations in the same order, so the same bits. A non-converged SVD (NaN
-    singular values) goes to ``np.linalg.pinv`` itself, which raises its LinAlgError."""
+    singular values, after numpy's RuntimeWarning) goes to ``np.linalg.pinv`` itself, which raises its
+    LinAlgError."""
     u, s, vt = _svd_s(a, signature="d->ddd")
     cutoff = 1e-15 * s.max()
     if not cutoff == cutoff:
