@@ -18,6 +18,14 @@ stance joints ``q`` (model convention), with ``r`` the foot radius. ``lambda = (
 foot is down the rows ask ``z'' = -g, theta'' = 0, x'' = 0`` instead (ballistic flight, weighted
 ``1 + flight_weight``). The pitch enters through the exact rotation (no small-angle assumption).
 
+What else "the ground requires", each a row per knot and off at weight 0: ``force_weight`` adds hinge rows that
+keep the trunk's acceleration one the ground can give with a foot down (push only, ``z'' + g >= 0``; within
+friction, ``|x''| <= friction (z'' + g)``; at most ``max_support`` body weights) and makes the flight rows that
+heavy; ``speed_weight`` holds the trunk's forward speed to the commanded one (``traj.speed``); ``pitch_weight``
+bounds the pitch acceleration to caller-given limits (``pitch_bounds``: what the feet can balance of the legs'
+reaction, :func:`drake_gait.control.stack.pitch_bounds`). They are linear (speed) or piecewise linear (hinges) in
+the spline's control points, so they join the same banded normal equations.
+
 * **Stage 1** solves it with the joints eliminated: for a body trajectory and footholds each stance
   foot's target point ``p`` (the foothold in the trunk frame) is reached by the joints nearest the
   generator's (:func:`~drake_gait.control.kinematics.projected_ik`, the constraint exact), so the cost
