@@ -484,8 +484,10 @@ class _Stage1:
         smooth = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / self.spline.h ** 2 - self.smooth_target
         sres = self.smooth_w * smooth
         cost += float(np.sum(sres ** 2))
-        gres, gactive, gcoef = self._ground_rows(ctrl)
-        cost += float(np.sum(gres ** 2))
+        ground = self._ground_rows(ctrl) if self.cfg.force_weight > 0.0 else None
+        if ground is not None:
+            gres, gactive, gcoef = ground
+            cost += float(np.sum(gres ** 2))
         vres = self._speed_residuals(ctrl) if self.speed_rows is not None else None
         if vres is not None:
             cost += float(np.sum(vres ** 2))
@@ -512,7 +514,7 @@ class _Stage1:
             ne.add(ub, np.full(len(kk), -1), ab, np.zeros(len(kk)), sres[:, c])
         # the ground's limits: rows on the z and x second differences of knots k, k+1, k+2
         second = np.array([1.0, -2.0, 1.0]) / self.spline.h ** 2
-        for r in range(4):
+        for r in range(4 if ground is not None else 0):
             on = gactive[:, r]
             if not on.any():
                 continue
