@@ -139,3 +139,31 @@ def test_the_hot_paths_scalar_kinematics_and_one_sample_ik_agree_with_the_array_
         fx, fz = foot_position(leg, q12[3 * i:3 * i + 3])
         c, s = math.cos(trunk[2]), math.sin(trunk[2])
         np.testing.assert_array_equal(feet[i], [trunk[0] + c * fx - s * fz, trunk[1] + s * fx + c * fz])
+
+
+def test_the_swing_feedforward_stays_within_the_joints_effort():
+    """The swing's computed torque ``M_leg qdd_ref`` from the smoothed rate: the generator's kinks put 10^3-10^4
+    rad/s^2 into the plan's second difference (on the paper ramp beyond the effort limit in 1-5 % of the swing
+    samples, up to 18 kN m); smoothed over 10 ms it stays within the limits (0-1.4 %, the largest 301 N m at a
+    250 N m hip). Measured on this 2 s trot: 0.93 % raw, 0.03 % smoothed."""
+    from drake_gait.control.stack import leg_mass_blocks
+    from drake_gait.run import build
+    from drake_gait.scenario import load_scenario
+
+    built = build(load_scenario("diagrams/trot_stack.yaml", {"duration": 2.0, "meshcat.record": False}))
+    stack = built.diagram.GetSubsystemByName("stack")
+    plan, spec = stack.plan, stack.spec
+    blocks = leg_mass_blocks(stack._plant, stack._model, spec, stack.joint_map.to_model(plan.q[0]))
+    raw = stack.joint_map.sign * np.asarray(plan.qddot)
+
+    def beyond(qdd):
+        out = []
+        for i, leg in enumerate(spec.legs):
+            swing = ~plan.stance[:, i]
+            ff = np.abs(qdd[swing, 3 * i:3 * i + 3] @ blocks[i].T)
+            out.append(float(np.mean(ff > np.asarray(leg.effort))))
+        return max(out)
+
+    assert stack.gains.feedforward_smoothing == pytest.approx(0.01)
+    assert beyond(stack._qdd_ref_model) < 0.02
+    assert beyond(raw) > 5.0 * beyond(stack._qdd_ref_model)

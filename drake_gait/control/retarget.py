@@ -670,6 +670,17 @@ _WINDOWS = np.array([(k / m, (k + 1) / m) for m in (1, 2, 4, 8, 16) for k in ran
 
 
 def _lift_profile(u, need):
+    """A lift ``>= need`` (m) over a swing's fractions ``u``, vanishing with its rate at u = 0 and 1: the greedy
+    cover of :func:`_greedy_lift` smoothed by a Gaussian of 1/32 of the swing (:func:`_smooth_lift`), plus the
+    greedy cover of what the smoothing left uncovered. The greedy sum of windows down to 1/16 of the swing ripples
+    at their width (a hind knee's lifted swing +-0.02 rad and +-15 rad/s at a 9 ms period on the paper ramp's slow
+    walk), which a computed torque or an acceleration task would follow; the second cover is small, and so is
+    its ripple."""
+    smooth_part = _smooth_lift(_greedy_lift(u, need), u)
+    return smooth_part + _greedy_lift(u, need - smooth_part)
+
+
+def _greedy_lift(u, need):
     """A lift ``sum_w a_w phi_w(u) >= need`` (m), each ``phi_w`` a quartic window (zero value and rate at its
     ends) over one of :data:`_WINDOWS`; greedy: the most violated sample is covered by the window that
     costs the least squared lift. Vanishes with its rate at u = 0 and 1."""
@@ -688,6 +699,29 @@ def _lift_profile(u, need):
         w = int(np.argmin(da ** 2 * area))
         lift += da[w] * phi[:, w]
     return lift
+
+
+def _smooth_lift(lift, u):
+    """``lift`` (over a swing's interior samples ``u``) smoothed by a Gaussian of 1/32 of the swing, reflected oddly
+    about u = 0 and 1 and tapered by a smoothstep over the first and last 1/16: it still vanishes there, with its
+    rate."""
+    n = len(lift)
+    if n < 8 or not np.any(lift > 0.0):
+        return np.zeros(n) if n < 8 else lift
+    du = float(np.mean(np.diff(u)))
+    sigma = (1.0 / 32.0) / max(du, 1e-12)  # samples
+    half = int(np.ceil(3.0 * sigma))
+    if half < 1:
+        return lift
+    k = np.arange(-half, half + 1)
+    kernel = np.exp(-0.5 * (k / sigma) ** 2)
+    kernel /= kernel.sum()
+    pad = min(half, n - 1)
+    # the samples exclude the swing's end points (u = 0 and 1, where the lift is 0): reflected about them
+    ext = np.concatenate([-lift[pad - 1::-1], [0.0], lift, [0.0], -lift[:-pad - 1:-1]])
+    out = np.convolve(ext, kernel, mode="same")[pad + 1:pad + 1 + n]
+    edge = np.clip(np.minimum(u, 1.0 - u) * 16.0, 0.0, 1.0)
+    return out * _smoothstep(edge)
 
 
 def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance):

@@ -81,6 +81,11 @@ class StackGains:
     leg_reaction: bool = True
     #: a swing leg adds its computed torque M_leg(q) qdd_ref to the PD
     swing_feedforward: bool = True
+    #: qdd_ref is the retargeted joint rate smoothed by a Gaussian of this standard deviation, s, then differentiated
+    #: (0: the plan's own second difference): the generator's kinks at its phase changes put 10^3-10^4 rad/s^2
+    #: into that difference, which a PD filters but a computed torque passes on (on the paper ramp the raw
+    #: feedforward is beyond the joint's effort limit in 1-5 % of swing samples, up to 18 kN m; smoothed, 0-1.4 %)
+    feedforward_smoothing: float = 0.01
     #: the force plan's horizon, weights and bounds
     mpc: MpcWeights = field(default_factory=MpcWeights)
 
@@ -89,7 +94,7 @@ class StackGains:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number > 0")
-        for name in ("stance_frequency", "reference_smoothing", "disturbance_filter"):
+        for name in ("stance_frequency", "reference_smoothing", "disturbance_filter", "feedforward_smoothing"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number >= 0 s")
@@ -434,7 +439,13 @@ def _make_system():
             jm, plan = self.joint_map, self.plan
             self._q_ref_model = jm.sign * np.asarray(plan.q) + jm.offset
             self._qd_ref_model = jm.sign * np.asarray(plan.qdot)
-            self._qdd_ref_model = None if plan.qddot is None else jm.sign * np.asarray(plan.qddot)
+            if plan.qddot is None:
+                self._qdd_ref_model = None
+            elif self.gains.feedforward_smoothing > 0.0:
+                qd_s = smooth(np.asarray(plan.qdot, dtype=float), self.gains.feedforward_smoothing, plan.dt)
+                self._qdd_ref_model = jm.sign * np.gradient(qd_s, plan.dt, axis=0)
+            else:
+                self._qdd_ref_model = jm.sign * np.asarray(plan.qddot)
             self._gains_by_leg = [tuple(g[3 * i:3 * i + 3].tolist() for g in
                                         (self.kp_stance, self.kd_stance, self.kp_swing, self.kd_swing))
                                   for i in range(N_LEGS)]
