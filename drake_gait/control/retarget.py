@@ -40,9 +40,9 @@ the spline's control points, so they join the same banded normal equations.
   lift-off correction to its touchdown correction whose end rates make the joints' rate continuous
   across lift-off and touchdown (so the feet leave and meet the ground without a kick and no slip
   appears at the stance ends; no smoothing crosses a phase change). A swing foot lower than the
-  clearance floor ``clearance * sin^2(pi u)`` (``u`` its swing's fraction) is lifted by the smallest
-  ``A sin^2(pi u)`` that clears the floor (zero value and rate at the swing's ends), the joints the
-  nearest to the blend that reach it.
+  clearance floor ``clearance * sin^2(pi u)`` (``u`` its swing's fraction) is lifted by a smooth
+  world-vertical lift that clears the floor, with zero value and rate at the swing's ends (:func:`_lift_profile`:
+  a greedy cover by quartic windows, smoothed), the joints the nearest to the blend that reach it.
 
 The result keeps every phase and stance flag, and its deviation from the generator (``q - q_gen``)
 is the price of ground consistency on this robot. Swing joints are not in stage 1's cost: their
