@@ -52,7 +52,7 @@ def test_walk_stays_up_and_executes_the_generators_joint_angles(walk):
     assert run.mpc_forces is not None and np.all(np.isfinite(run.mpc_forces))
 
 
-@pytest.mark.xfail(strict=True, reason="measured (4 s walk): contact agreement LF 0.81 LH 0.92 RF 0.85 RH 0.93: the front "
+@pytest.mark.xfail(strict=True, reason="measured (4 s walk): contact agreement LF 0.80 LH 0.93 RF 0.87 RH 0.95: the front "
                    "feet lose the ground in mid/late stance, where the force plan unloads them to hold the pitch against "
                    "the swinging legs' reaction (experiments/stack/README.md); issue 12 asks 0.9 per foot")
 def test_walk_contact_agreement(walk):
@@ -82,7 +82,7 @@ def test_trot_stays_up_with_the_generators_joint_angles_within_a_band_bound(trot
     assert m["joint_rms_error_rad"]["overall"] <= 0.20
 
 
-@pytest.mark.xfail(strict=True, reason="measured (4 s trot at 2.69 m/s): agreement LF 0.77 LH 0.70 RF 0.69 RH 0.71, speed 0.27 of the "
+@pytest.mark.xfail(strict=True, reason="measured (4 s trot at 2.69 m/s): agreement LF 0.75 LH 0.73 RF 0.68 RH 0.72, speed 0.33 of the "
                    "command (the retargeted sweep: 0.49): the trunk hops out of phase with the schedule, its feet down "
                    "for a third of their stance; issue 12 asks 0.9 per foot and 0.8")
 def test_trot_contact_and_speed(trot):
@@ -95,16 +95,17 @@ def ramp():
     return _run("diagrams/paper_ramp_stack.yaml")
 
 
-@pytest.mark.xfail(strict=True, reason="measured: the stack falls at 14.9 s on the paper ramp (transverse gallop, pitch; the "
-                   "paper-faithful loop at 17.4 s); joints 0.125 rad RMS from the generator's until then (walk 0.111, "
-                   "trot 0.134, canter 0.133, transverse 0.166); the trunk lags its plan from the trot on (speed 0.29)")
+@pytest.mark.xfail(strict=True, reason="measured: the stack falls at 17.8 s on the paper ramp (rotary gallop, pitch; the "
+                   "paper-faithful loop at 17.4 s); joints 0.133 rad RMS from the generator's until then (walk 0.112, "
+                   "trot 0.148, canter 0.145, transverse 0.156, rotary 0.168); the trunk lags its plan from the trot on "
+                   "(speed 0.25)")
 def test_ramp_no_fall(ramp):
     _, m = ramp
     assert not m["fell"]
 
 
-@pytest.mark.xfail(strict=True, reason="measured: contact agreement per foot over the ramp LF 0.74 LH 0.78 RF 0.77 RH 0.83 "
-                   "(until the fall at 14.9 s; walk band 0.79 0.86 0.86 0.96); issue 12 asks 0.9")
+@pytest.mark.xfail(strict=True, reason="measured: contact agreement per foot over the ramp LF 0.74 LH 0.79 RF 0.77 RH 0.82 "
+                   "(until the fall at 17.8 s; walk band 0.79 0.87 0.86 0.98); issue 12 asks 0.9")
 def test_ramp_contact_agreement(ramp):
     _, m = ramp
     assert min(m["contact_agreement"]["per_foot"].values()) >= 0.9

@@ -167,3 +167,31 @@ def test_the_swing_feedforward_stays_within_the_joints_effort():
     assert stack.gains.feedforward_smoothing == pytest.approx(0.01)
     assert beyond(stack._qdd_ref_model) < 0.02
     assert beyond(raw) > 5.0 * beyond(stack._qdd_ref_model)
+
+
+def test_the_touchdown_correction_puts_the_swing_foot_at_its_planned_world_height():
+    """A swing leg's reference moved so its foot meets the plan's world height under the trunk as measured:
+    fully at weight 1, not at weight 0, by at most ``reach``; the least-norm joint step."""
+    from drake_gait.control.kinematics import foot_position
+    from drake_gait.control.stack import touchdown_target
+
+    spec = table3()
+    for leg, q in ((spec.legs[0], [0.5, -1.2, 0.9]), (spec.legs[1], [-0.5, 1.2, -0.9])):  # bent legs
+        f = foot_position(leg, np.array(q))
+        trunk = [0.3, 0.49, 0.03]  # pitched 30 mrad nose up: the front foot is held up, the hind one down
+        z_now = trunk[1] + math.sin(trunk[2]) * f[0] + math.cos(trunk[2]) * f[1]
+        z_plan = z_now - 0.006
+        moved = touchdown_target(leg, q, trunk, z_plan, 1.0, 0.01)
+        g = foot_position(leg, np.array(moved))
+        z_new = trunk[1] + math.sin(trunk[2]) * g[0] + math.cos(trunk[2]) * g[1]
+        # one linear step of 6 mm (first order: on a nearly straight leg, where the vertical row of J is short, it
+        # is off by a tenth of the step)
+        assert z_new == pytest.approx(z_plan, abs=2e-4)
+        # the world-horizontal position barely moves (the step is world-vertical)
+        x_now = math.cos(trunk[2]) * f[0] - math.sin(trunk[2]) * f[1]
+        x_new = math.cos(trunk[2]) * g[0] - math.sin(trunk[2]) * g[1]
+        assert abs(x_new - x_now) < 2e-4
+        assert touchdown_target(leg, q, trunk, z_plan, 0.0, 0.01) == pytest.approx(q)
+        far = touchdown_target(leg, q, trunk, z_now - 0.05, 1.0, 0.01)
+        h = foot_position(leg, np.array(far))
+        assert trunk[1] + math.sin(trunk[2]) * h[0] + math.cos(trunk[2]) * h[1] == pytest.approx(z_now - 0.01, abs=5e-4)

@@ -19,7 +19,9 @@ stance-force plan -> swing -> joint control):
    ``M_jj`` the joint's own inertia in the mass matrix at the plan's first pose): ``w`` from
    ``swing_frequency`` in swing and along a stance leg's internal motion (the foot Jacobian's null space),
    from ``stance_frequency`` across it in stance, where the leg also applies the planned
-   ground force, ``tau = -J^T R^T f``; every leg also holds its own weight (the plant's gravity torques on
+   ground force, ``tau = -J^T R^T f``; over a swing's last ``touchdown_correction`` its reference is moved so the
+   foot lands where the plan puts it in the world under the trunk as measured (:func:`touchdown_target`); every leg
+   also holds its own weight (the plant's gravity torques on
    its joints, so a stance leg passes the planned force to the trunk). A scheduled-stance foot above ``touchdown_height`` gets no force (it
    has not landed, or a bounce lifted it) and tracks with the swing gains.
 
@@ -81,6 +83,14 @@ class StackGains:
     leg_reaction: bool = True
     #: a swing leg adds its computed torque M_leg(q) qdd_ref to the PD
     swing_feedforward: bool = True
+    #: over this last fraction of each swing the swing leg's reference is moved so that its foot meets the ground
+    #: where the plan puts it in the world under the trunk as measured (its height and pitch; :func:`touchdown_target`,
+    #: blended in by a smoothstep; 0: off): on the 1.19 m/s walk the trunk is pitched 20-35 mrad away from each
+    #: landing foot, which holds that foot 7-10 mm up at its scheduled touchdown and lands it 30-40 ms late (25 %:
+    #: the swing's descent; measured over the robustness campaigns, experiments/stack/README.md)
+    touchdown_correction: float = 0.25
+    #: ... by at most this much world height, m
+    touchdown_reach: float = 0.01
     #: qdd_ref is the retargeted joint rate smoothed by a Gaussian of this standard deviation, s, then differentiated
     #: (0: the plan's own second difference): the generator's kinks at its phase changes put 10^3-10^4 rad/s^2
     #: into that difference, which a PD filters but a computed torque passes on (on the paper ramp the raw
@@ -94,10 +104,14 @@ class StackGains:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number > 0")
-        for name in ("stance_frequency", "reference_smoothing", "disturbance_filter", "feedforward_smoothing"):
+        for name in ("stance_frequency", "reference_smoothing", "disturbance_filter", "feedforward_smoothing",
+                     "touchdown_reach"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number >= 0 s")
+        if not (isinstance(self.touchdown_correction, (int, float)) and 0.0 <= self.touchdown_correction <= 1.0):
+            raise ValueError(f"{where}.touchdown_correction = {self.touchdown_correction!r} must be a fraction of the "
+                             "swing in [0, 1]")
         self.mpc.validate(f"{where}.mpc")
 
 
@@ -338,6 +352,28 @@ def _leg_torques(leg, s, c, q, qd, q_ref, qd_ref, kp, kd, pitch: float, force, p
     return [tau[0] + n0 * corr, tau[1] + n1 * corr, tau[2] + n2 * corr]
 
 
+def touchdown_target(leg, q_ref, trunk, z_plan: float, weight: float, reach: float) -> list[float]:
+    """A swing leg's reference ``q_ref`` (3, model convention) moved by ``weight`` of the least-norm joint step
+    ``J^T (J J^T)^-1 d`` that puts its foot at the world height ``z_plan`` (m) under the measured ``trunk`` (x, z,
+    pitch nose up), the step ``d`` world-vertical and at most ``reach`` (m) long; ``J`` the foot Jacobian at
+    ``q_ref`` (one linear step: exact to first order)."""
+    sr, cr = leg_trig(q_ref)
+    fx, fz = leg_position(leg, sr, cr)
+    th = float(trunk[2])
+    st_, ct_ = math.sin(th), math.cos(th)
+    err = min(max(z_plan - (float(trunk[1]) + st_ * fx + ct_ * fz), -reach), reach)
+    dx, dz = err * st_, err * ct_  # the world-vertical step in the trunk frame
+    (a0, a1, a2), (b0, b1, b2) = leg_jacobian(leg, sr, cr)
+    m00, m01, m11 = a0 * a0 + a1 * a1 + a2 * a2, a0 * b0 + a1 * b1 + a2 * b2, b0 * b0 + b1 * b1 + b2 * b2
+    det = m00 * m11 - m01 * m01
+    q_ref = [float(v) for v in q_ref]
+    if abs(det) < 1e-12:
+        return q_ref
+    y0, y1 = (m11 * dx - m01 * dz) / det, (m00 * dz - m01 * dx) / det
+    return [q_ref[0] + weight * (a0 * y0 + b0 * y1), q_ref[1] + weight * (a1 * y0 + b1 * y1),
+            q_ref[2] + weight * (a2 * y0 + b2 * y1)]
+
+
 def world_feet(spec: QuadrupedSpec, q_model, trunk) -> np.ndarray:
     """(4, 2) foot sphere centres in the world for model joints ``q_model`` (12) and trunk (x, z, pitch)."""
     return np.array(_world_feet(spec, *leg_trig(q_model), *_floats(trunk)))
@@ -457,6 +493,19 @@ def _make_system():
             # results after a step and the generator's update then invalidates the port (a third of the calls):
             # the last inputs and the torques they gave
             self._memo_key, self._memo_tau = None, None
+            # each swing sample's blend weight of the touchdown correction (0 in stance and early in the swing)
+            self._td_weight = np.zeros(plan.stance.shape)
+            frac = self.gains.touchdown_correction
+            if frac > 0.0:
+                for i in range(N_LEGS):
+                    swing = ~np.asarray(plan.stance[:, i], bool)
+                    edges = np.flatnonzero(np.diff(np.concatenate([[0], swing.astype(int), [0]])))
+                    for a, b in zip(edges[::2], edges[1::2]):
+                        u = (np.arange(a, b) - a + 1) / (b - a + 1)
+                        v = np.clip((u - (1.0 - frac)) / frac, 0.0, 1.0)
+                        self._td_weight[a:b, i] = v * v * (3.0 - 2.0 * v)
+            self._td_weight = self._td_weight.tolist()
+            self._plan_feet_z = np.asarray(plan.feet[..., 1], dtype=float).tolist()
 
         # -- measurement -------------------------------------------------------------------------
         def _split(self, context):
@@ -555,7 +604,12 @@ def _make_system():
                     tau_i = _leg_torques(leg, s[j], c[j], q[j], qd[j], q_ref[j], qd_ref[j], kp_st, kd_st, trunk[2],
                                          forces[2 * i:2 * i + 2], self._posture_lists[i])
                 else:
-                    tau_i = _leg_torques(leg, s[j], c[j], q[j], qd[j], q_ref[j], qd_ref[j], kp_sw, kd_sw, trunk[2],
+                    q_ref_i = q_ref[j]
+                    wt = self._td_weight[k][i]
+                    if wt > 0.0 and flags[i] < 0.5:
+                        q_ref_i = touchdown_target(leg, q_ref_i, trunk, self._plan_feet_z[k][i], wt,
+                                                   self.gains.touchdown_reach)
+                    tau_i = _leg_torques(leg, s[j], c[j], q[j], qd[j], q_ref_i, qd_ref[j], kp_sw, kd_sw, trunk[2],
                                          None, None)
                     if feedforward and flags[i] < 0.5:
                         ff = (mass[self._mass_blocks[i]] @ qdd_ref[j]).tolist()
@@ -574,4 +628,4 @@ def _make_system():
 StackController = _make_system()
 
 __all__ = ["ReferencePlan", "StackController", "StackGains", "joint_gains", "leg_torques", "mpc_problem",
-           "plan_for_profile", "reference_plan", "world_feet"]
+           "plan_for_profile", "reference_plan", "touchdown_target", "world_feet"]
