@@ -111,6 +111,12 @@ def test_stack_needs_the_planar_base():
         load_scenario("diagrams/walk_stack.yaml", {"plant.base": "free"})
     with pytest.raises(ScenarioError, match="controller.gains.mpc.f_min"):
         load_scenario("diagrams/walk_stack.yaml", {"controller.gains.mpc.f_min": -1.0})
+    with pytest.raises(ScenarioError,
+                       match=r"controller.gains.touchdown_correction' \(from override\) = 1.5 must be a fraction"):
+        load_scenario("diagrams/walk_stack.yaml", {"controller.gains.touchdown_correction": 1.5})
+    with pytest.raises(ScenarioError,
+                       match=r"controller.gains.feedforward_smoothing' \(from override\) = -0.01 must be"):
+        load_scenario("diagrams/walk_stack.yaml", {"controller.gains.feedforward_smoothing": -0.01})
 
 
 def test_the_hot_paths_scalar_kinematics_and_one_sample_ik_agree_with_the_array_functions():
