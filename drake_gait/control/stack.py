@@ -104,11 +104,11 @@ class StackGains:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0.0):
                 raise ValueError(f"{where}.{name} = {v!r} must be a finite number > 0")
-        for name in ("stance_frequency", "reference_smoothing", "disturbance_filter", "feedforward_smoothing",
-                     "touchdown_reach"):
+        for name, unit in (("stance_frequency", "Hz"), ("reference_smoothing", "s"), ("disturbance_filter", "s"),
+                           ("feedforward_smoothing", "s"), ("touchdown_reach", "m")):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0.0):
-                raise ValueError(f"{where}.{name} = {v!r} must be a finite number >= 0 s")
+                raise ValueError(f"{where}.{name} = {v!r} must be a finite number >= 0 {unit}")
         if not (isinstance(self.touchdown_correction, (int, float)) and 0.0 <= self.touchdown_correction <= 1.0):
             raise ValueError(f"{where}.touchdown_correction = {self.touchdown_correction!r} must be a fraction of the "
                              "swing in [0, 1]")
