@@ -51,7 +51,7 @@ from ..core.generator import generate
 from ..joint_map import JointMap
 from ..robots.spec import QuadrupedSpec
 from .kinematics import leg_jacobian, leg_position, leg_trig
-from .retarget import RetargetConfig, retarget_offline
+from .retarget import RetargetConfig, _intervals, retarget_offline
 from .sagittal_mpc import MpcWeights, SagittalMpc
 
 N_LEGS = 4
@@ -498,9 +498,7 @@ def _make_system():
             frac = self.gains.touchdown_correction
             if frac > 0.0:
                 for i in range(N_LEGS):
-                    swing = ~np.asarray(plan.stance[:, i], bool)
-                    edges = np.flatnonzero(np.diff(np.concatenate([[0], swing.astype(int), [0]])))
-                    for a, b in zip(edges[::2], edges[1::2]):
+                    for a, b in _intervals(~np.asarray(plan.stance[:, i], bool)):
                         u = (np.arange(a, b) - a + 1) / (b - a + 1)
                         v = np.clip((u - (1.0 - frac)) / frac, 0.0, 1.0)
                         self._td_weight[a:b, i] = v * v * (3.0 - 2.0 * v)
