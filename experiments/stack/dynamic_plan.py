@@ -27,7 +27,7 @@ from scipy.interpolate import CubicHermiteSpline
 
 import drake_gait.control.stack as stack_module
 from drake_gait.control.kinematics import foot_position, projected_ik
-from drake_gait.control.retarget import (RetargetConfig, RetargetResult, _lift_swing, _swing_blend, _targets, to_world)
+from drake_gait.control.retarget import RetargetConfig, RetargetResult, _lift_swing, _swing_blend, _targets, to_world
 from drake_gait.model import QUADRUPED_JOINT_MAP
 from drake_gait.report import compute_metrics
 from drake_gait.run import simulate

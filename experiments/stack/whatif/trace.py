@@ -3,8 +3,8 @@
     OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack/whatif/trace.py SCENARIO DURATION T0 T1 [KEY=VALUE ...]
 
 Columns: time; the generator's flags (S = stance) and the measured contacts (c); the trunk's height and pitch minus
-the plan's (pitch nose up; the trunk log's is nose down); forward speed; the four foot heights (mm, the sphere's bottom); the ground's normal force on each foot
-and the held force plan's (N).
+the plan's (pitch nose up; the trunk log's is nose down); forward speed; the four foot heights (mm, the sphere's
+bottom); the ground's normal force on each foot and the held force plan's (N).
 """
 
 from __future__ import annotations
