@@ -111,6 +111,43 @@ def test_bad_config_is_one_clear_value_error(field, value):
         cfg.validate()
 
 
+def test_bad_clearance_shape_is_one_clear_value_error():
+    with pytest.raises(ValueError, match=r"retarget\.clearance_shape = 'flat' is invalid: must be 'sin2' or 'late'"):
+        RetargetConfig(clearance_shape="flat").validate()
+
+
+def _late_swing_heights(traj, rt, lo: float = 0.75, hi: float = 0.9):
+    """Per hind swing (not cut by the trajectory's ends): its feet's height over the ground at swing fractions in
+    [lo, hi] (the fraction as the retargeting counts it), and those fractions."""
+    heights, fractions = [], []
+    for i in (1, 3):
+        swing = ~np.asarray(traj.stance[:, i], dtype=bool)
+        edges = np.flatnonzero(np.diff(np.r_[0, swing.astype(int), 0]))
+        for a, b in zip(edges[::2], edges[1::2]):
+            if a == 0 or b == len(swing) or traj.t[a] < 0.5:
+                continue
+            u = (np.arange(a, b) - a + 1) / (b - a + 1)
+            sel = (u >= lo) & (u <= hi)
+            heights.append(rt.feet_world[a:b, i, 1][sel] - SPEC.foot_radius)
+            fractions.append(u[sel])
+    return np.concatenate(heights), np.concatenate(fractions)
+
+
+def test_late_clearance_keeps_the_hind_swing_off_the_ground_until_its_last_tenth(trot):
+    """``clearance_shape: late``: the floor ``clearance (1 - (2u - 1)^4)`` holds a swing foot near its full clearance
+    until the swing's last tenth; the default ``sin^2`` floor lets the generator's hind swing skim the ground there
+    (experiments/stack/README.md: the swing foot touches down early and lands 5 cm short)."""
+    traj, rt_sin2 = trot
+    _, rt_late = _retarget(2.69, cfg=RetargetConfig(clearance=0.02, clearance_shape="late"))
+    h_sin2, _ = _late_swing_heights(traj, rt_sin2)
+    h_late, u = _late_swing_heights(traj, rt_late)
+    floor = 0.02 * (1.0 - (2.0 * u - 1.0) ** 4)
+    print(f"hind feet at 75-90 % of their swing: sin2 floor min {1000 * h_sin2.min():.1f} mm, "
+          f"late floor min {1000 * h_late.min():.1f} mm (its floor >= {1000 * floor.min():.1f} mm)")
+    assert np.all(h_late >= floor - 1e-4)
+    assert h_late.min() > h_sin2.min() + 0.005
+
+
 def _second_derivative(y, t):
     return np.gradient(np.gradient(y, t), t)
 

@@ -93,6 +93,10 @@ class RetargetConfig:
     blend_time: float = 0.08
     #: a swing foot's least height above the ground in mid-swing, m (``clearance * sin^2(pi u)``)
     clearance: float = 0.01
+    #: the floor's shape over the swing's fraction u: "sin2" (``sin^2(pi u)``) or "late" (``1 - (2u - 1)^4``,
+    #: near its full height until the swing's last tenth, so a swing foot does not skim the ground before its
+    #: touchdown)
+    clearance_shape: str = "sin2"
     #: weight of the flight rows (z'' = -g, theta'' = 0 while no foot is down), relative to lambda
     flight_weight: float = 1.0
     #: weight of the trunk's forward speed against the commanded speed (the generator's smoothed ``speed``)
@@ -132,7 +136,12 @@ class RetargetConfig:
             "max_support": (lambda v: v >= 1.0, "must be >= 1 body weight"),
             "pitch_weight": (lambda v: v >= 0.0, "must be >= 0 rad per rad/s^2 (0: off)"),
         }
+        if self.clearance_shape not in ("sin2", "late"):
+            raise ValueError(f"{where}.clearance_shape = {self.clearance_shape!r} is invalid: must be 'sin2' or "
+                             "'late' (RetargetConfig)")
         for f in fields(self):
+            if f.name == "clearance_shape":
+                continue
             ok, rule = rules[f.name]
             value = getattr(self, f.name)
             if not (np.isfinite(value) and ok(value)):
@@ -724,7 +733,14 @@ def _smooth_lift(lift, u):
     return out * _smoothstep(edge)
 
 
-def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance):
+def _floor(u, shape: str):
+    """The clearance floor's shape (0 at the swing's ends, 1 at most) over its fractions ``u``."""
+    if shape == "late":
+        return 1.0 - (2.0 * u - 1.0) ** 4
+    return np.sin(np.pi * u) ** 2
+
+
+def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance, shape: str = "sin2"):
     """Lift each swing of one leg that dips below ``r + clearance sin^2(pi u)`` (``u`` its fraction) by a
     smooth world-vertical lift (:func:`_lift_profile`), the joints the nearest to the blend's that reach it."""
     n = len(st)
@@ -739,7 +755,7 @@ def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance):
         u = (ks - a + 1) / (span + 1) if a > 0 else 1.0 - (b - ks) / (span + 1)
         f = foot_position(leg, q[ks])
         height = body_z[ks] + np.sin(body_pitch[ks]) * f[:, 0] + np.cos(body_pitch[ks]) * f[:, 1] - r
-        need = clearance * np.sin(np.pi * u) ** 2 - height
+        need = clearance * _floor(u, shape) - height
         if need.max() <= 0.0:
             continue
         lift = _lift_profile(u, need) if b - a >= 3 else np.maximum(need, 0.0)
@@ -785,7 +801,7 @@ def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = Non
         if st.any():
             q_new[st, cols], miss[st, i] = _stance_joints(leg, qm[:, cols], st, body, hold[:, i], r, stage.rows, i)
         q_new[:, cols] = _swing_blend(q_new[:, cols], qm[:, cols], st, dt, cfg.blend_time)
-        q_new[:, cols] = _lift_swing(leg, q_new[:, cols], st, z, th, r, cfg.clearance)
+        q_new[:, cols] = _lift_swing(leg, q_new[:, cols], st, z, th, r, cfg.clearance, cfg.clearance_shape)
     reached = np.stack([foot_position(leg, q_new[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
     world = to_world(x, z, th, reached)
     clearance = np.where(~stance, world[..., 1] - r, np.inf).min(axis=1)

@@ -164,7 +164,8 @@ def rejoint(rt: RetargetResult, traj, spec, body_x, body_z, body_pitch, cfg: Ret
             q_new[ks, cols], miss[ks, i] = projected_ik(leg, q_old[ks, cols], p, q_start=q_old[ks, cols], iterations=40,
                                                         tol=1e-11)
         q_new[:, cols] = _swing_blend(q_new[:, cols], qm[:, cols], st, dt, cfg.blend_time)
-        q_new[:, cols] = _lift_swing(leg, q_new[:, cols], st, body_z, body_pitch, r, cfg.clearance)
+        q_new[:, cols] = _lift_swing(leg, q_new[:, cols], st, body_z, body_pitch, r, cfg.clearance,
+                                      cfg.clearance_shape)
     feet = np.stack([foot_position(leg, q_new[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
     world = to_world(body_x, body_z, body_pitch, feet)
     clearance = np.where(~stance, world[..., 1] - r, np.inf).min(axis=1)
@@ -178,6 +179,8 @@ def rejoint(rt: RetargetResult, traj, spec, body_x, body_z, body_pitch, cfg: Ret
 
 
 _kinematic_plan = stack_module._plan
+#: the clearance floor of the stance joints' second solve (main sets it from the scenario's controller.retarget)
+REJOINT = RetargetConfig()
 
 
 def _dynamic_plan(rt, traj, spec, plant, model, smoothing, com_stride):
@@ -187,7 +190,7 @@ def _dynamic_plan(rt, traj, spec, plant, model, smoothing, com_stride):
     # the trunk moves with the COM (the legs' COM offset in the trunk frame kept from the kinematic plan)
     body_x = p0.trunk[:, 0] + (pos[:, 0] - p0.com[:, 0]) + x0
     body_z = p0.trunk[:, 1] + (pos[:, 1] - p0.com[:, 1])
-    rt2 = rejoint(rt, traj, spec, body_x, body_z, pos[:, 2], RetargetConfig())
+    rt2 = rejoint(rt, traj, spec, body_x, body_z, pos[:, 2], REJOINT)
     plan = _kinematic_plan(rt2, traj, spec, plant, model, smoothing, com_stride)
     STATS.update(deviation_kinematic=float(np.sqrt(np.mean((p0.q - p0.q_generator) ** 2))),
                  deviation_dynamic=float(np.sqrt(np.mean((plan.q - plan.q_generator) ** 2))))
@@ -202,7 +205,10 @@ def main(argv: list[str]) -> None:
     for item in (r for r in rest if r != "--off"):
         key, value = item.split("=", 1)
         overrides[key] = yaml.safe_load(value)
-    run = simulate(load_scenario(scenario, overrides))
+    loaded = load_scenario(scenario, overrides)
+    REJOINT.clearance = loaded.scenario.controller.retarget.clearance
+    REJOINT.clearance_shape = loaded.scenario.controller.retarget.clearance_shape
+    run = simulate(loaded)
     m = compute_metrics(run)
     x = run.column("x")
     ratio = (x[-1] - x[0]) / (run.t[-1] - run.t[0]) / max(float(run.command.mean()), 1e-9)
