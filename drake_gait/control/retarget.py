@@ -93,6 +93,12 @@ class RetargetConfig:
     blend_time: float = 0.08
     #: a swing foot's least height above the ground in mid-swing, m (``clearance * sin^2(pi u)``)
     clearance: float = 0.01
+    #: the flight and ground rows hold the whole robot rather than its trunk (``retarget_offline(legs=...)``: the
+    #: legs' share of the COM's and the pitch's acceleration): in flight the COM is ballistic and the legs'
+    #: angular momentum turns the trunk, with a foot down the COM's acceleration is what the ground can give. On
+    #: Table 3's robot (legs 62 % of its mass) the trunk-only rows leave the trot's COM at -5.4 m/s^2 in flight
+    #: (experiments/stack/README.md)
+    whole_body_rows: bool = False
     #: the floor's shape over the swing's fraction u: "sin2" (``sin^2(pi u)``) or "late" (``1 - (2u - 1)^4``,
     #: near its full height until the swing's last tenth, so a swing foot does not skim the ground before its
     #: touchdown)
@@ -139,8 +145,11 @@ class RetargetConfig:
         if self.clearance_shape not in ("sin2", "late"):
             raise ValueError(f"{where}.clearance_shape = {self.clearance_shape!r} is invalid: must be 'sin2' or "
                              "'late' (RetargetConfig)")
+        if not isinstance(self.whole_body_rows, bool):
+            raise ValueError(f"{where}.whole_body_rows = {self.whole_body_rows!r} is invalid: must be true or false "
+                             "(RetargetConfig)")
         for f in fields(self):
-            if f.name == "clearance_shape":
+            if f.name in ("clearance_shape", "whole_body_rows"):
                 continue
             ok, rule = rules[f.name]
             value = getattr(self, f.name)
@@ -375,7 +384,7 @@ def _targets(body, hold_x, r):
 
 
 class _Stage1:
-    def __init__(self, spec, cfg, t, qm, stance, speed=None, pitch_bounds=None):
+    def __init__(self, spec, cfg, t, qm, stance, speed=None, pitch_bounds=None, legs=None):
         self.spec, self.cfg = spec, cfg
         self.t = t
         dt = float(t[1] - t[0])
@@ -397,6 +406,12 @@ class _Stage1:
         self.smooth_w = np.sqrt(lam[None, :] * self.spline.h / dt) * np.where(flight, 1.0 + cfg.flight_weight, 1.0)[:, None]
         self.smooth_target = np.zeros((kc - 2, 3))
         self.smooth_target[flight, 0] = -GRAVITY
+        # the legs' share of the whole robot's (z'', theta'', x'') at each knot: the trunk's rows then hold the sum
+        self.legs = np.zeros((kc - 2, 3))
+        if legs is not None and cfg.whole_body_rows:
+            lg = np.asarray(legs, dtype=float)
+            self.legs = np.stack([np.interp(knots, t, lg[:, c]) for c in range(3)], axis=1)
+            self.smooth_target[flight] -= self.legs[flight]
         per_knot = np.sqrt(self.spline.h / dt)  # a knot's rows stand for h / dt samples
         inside = knots <= t[-1]
         if cfg.force_weight > 0.0:
@@ -408,6 +423,7 @@ class _Stage1:
             self.pitch_b = np.stack([np.interp(knots, t, pb[:, 0]), np.interp(knots, t, pb[:, 1])], axis=1)
             self.pitch_w = np.where(inside, cfg.pitch_weight * per_knot, 0.0)
             # in flight the bounds meet (no foot to balance the legs): the flight row asks their middle
+            # (the bounds already hold the legs' momentum rate)
             self.smooth_target[flight, 1] = self.pitch_b[flight].mean(axis=1)
         self.speed_rows = None
         if cfg.speed_weight > 0.0 and speed is not None:
@@ -420,7 +436,7 @@ class _Stage1:
         residuals (knots, 4) of ``-(z'' + g)``, ``x'' - mu (z'' + g)``, ``-x'' - mu (z'' + g)``,
         ``z'' + g - max_support g`` where positive, and their coefficients on the knot's (z'', x'') (4, 2)."""
         h2 = self.spline.h ** 2
-        dd = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / h2
+        dd = (ctrl[:-2] - 2.0 * ctrl[1:-1] + ctrl[2:]) / h2 + self.legs
         support = dd[:, 0] + GRAVITY
         mu = self.cfg.friction
         viol = np.stack([-support, dd[:, 2] - mu * support, -dd[:, 2] - mu * support,
@@ -764,11 +780,15 @@ def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance, shape: str = "sin2
     return q
 
 
-def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = None, pitch_bounds=None) -> RetargetResult:
+def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = None, pitch_bounds=None,
+                     legs=None) -> RetargetResult:
     """Retarget a :class:`~drake_gait.core.generator.GaitTrajectory` for ``spec`` (see the module docstring).
 
     ``pitch_bounds`` (n, 2: lower, upper per sample, rad/s^2), with ``cfg.pitch_weight`` > 0, bounds the trunk's
     pitch acceleration (the caller's balance of the legs' reaction: :func:`drake_gait.control.stack.reference_plan`).
+    ``legs`` (n, 3: z'', theta'', x'' per sample; m/s^2, rad/s^2), with ``cfg.whole_body_rows``, is what the legs'
+    motion adds to the whole robot's accelerations over the trunk's (its COM's offset from the trunk, and the legs'
+    angular-momentum rate over the pitch inertia): the flight and ground rows then hold the whole robot's.
     Keeps ``traj``'s samples, phases and stance flags; raises ValueError for an invalid ``cfg`` or a
     trajectory of fewer than 4 samples."""
     cfg = cfg or RetargetConfig()
@@ -785,7 +805,10 @@ def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = Non
     if pitch_bounds is not None and np.shape(pitch_bounds) != (len(t), 2):
         raise ValueError(f"pitch_bounds has shape {np.shape(pitch_bounds)}: it must be ({len(t)}, 2), one (lower, upper) "
                          "per sample (retarget_offline)")
-    stage = _Stage1(spec, cfg, t, qm, stance, getattr(traj, "speed", None), pitch_bounds)
+    if legs is not None and np.shape(legs) != (len(t), 3):
+        raise ValueError(f"legs has shape {np.shape(legs)}: it must be ({len(t)}, 3), the legs' share of (z'', "
+                         "theta'', x'') per sample (retarget_offline)")
+    stage = _Stage1(spec, cfg, t, qm, stance, getattr(traj, "speed", None), pitch_bounds, legs)
     ctrl, holds_x = stage.solve(feet, stance, qm)
     body = stage.spline.evaluate(ctrl, t)
     rate = stage.spline.evaluate(ctrl, t, order=1)

@@ -178,10 +178,26 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
     the feet's moment about the COM)."""
     cfg = cfg or RetargetConfig()
     plan = _plan(retarget_offline(traj, spec, cfg), traj, spec, plant, model, smoothing, com_stride)
+    legs = None
+    if cfg.whole_body_rows:
+        legs = legs_share(plan, spec)
+        plan = _plan(retarget_offline(traj, spec, cfg, legs=legs), traj, spec, plant, model, smoothing, com_stride)
     if cfg.pitch_weight > 0.0:
         bounds = pitch_bounds(plan, spec, cfg.friction)
-        plan = _plan(retarget_offline(traj, spec, cfg, bounds), traj, spec, plant, model, smoothing, com_stride)
+        plan = _plan(retarget_offline(traj, spec, cfg, bounds, legs), traj, spec, plant, model, smoothing,
+                     com_stride)
     return plan
+
+
+def legs_share(plan: ReferencePlan, spec: QuadrupedSpec, sigma: float = 0.01) -> np.ndarray:
+    """(n, 3) what the legs' motion in ``plan`` adds to the whole robot's accelerations over its trunk's: the
+    COM's offset from the trunk (z'', x'', m/s^2) and the legs' angular-momentum rate over the pitch inertia
+    (theta'', rad/s^2), as (z'', theta'', x''), smoothed over ``sigma`` s (the retargeting's ``legs``)."""
+    dt = plan.dt
+    offset = smooth(plan.com - plan.trunk[:, :2], sigma, dt)
+    acc = np.gradient(np.gradient(offset, dt, axis=0), dt, axis=0)
+    pitch = smooth(plan.leg_momentum_rate, sigma, dt) / spec.pitch_inertia
+    return np.stack([acc[:, 1], pitch, acc[:, 0]], axis=1)
 
 
 def pitch_bounds(plan: ReferencePlan, spec: QuadrupedSpec, friction: float, margin: float = 0.8,

@@ -35,7 +35,7 @@ def _wrapped(leg, s, c, q, qd, q_ref, qd_ref, kp, kd, pitch, force, posture):
         tau_force = -J.T @ (R @ np.asarray(force))
         rest = np.asarray(tau) - tau_force
         f_rest_trunk = -np.linalg.lstsq(J.T, rest, rcond=None)[0]
-        RECORD.append((leg.name, np.asarray(force), R.T @ f_rest_trunk))
+        RECORD.append((leg.name, np.asarray(force), R.T @ f_rest_trunk, tuple(q), tuple(q_ref)))
     return tau
 
 
