@@ -105,6 +105,17 @@ def main(argv: list[str]) -> None:
     dz = 1000 * (run.column("z") - plan.trunk[k, 1])
     dp = 1000 * (-run.column("pitch") - plan.trunk[k, 2])
     u = np.array(_LOG) if _LOG else np.zeros((1, 3))
+    import os
+
+    start = float(os.environ.get("ASSIST_FROM", "nan"))
+    if np.isfinite(start):
+        sel = run.t >= start
+        agree = [round(float(np.mean((run.contact[sel, i] > 0.5) == (run.stance[sel, i] > 0.5))), 2) for i in range(4)]
+        xs = run.column("x")[sel]
+        ratio_w = (xs[-1] - xs[0]) / (run.t[sel][-1] - run.t[sel][0]) / max(float(run.command[sel].mean()), 1e-9)
+        joints_w = float(np.sqrt(np.mean((run.q_measured[sel] - run.q_desired[sel]) ** 2)))
+        print(f"from {start} s: agreement {agree} speed ratio {ratio_w:.2f} joints {joints_w:.3f} dz mm rms "
+              f"{np.sqrt(np.mean(dz[sel] ** 2)):.1f} dpitch mrad rms {np.sqrt(np.mean(dp[sel] ** 2)):.1f}")
     print(scenario, axes, hz, argv[4:], "fall", m["fall_time"], "joints", round(m["joint_rms_error_rad"]["overall"], 3),
           "agreement", [round(v, 2) for v in m["contact_agreement"]["per_foot"].values()], "down in stance", down,
           "speed ratio", round(float(ratio), 2), "dz mm rms", round(float(np.sqrt(np.mean(dz ** 2))), 1),
