@@ -55,6 +55,8 @@ def main(argv=None) -> int:
     ap.add_argument("--friction", type=float, default=0.6)
     ap.add_argument("--iterations", type=int, default=300)
     ap.add_argument("--t0", type=float, default=1.5, help="the cycle's start in the generator's run, s")
+    ap.add_argument("--box", type=float, default=None,
+                    help="keep every joint within this of the generator's, rad (a trust region; none by default)")
     ap.add_argument("--init", default=None, help="a previous result (.npz) to start from instead of the plan")
     ap.add_argument("--clearance", type=float, default=0.0,
                     help="swing floor, m: clearance (1 - (2u - 1)^4) over the swing's fraction u (0: the ground)")
@@ -185,6 +187,9 @@ def main(argv=None) -> int:
             if not stance[k, i]:
                 floor = r + args.clearance * (1.0 - (2.0 * frac[k] - 1.0) ** 4)
                 prog.AddConstraint(lambda z, i=i: foot_xz(z, i)[1:], np.array([floor]), np.array([np.inf]), q[k])
+    if args.box is not None:
+        for k in range(n + 1):
+            prog.AddBoundingBoxConstraint(q_gen[k] - args.box, q_gen[k] + args.box, q[k, jq])
     # cost: the joints' deviation from the generator's, and a little acceleration
     for k in range(n + 1):
         prog.AddQuadraticErrorCost(np.eye(12), q_gen[k], q[k, jq])
