@@ -13,6 +13,7 @@ Needs ``scipy`` in the venv (``.venv/bin/pip install osqp==1.1.3`` brings it); t
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -62,13 +63,15 @@ def _cycle_plan(rt, traj, spec, plant, model, smoothing, com_stride):
     knots = h * np.arange(n + 1)
     base = q.copy()
     base[:, 0] -= drift * knots
+    base[n] = base[0]  # periodic to the solver's tolerance; the spline wants it exact
     spline = CubicSpline(knots, base, bc_type="periodic", axis=0)
     tau = np.mod(t - t0, period)
     cyc = spline(tau)
     cyc[:, 0] += drift * (t - t0)
     cyc[:, 0] += rt.body_x[int(round(t0 / dt))] - cyc[int(round(t0 / dt)), 0]
     jq = np.arange(3, 15)  # the joints follow the base in the plant's positions (trot_cycle's build_plant)
-    w = np.clip((t - (t0 - 0.2)) / 0.2, 0.0, 1.0)
+    # TRACK_FROM_START=1: the stride from t = 0 (the generator's constant-speed run is periodic from its start)
+    w = np.ones_like(t) if os.environ.get("TRACK_FROM_START") else np.clip((t - (t0 - 0.2)) / 0.2, 0.0, 1.0)
     w = (w * w * (3.0 - 2.0 * w))[:, None]
     q_model = (1 - w) * (np.asarray(rt.q) * sign) + w * cyc[:, jq]
     bx = (1 - w[:, 0]) * rt.body_x + w[:, 0] * cyc[:, 0]

@@ -224,8 +224,12 @@ def main(argv=None) -> int:
     prog.SetInitialGuess(q, q0)
     prog.SetInitialGuess(vv, v0)
     prog.SetInitialGuess(stride, q0[n, bq] - q0[0, bq])
-    for (k, _i), f in lam.items():
-        prog.SetInitialGuess(f, [0.0, mass * 9.81 / max(1, stance[k].sum())])
+    saved = np.load(args.init) if args.init else None
+    for (k, i), f in lam.items():
+        if saved is not None and "forces" in saved.files and len(saved["forces"]) == n + 1:
+            prog.SetInitialGuess(f, saved["forces"][k, i])
+        else:
+            prog.SetInitialGuess(f, [0.0, mass * 9.81 / max(1, stance[k].sum())])
     for i, a, b, xh in holds:
         prog.SetInitialGuess(xh, float(np.mean([foot_xz(q0[k], i)[0] for k in range(a, b)])))
 
