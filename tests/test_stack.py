@@ -203,8 +203,8 @@ def test_the_touchdown_correction_puts_the_swing_foot_at_its_planned_world_heigh
         assert trunk[1] + math.sin(trunk[2]) * h[0] + math.cos(trunk[2]) * h[1] == pytest.approx(z_now - 0.01, abs=5e-4)
 
 
-def _flight_com_acceleration(whole_body: bool) -> tuple[float, float]:
-    """(mean COM z'' over the flights, mean trunk z'' there) of the stack's plan of a 3 s trot at 2.69 m/s."""
+def _flight_com_acceleration(whole_body: bool) -> float:
+    """The mean COM z'' over the flights of the stack's plan of a 3 s trot at 2.69 m/s."""
     from drake_gait.run import build
     from drake_gait.scenario import load_scenario
 
@@ -213,19 +213,17 @@ def _flight_com_acceleration(whole_body: bool) -> tuple[float, float]:
     plan = build(loaded).diagram.GetSubsystemByName("stack").plan
     dt = plan.dt
     com = smooth(plan.com, 0.005, dt)
-    trunk = smooth(plan.trunk[:, :2], 0.005, dt)
     acc_com = np.gradient(np.gradient(com[:, 1], dt), dt)
-    acc_trunk = np.gradient(np.gradient(trunk[:, 1], dt), dt)
     flight = ~plan.stance.any(axis=1) & (np.arange(len(com)) * dt > 0.5)
-    return float(acc_com[flight].mean()), float(acc_trunk[flight].mean())
+    return float(acc_com[flight].mean())
 
 
 def test_whole_body_rows_make_the_trots_flights_nearer_ballistic():
     """``RetargetConfig.whole_body_rows``: the flight rows hold the whole robot's COM (legs 62 % of Table 3's
     mass), not the trunk's. Measured on a 3 s trot: the COM's mean z'' over its flights -5.4 m/s^2 with the
     trunk's rows, -8.2 with the whole body's (ballistic: -9.81)."""
-    trunk_only, _ = _flight_com_acceleration(False)
-    whole, _ = _flight_com_acceleration(True)
+    trunk_only = _flight_com_acceleration(False)
+    whole = _flight_com_acceleration(True)
     print(f"COM z'' in flight: trunk rows {trunk_only:.2f}, whole-body rows {whole:.2f} m/s^2")
     assert abs(whole + GRAVITY) < 0.6 * abs(trunk_only + GRAVITY)
     assert abs(whole + GRAVITY) < 2.5
@@ -241,5 +239,9 @@ def test_whole_body_rows_need_the_legs_share_of_one_row_per_sample():
     traj = generate(v, p)
     with pytest.raises(ValueError, match=r"legs has shape \(3, 3\): it must be \(501, 3\)"):
         retarget_offline(traj, table3(), RetargetConfig(whole_body_rows=True), legs=np.zeros((3, 3)))
+    with pytest.raises(ValueError, match=r"retarget\.whole_body_rows = True with legs not given"):
+        retarget_offline(traj, table3(), RetargetConfig(whole_body_rows=True))
+    with pytest.raises(ValueError, match=r"retarget\.whole_body_rows = False with legs given"):
+        retarget_offline(traj, table3(), RetargetConfig(), legs=np.zeros((501, 3)))
     with pytest.raises(ValueError, match=r"retarget\.whole_body_rows = 1 is invalid: must be true or false"):
         RetargetConfig(whole_body_rows=1).validate()

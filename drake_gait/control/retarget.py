@@ -40,7 +40,7 @@ the spline's control points, so they join the same banded normal equations.
   lift-off correction to its touchdown correction whose end rates make the joints' rate continuous
   across lift-off and touchdown (so the feet leave and meet the ground without a kick and no slip
   appears at the stance ends; no smoothing crosses a phase change). A swing foot lower than the
-  clearance floor ``clearance * sin^2(pi u)`` (``u`` its swing's fraction) is lifted by a smooth
+  clearance floor ``clearance * sin^2(pi u)`` (``u`` its swing's fraction; ``clearance_shape``) is lifted by a smooth
   world-vertical lift that clears the floor, with zero value and rate at the swing's ends (:func:`_lift_profile`:
   a greedy cover by quartic windows, smoothed), the joints the nearest to the blend that reach it.
 
@@ -91,7 +91,8 @@ class RetargetConfig:
     #: a swing's joint rate is matched to its stance's at lift-off and touchdown, the match fading within
     #: this time, s
     blend_time: float = 0.08
-    #: a swing foot's least height above the ground in mid-swing, m (``clearance * sin^2(pi u)``)
+    #: a swing foot's least height above the ground in mid-swing, m (the floor ``clearance * sin^2(pi u)``, or the
+    #: shape ``clearance_shape`` gives)
     clearance: float = 0.01
     #: the flight and ground rows hold the whole robot rather than its trunk (``retarget_offline(legs=...)``: the
     #: legs' share of the COM's and the pitch's acceleration): in flight the COM is ballistic and the legs'
@@ -408,7 +409,7 @@ class _Stage1:
         self.smooth_target[flight, 0] = -GRAVITY
         # the legs' share of the whole robot's (z'', theta'', x'') at each knot: the trunk's rows then hold the sum
         self.legs = np.zeros((kc - 2, 3))
-        if legs is not None and cfg.whole_body_rows:
+        if legs is not None:
             lg = np.asarray(legs, dtype=float)
             self.legs = np.stack([np.interp(knots, t, lg[:, c]) for c in range(3)], axis=1)
             self.smooth_target[flight] -= self.legs[flight]
@@ -757,7 +758,8 @@ def _floor(u, shape: str):
 
 
 def _lift_swing(leg, q, st, body_z, body_pitch, r, clearance, shape: str = "sin2"):
-    """Lift each swing of one leg that dips below ``r + clearance sin^2(pi u)`` (``u`` its fraction) by a
+    """Lift each swing of one leg that dips below ``r + clearance * floor(u)`` (``u`` its fraction, ``floor``
+    :func:`_floor` of ``shape``) by a
     smooth world-vertical lift (:func:`_lift_profile`), the joints the nearest to the blend's that reach it."""
     n = len(st)
     swings = _intervals(~st)
@@ -805,6 +807,10 @@ def retarget_offline(traj, spec: QuadrupedSpec, cfg: RetargetConfig | None = Non
     if pitch_bounds is not None and np.shape(pitch_bounds) != (len(t), 2):
         raise ValueError(f"pitch_bounds has shape {np.shape(pitch_bounds)}: it must be ({len(t)}, 2), one (lower, upper) "
                          "per sample (retarget_offline)")
+    if cfg.whole_body_rows != (legs is not None):
+        raise ValueError(f"retarget.whole_body_rows = {cfg.whole_body_rows} with legs "
+                         f"{'given' if legs is not None else 'not given'}: the whole-body rows need the legs' share "
+                         "(drake_gait.control.stack.legs_share) and only they use it (retarget_offline)")
     if legs is not None and np.shape(legs) != (len(t), 3):
         raise ValueError(f"legs has shape {np.shape(legs)}: it must be ({len(t)}, 3), the legs' share of (z'', "
                          "theta'', x'') per sample (retarget_offline)")

@@ -43,7 +43,7 @@ Contract of :class:`StackController`:
 """
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -177,14 +177,15 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
     where the ground cannot hold it level (centroidal dynamics: the legs' momentum rate plus the trunk's is
     the feet's moment about the COM)."""
     cfg = cfg or RetargetConfig()
-    plan = _plan(retarget_offline(traj, spec, cfg), traj, spec, plant, model, smoothing, com_stride)
+    first = replace(cfg, whole_body_rows=False)  # the legs' share comes from a first plan
+    plan = _plan(retarget_offline(traj, spec, first), traj, spec, plant, model, smoothing, com_stride)
     legs = None
     if cfg.whole_body_rows:
         legs = legs_share(plan, spec)
         plan = _plan(retarget_offline(traj, spec, cfg, legs=legs), traj, spec, plant, model, smoothing, com_stride)
     if cfg.pitch_weight > 0.0:
         bounds = pitch_bounds(plan, spec, cfg.friction)
-        plan = _plan(retarget_offline(traj, spec, cfg, bounds, legs), traj, spec, plant, model, smoothing,
+        plan = _plan(retarget_offline(traj, spec, cfg if legs is not None else first, bounds, legs), traj, spec, plant, model, smoothing,
                      com_stride)
     return plan
 
