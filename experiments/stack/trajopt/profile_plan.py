@@ -2,6 +2,7 @@
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack/trajopt/profile_plan.py SCENARIO.yaml [--duration T]
         [--knot 0.02] [--window 1.2] [--step 0.6] [--friction 0.6] [--speed-weight 1.0] [--clearance 0.0]
+        [--force-weight 1e-5] [--torque-weight 0] [--force-rate-weight 0] [--accel-weight 1e-6]
         [--out out/profile_plan.npz] [KEY=VALUE ...]
 
 The generator's run over the scenario's profile (its contact schedule sampled at knots ``--knot`` s apart) posed,
@@ -11,8 +12,9 @@ base's three rows of ``M vdot + C v = tau_g + J^T f`` (planar_casadi.py, exact d
 within their effort limits, the joints within their position limits, stance feet on the ground and not slipping
 (a foot down at two successive knots stays put), swing feet over a floor ``r + clearance (1 - (2u - 1)^4)``,
 friction pyramids ``|fx| <= mu fz``; cost the joints' squared deviation from the generator's (model convention),
-``speed_weight`` times the trunk's forward velocity's squared error from the command, and small force and
-acceleration terms. Each window of ``--window`` s starts from the state the previous one reached at its
+``speed_weight`` times the trunk's forward velocity's squared error from the command, force and acceleration
+terms, and optionally the joints' torques and the forces' knot-to-knot change (smooth stance forces: what makes a
+plan trackable, experiments/stack/README.md). Each window of ``--window`` s starts from the state the previous one reached at its
 ``--step`` (the first from a free state), is started from the previous solution and, beyond it, from the stack's
 kinematic plan moved to continue it, and is solved by IPOPT (CasADi).
 
@@ -59,7 +61,8 @@ def swing_fraction(stance: np.ndarray) -> np.ndarray:
 class WindowProblem:
     """One window of ``n`` knot intervals; solve() with a start state (or None: free) and an initial guess."""
 
-    def __init__(self, pm, spec, h, n, friction, speed_weight, ipopt_iter, force_weight=1e-5, expand=True):
+    def __init__(self, pm, spec, h, n, friction, speed_weight, ipopt_iter, force_weight=1e-5, expand=True, accel_weight=1e-6,
+                 torque_weight=0.0, force_rate_weight=0.0):
         self.n, self.h = n, h
         nq = pm.nq
         opti = ca.Opti()
@@ -69,6 +72,7 @@ class WindowProblem:
         self.f = opti.variable(8, n + 1)
         self.q_gen = opti.parameter(12, n + 1)
         self.v_cmd = opti.parameter(1, n + 1)
+        self.a_gen = opti.parameter(12, n)  # the generator's joint accelerations over the knot intervals
         self.down = opti.parameter(4, n + 1)  # 1 where a foot is down
         self.floor = opti.parameter(4, n + 1)  # swing floor, m (foot centre height)
         self.fixed = opti.parameter(1)  # 1: the start state is given
@@ -111,19 +115,24 @@ class WindowProblem:
         opti.subject_to(self.fixed * (v[:, 0] - self.v_start) == 0)
         opti.subject_to((1 - self.fixed) * (v[bq:bq + 3, 0] - self.v_base0) == 0)
         dv = v[:, 1:] - v[:, :-1]
+        acc_j = (v[jq, 1:] - v[jq, :-1]) / h
         cost = (ca.sumsqr(q[jq, :] - self.q_gen)
                 + speed_weight * ca.sumsqr(v[bq, :] - self.v_cmd)
                 + force_weight * ca.sumsqr(f)
-                + 1e-6 / h * ca.sumsqr(dv))
+                + 1e-6 / h * ca.sumsqr(dv)
+                + accel_weight * h * ca.sumsqr(acc_j - self.a_gen)
+                + torque_weight * ca.sumsqr(resm[jq, :])
+                + force_rate_weight * ca.sumsqr(f[:, 1:] - f[:, :-1]))
         opti.minimize(cost)
         opti.solver("ipopt", {"print_time": False, "expand": expand},
                     {"print_level": 0, "max_iter": ipopt_iter, "tol": 1e-6, "acceptable_tol": 1e-4,
                      "mu_strategy": "adaptive"})
         self.jq, self.bq = jq, bq
 
-    def solve(self, q_gen, v_cmd, down, floor, start, guess, v_base0=(0.0, 0.0, 0.0)):
+    def solve(self, q_gen, v_cmd, down, floor, start, guess, v_base0=(0.0, 0.0, 0.0), a_gen=None):
         o = self.opti
         o.set_value(self.q_gen, q_gen.T)
+        o.set_value(self.a_gen, np.zeros((12, self.n)) if a_gen is None else a_gen.T)
         o.set_value(self.v_cmd, v_cmd[None, :])
         o.set_value(self.down, down.T.astype(float))
         o.set_value(self.floor, floor.T)
@@ -165,6 +174,12 @@ def main(argv=None) -> int:
     ap.add_argument("--clearance", type=float, default=0.0)
     ap.add_argument("--iterations", type=int, default=300)
     ap.add_argument("--force-weight", type=float, default=1e-5, help="cost per N^2 of every knot's forces")
+    ap.add_argument("--torque-weight", type=float, default=0.0, help="cost per (N m)^2 of every knot's joint torques")
+    ap.add_argument("--force-rate-weight", type=float, default=0.0,
+                    help="cost per N^2 of every force's change from one knot to the next (smoother stance forces)")
+    ap.add_argument("--accel-weight", type=float, default=1e-6,
+                    help="cost per (rad/s^2)^2 s of the joints' acceleration's difference from the generator's "
+                         "(a plan as smooth as the generator's references, to track)")
     ap.add_argument("--out", default="out/profile_plan.npz")
     ap.add_argument("overrides", nargs="*")
     args = ap.parse_args(argv)
@@ -193,6 +208,8 @@ def main(argv=None) -> int:
     stance = np.asarray(traj.stance, bool)[idx]
     q_gen = np.asarray(traj.q)[idx] * sign
     v_cmd = np.asarray(vel)[idx]
+    qd_gen = np.asarray(traj.qdot)[idx] * sign
+    a_gen_all = np.diff(qd_gen, axis=0) / h  # over interval k - 1 -> k, row k - 1
     floor = args.clearance * (1.0 - (2.0 * swing_fraction(stance) - 1.0) ** 4) * (~stance)
     pidx = np.clip(np.round(tk / plan.dt).astype(int), 0, len(plan.q) - 1)
     nq = pm.nq
@@ -203,7 +220,9 @@ def main(argv=None) -> int:
 
     n_win = int(round(args.window / h))
     n_step = int(round(args.step / h))
-    prob = WindowProblem(pm, spec, h, n_win, args.friction, args.speed_weight, args.iterations, args.force_weight)
+    prob = WindowProblem(pm, spec, h, n_win, args.friction, args.speed_weight, args.iterations, args.force_weight,
+                         accel_weight=args.accel_weight, torque_weight=args.torque_weight,
+                         force_rate_weight=args.force_rate_weight)
     # the simulation starts with the trunk level in its rates, moving forward at the first command when the plant
     # says so (closed_loop.initialize)
     vx0 = float(v_cmd[0]) if loaded.scenario.plant.initial_speed_from_command else 0.0
@@ -229,7 +248,8 @@ def main(argv=None) -> int:
         gf[:, 1::2] = st * (mg / np.maximum(1, st.sum(axis=1, keepdims=True)))
         gf[known] = F[sl][known]
         t0 = time.perf_counter()
-        q, v, f, ok, stats = prob.solve(q_gen[sl], v_cmd[sl], st, floor[sl], start, (gq, gv, gf), (vx0, 0.0, 0.0))
+        q, v, f, ok, stats = prob.solve(q_gen[sl], v_cmd[sl], st, floor[sl], start, (gq, gv, gf), (vx0, 0.0, 0.0),
+                                        a_gen_all[np.clip(sl[:-1], 0, n_all - 1)])
         wall = time.perf_counter() - t0
         keep = n_step if b < n_all else n_all - a
         Q[a:a + keep + 1], V[a:a + keep + 1], F[a:a + keep + 1] = q[:keep + 1], v[:keep + 1], f[:keep + 1]
@@ -242,9 +262,13 @@ def main(argv=None) -> int:
         a += keep
     print(f"total {time.perf_counter() - t_total:.0f} s")
     tau = np.zeros((n_all + 1, 12))
+    effort = np.concatenate([np.asarray(leg.effort, dtype=float) for leg in spec.legs])
     for k in range(1, n_all + 1):
         tau[k] = np.asarray(prob.residual(Q[k], V[k], V[k - 1], F[k])).ravel()[pm.joint_starts]
     dev = np.sqrt(np.mean((Q[:, pm.joint_starts] - q_gen) ** 2))
+    acc = np.diff(V, axis=0) / h
+    print(f"largest |torque| / effort {np.max(np.abs(tau[1:]) / effort):.2f}; joints' acceleration RMS "
+          f"{np.sqrt(np.mean(acc[:, pm.joint_starts] ** 2)):.0f} rad/s^2, largest {np.abs(acc[:, pm.joint_starts]).max():.0f}")
     print(f"over the run: joints {dev:.3f} rad from the generator's (kinematic plan "
           f"{np.sqrt(np.mean((kin_q[:, pm.joint_starts] - q_gen) ** 2)):.3f}); distance {Q[-1, 0] - Q[0, 0]:.2f} m "
           f"for a command of {float(np.sum(v_cmd[1:] + v_cmd[:-1]) * h / 2):.2f} m")
