@@ -62,7 +62,7 @@ class WindowProblem:
     """One window of ``n`` knot intervals; solve() with a start state (or None: free) and an initial guess."""
 
     def __init__(self, pm, spec, h, n, friction, speed_weight, ipopt_iter, force_weight=1e-5, expand=True, accel_weight=1e-6,
-                 torque_weight=0.0, force_rate_weight=0.0):
+                 torque_weight=0.0, force_rate_weight=0.0, f_max=2000.0):
         self.n, self.h = n, h
         nq = pm.nq
         opti = ca.Opti()
@@ -108,12 +108,15 @@ class WindowProblem:
         opti.subject_to(ca.vec(d[:, 1:] * dn[:, :-1] * (fx[:, 1:] - fx[:, :-1])) == 0)
         fxx, fzz = f[0::2, :], f[1::2, :]
         opti.subject_to(ca.vec(fzz) >= 0)
-        opti.subject_to(ca.vec(fzz - 2000.0 * d) <= 0)
+        opti.subject_to(ca.vec(fzz - f_max * d) <= 0)
         opti.subject_to(ca.vec(fxx - friction * fzz) <= 0)
         opti.subject_to(ca.vec(-fxx - friction * fzz) <= 0)
         opti.subject_to(self.fixed * (q[:, 0] - self.q_start) == 0)
         opti.subject_to(self.fixed * (v[:, 0] - self.v_start) == 0)
         opti.subject_to((1 - self.fixed) * (v[bq:bq + 3, 0] - self.v_base0) == 0)
+        # the first window's first step without an impulse: the simulation starts with the joints' rates of the plan's
+        # first interval (track_plan.py), so its momentum is the plan's
+        opti.subject_to((1 - self.fixed) * (v[:, 1] - v[:, 0]) == 0)
         dv = v[:, 1:] - v[:, :-1]
         acc_j = (v[jq, 1:] - v[jq, :-1]) / h
         cost = (ca.sumsqr(q[jq, :] - self.q_gen)
@@ -174,6 +177,7 @@ def main(argv=None) -> int:
     ap.add_argument("--clearance", type=float, default=0.0)
     ap.add_argument("--iterations", type=int, default=300)
     ap.add_argument("--force-weight", type=float, default=1e-5, help="cost per N^2 of every knot's forces")
+    ap.add_argument("--f-max", type=float, default=2000.0, help="largest vertical force per foot, N")
     ap.add_argument("--torque-weight", type=float, default=0.0, help="cost per (N m)^2 of every knot's joint torques")
     ap.add_argument("--force-rate-weight", type=float, default=0.0,
                     help="cost per N^2 of every force's change from one knot to the next (smoother stance forces)")
@@ -222,7 +226,7 @@ def main(argv=None) -> int:
     n_step = int(round(args.step / h))
     prob = WindowProblem(pm, spec, h, n_win, args.friction, args.speed_weight, args.iterations, args.force_weight,
                          accel_weight=args.accel_weight, torque_weight=args.torque_weight,
-                         force_rate_weight=args.force_rate_weight)
+                         force_rate_weight=args.force_rate_weight, f_max=args.f_max)
     # the simulation starts with the trunk level in its rates, moving forward at the first command when the plant
     # says so (closed_loop.initialize)
     vx0 = float(v_cmd[0]) if loaded.scenario.plant.initial_speed_from_command else 0.0

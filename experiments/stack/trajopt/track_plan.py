@@ -1,11 +1,12 @@
 """Experiment: the stack run on profile_plan.py's optimised plan instead of the kinematic retargeting's.
 
     OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack/trajopt/track_plan.py PLAN.npz DURATION [AXES HZ]
-        [KEY=VALUE ...]
+        [--plan-forces] [KEY=VALUE ...]
 
 The plan's scenario and profile; the stack's plan is the optimised one (joints, trunk x, z, pitch: cubic between
 its knots; past its last knot, its last knot's motion continued), everything else (force plan, swing, joint PDs)
-as the stack's defaults. AXES / HZ as whatif/assist.py (``none 0``: no hand). Prints assist.py's numbers.
+as the stack's defaults (``--plan-forces``: the plan's ground forces instead of the force plan's, held over each
+knot interval). AXES / HZ as whatif/assist.py (``none 0``: no hand). Prints assist.py's numbers.
 Needs ``scipy`` in the venv.
 """
 
@@ -26,7 +27,17 @@ from drake_gait.control.kinematics import foot_position  # noqa: E402
 from drake_gait.control.retarget import RetargetResult, to_world  # noqa: E402
 
 _kinematic = stack_module._plan
+_stack_torques = stack_module.StackController._torques
 PLAN: dict = {}
+
+
+def _plan_force_torques(self, x, stance, forces, t):
+    """The stack's torques with the plan's ground forces of the knot interval (t_{k-1}, t_k] in place of the force
+    plan's (a foot the schedule has in swing gets none)."""
+    tk = PLAN["t"]
+    k = int(min(max(np.searchsorted(tk, t), 1), len(tk) - 1))
+    f = np.asarray(PLAN["forces"][k], dtype=float).reshape(4, 2) * (np.asarray(stance) > 0.5)[:, None]
+    return _stack_torques(self, x, stance, f.ravel().tolist(), t)
 
 
 def substitute(rt, traj, spec, q15: np.ndarray) -> RetargetResult:
@@ -59,6 +70,9 @@ if __name__ == "__main__":
     PLAN.update({k: data[k] for k in data.files})
     stack_module._plan = _optimised_plan
     rest = sys.argv[3:]
+    if "--plan-forces" in rest:
+        rest = [a for a in rest if a != "--plan-forces"]
+        stack_module.StackController._torques = _plan_force_torques
     axes, hz = (rest[0], rest[1]) if len(rest) >= 2 and "=" not in rest[0] else ("none", "0")
     extra = rest[2:] if len(rest) >= 2 and "=" not in rest[0] else rest
     assist.main([str(PLAN["scenario"]), sys.argv[2], axes, hz, *extra])
