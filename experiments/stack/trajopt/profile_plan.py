@@ -62,7 +62,8 @@ class WindowProblem:
     """One window of ``n`` knot intervals; solve() with a start state (or None: free) and an initial guess."""
 
     def __init__(self, pm, spec, h, n, friction, speed_weight, ipopt_iter, force_weight=1e-5, expand=True, accel_weight=1e-6,
-                 torque_weight=0.0, force_rate_weight=0.0, f_max=2000.0):
+                 torque_weight=0.0, force_rate_weight=0.0, f_max=2000.0,
+                 landing_speed=None):
         self.n, self.h = n, h
         nq = pm.nq
         opti = ca.Opti()
@@ -106,6 +107,13 @@ class WindowProblem:
         opti.subject_to(ca.vec(d * (fz - r)) <= 0)
         # no slip: a foot down at k and k - 1 keeps its x
         opti.subject_to(ca.vec(d[:, 1:] * dn[:, :-1] * (fx[:, 1:] - fx[:, :-1])) == 0)
+        if landing_speed is not None:
+            # a soft landing: a foot that comes down at knot k moved at most landing_speed * h over its last step
+            # (the simulation's compliant ground bounces a foot that arrives fast)
+            land = d[:, 1:] * (1 - dn[:, :-1])
+            for rows in (fx, fz):
+                step = ca.vec(land * (rows[:, 1:] - rows[:, :-1]))
+                opti.subject_to(opti.bounded(-landing_speed * h, step, landing_speed * h))
         fxx, fzz = f[0::2, :], f[1::2, :]
         opti.subject_to(ca.vec(fzz) >= 0)
         opti.subject_to(ca.vec(fzz - f_max * d) <= 0)
@@ -177,6 +185,8 @@ def main(argv=None) -> int:
     ap.add_argument("--clearance", type=float, default=0.0)
     ap.add_argument("--iterations", type=int, default=300)
     ap.add_argument("--force-weight", type=float, default=1e-5, help="cost per N^2 of every knot's forces")
+    ap.add_argument("--landing-speed", type=float, default=None,
+                    help="largest speed of a foot over the step it comes down in, m/s (none by default)")
     ap.add_argument("--f-max", type=float, default=2000.0, help="largest vertical force per foot, N")
     ap.add_argument("--torque-weight", type=float, default=0.0, help="cost per (N m)^2 of every knot's joint torques")
     ap.add_argument("--force-rate-weight", type=float, default=0.0,
@@ -226,7 +236,8 @@ def main(argv=None) -> int:
     n_step = int(round(args.step / h))
     prob = WindowProblem(pm, spec, h, n_win, args.friction, args.speed_weight, args.iterations, args.force_weight,
                          accel_weight=args.accel_weight, torque_weight=args.torque_weight,
-                         force_rate_weight=args.force_rate_weight, f_max=args.f_max)
+                         force_rate_weight=args.force_rate_weight, f_max=args.f_max,
+                         landing_speed=args.landing_speed)
     # the simulation starts with the trunk level in its rates, moving forward at the first command when the plant
     # says so (closed_loop.initialize)
     vx0 = float(v_cmd[0]) if loaded.scenario.plant.initial_speed_from_command else 0.0
