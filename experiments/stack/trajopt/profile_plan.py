@@ -225,6 +225,7 @@ def main(argv=None) -> int:
     qd_gen = np.asarray(traj.qdot)[idx] * sign
     a_gen_all = np.diff(qd_gen, axis=0) / h  # over interval k - 1 -> k, row k - 1
     floor = args.clearance * (1.0 - (2.0 * swing_fraction(stance) - 1.0) ** 4) * (~stance)
+    floor[:-1][~stance[:-1] & stance[1:]] = 0.0  # a swing's last knot: the landing bound's, not the floor's
     pidx = np.clip(np.round(tk / plan.dt).astype(int), 0, len(plan.q) - 1)
     nq = pm.nq
     kin_q = np.zeros((n_all + 1, nq))
@@ -247,6 +248,7 @@ def main(argv=None) -> int:
     mg = spec.mass * 9.81
     a = 0
     start = None
+    failed: list[str] = []
     t_total = time.perf_counter()
     while a < n_all:
         b = a + n_win
@@ -267,21 +269,28 @@ def main(argv=None) -> int:
                                         a_gen_all[np.clip(sl[:-1], 0, n_all - 1)])
         wall = time.perf_counter() - t0
         keep = n_step if b < n_all else n_all - a
-        Q[a:a + keep + 1], V[a:a + keep + 1], F[a:a + keep + 1] = q[:keep + 1], v[:keep + 1], f[:keep + 1]
+        # knot 0's forces are free (it has no dynamics row): the previous window's stand at the shared knot
+        Q[a:a + keep + 1], V[a:a + keep + 1], F[a + 1:a + keep + 1] = q[:keep + 1], v[:keep + 1], f[1:keep + 1]
         dev = float(np.sqrt(np.mean((q[:keep + 1, pm.joint_starts] - q_gen[sl][:keep + 1]) ** 2)))
         vc = float(np.mean(v_cmd[sl][:keep + 1]))
         sp = float(np.mean(v[:keep + 1, pm.base_start]))
         print(f"{tk[a]:5.2f}-{tk[min(b, n_all)]:5.2f} s  {stats['return_status']:<22} it {stats['iter_count']:4d}  "
               f"{wall:5.1f} s  joints {dev:.3f} rad  speed {sp:.2f} / {vc:.2f} m/s", flush=True)
+        if stats["return_status"] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level"):
+            failed.append(f"{tk[a]:.2f} s ({stats['return_status']})")
         start = (q[keep], v[keep])
         a += keep
-    print(f"total {time.perf_counter() - t_total:.0f} s")
+    print(f"total {time.perf_counter() - t_total:.0f} s; windows not solved: {failed or 'none'}")
+    base_res = 0.0
     tau = np.zeros((n_all + 1, 12))
     effort = np.concatenate([np.asarray(leg.effort, dtype=float) for leg in spec.legs])
     for k in range(1, n_all + 1):
-        tau[k] = np.asarray(prob.residual(Q[k], V[k], V[k - 1], F[k])).ravel()[pm.joint_starts]
+        res = np.asarray(prob.residual(Q[k], V[k], V[k - 1], F[k])).ravel()
+        tau[k] = res[pm.joint_starts]
+        base_res = max(base_res, float(np.abs(res[pm.base_start:pm.base_start + 3]).max()))
     dev = np.sqrt(np.mean((Q[:, pm.joint_starts] - q_gen) ** 2))
     acc = np.diff(V, axis=0) / h
+    print(f"largest base-row residual {base_res:.1e} N (N m)")
     print(f"largest |torque| / effort {np.max(np.abs(tau[1:]) / effort):.2f}; joints' acceleration RMS "
           f"{np.sqrt(np.mean(acc[:, pm.joint_starts] ** 2)):.0f} rad/s^2, largest {np.abs(acc[:, pm.joint_starts]).max():.0f}")
     print(f"over the run: joints {dev:.3f} rad from the generator's (kinematic plan "
