@@ -122,6 +122,12 @@ def main(argv: list[str]) -> None:
           "dpitch mrad rms", round(float(np.sqrt(np.mean(dp ** 2))), 1),
           "assist rms Fx Fz M", np.round(np.sqrt(np.mean(u ** 2, axis=0)), 1).tolist(),
           "peak", np.round(np.max(np.abs(u), axis=0), 1).tolist())
+    if os.environ.get("BANDS"):
+        for g, band in (m["contact_agreement"].get("per_band") or {}).items():
+            if not band or not band.get("per_foot"):
+                continue
+            feet = [round(float(v), 2) for v in band["per_foot"].values()]
+            print(f"  band {g}: agreement {feet} joints {m['joint_rms_error_rad']['per_band'].get(g, float('nan')):.3f}")
     from drake_gait.control.stack import world_feet
     from drake_gait.model import QUADRUPED_JOINT_MAP
     from drake_gait.robots import ROBOTS
