@@ -115,4 +115,5 @@ if __name__ == "__main__":
     stack_module.StackController._torques = _lqr_torques
     import assist
 
-    assist.main([str(track_plan.PLAN["scenario"]), sys.argv[2], "none", "0", *sys.argv[3:]])
+    assist.main([str(track_plan.PLAN["scenario"]), track_plan.run_duration(sys.argv[2]), "none", "0",
+                     *sys.argv[3:]])

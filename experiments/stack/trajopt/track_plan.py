@@ -55,6 +55,21 @@ def substitute(rt, traj, spec, q15: np.ndarray) -> RetargetResult:
                           feet_world=to_world(bx, bz, bp, feet), footholds=rt.footholds, stance_miss=rt.stance_miss)
 
 
+def run_duration(requested: str) -> str:
+    """The simulation's duration: the plan's own unless the scenario's profile is a constant speed (a profile such
+    as the paper ramp is stretched to the run's duration, so a shorter run would compress the ramp under the plan
+    and slip the generator's schedule against the plan's: 2.5 % at 19.5 s of a 20 s plan, half a stride by 10 s)."""
+    from drake_gait.scenario import load_scenario
+
+    profile = str(load_scenario(str(PLAN["scenario"]), {"meshcat.record": False}).scenario.profile)
+    planned = float(PLAN["t"][-1])
+    if profile.startswith("constant:"):
+        return requested
+    if abs(float(requested) - planned) > 1e-9:
+        print(f"track: the run takes the plan's duration, {planned:g} s, not {requested} s (profile {profile!r})")
+    return f"{planned:g}"
+
+
 def _optimised_plan(rt, traj, spec, plant, model, smoothing, com_stride):
     t = np.asarray(traj.t, dtype=float)
     tk, q, v = PLAN["t"], PLAN["q"], PLAN["v"]
@@ -75,4 +90,4 @@ if __name__ == "__main__":
         stack_module.StackController._torques = _plan_force_torques
     axes, hz = (rest[0], rest[1]) if len(rest) >= 2 and "=" not in rest[0] else ("none", "0")
     extra = rest[2:] if len(rest) >= 2 and "=" not in rest[0] else rest
-    assist.main([str(PLAN["scenario"]), sys.argv[2], axes, hz, *extra])
+    assist.main([str(PLAN["scenario"]), run_duration(sys.argv[2]), axes, hz, *extra])

@@ -140,6 +140,7 @@ if __name__ == "__main__":
     import assist
 
     try:
-        assist.main([str(track_plan.PLAN["scenario"]), sys.argv[2], "none", "0", *sys.argv[3:]])
+        assist.main([str(track_plan.PLAN["scenario"]), track_plan.run_duration(sys.argv[2]), "none", "0",
+                     *sys.argv[3:]])
     finally:
         print(f"QP calls {STATS.pop('calls')}, failed {STATS.pop('failed')}; OSQP's statuses {STATS}")

@@ -122,6 +122,15 @@ def main(argv: list[str]) -> None:
           "dpitch mrad rms", round(float(np.sqrt(np.mean(dp ** 2))), 1),
           "assist rms Fx Fz M", np.round(np.sqrt(np.mean(u ** 2, axis=0)), 1).tolist(),
           "peak", np.round(np.max(np.abs(u), axis=0), 1).tolist())
+    if os.environ.get("PER_SECOND"):
+        dx = run.column("x") - run.column("x")[0] - plan.trunk[k, 0]
+        for a in np.arange(0.0, run.t[-1], float(os.environ["PER_SECOND"])):
+            sel = (run.t >= a) & (run.t < a + float(os.environ["PER_SECOND"]))
+            agree = [round(float(np.mean((run.contact[sel, i] > 0.5) == (run.stance[sel, i] > 0.5))), 2) for i in range(4)]
+            joints = float(np.sqrt(np.mean((run.q_measured[sel] - run.q_desired[sel]) ** 2)))
+            print(f"  {a:5.1f} s: command {run.command[sel].mean():.2f} agreement {agree} joints {joints:.3f} trunk - plan: "
+                  f"x {1000 * dx[sel].mean():.0f} mm, z {np.sqrt(np.mean(dz[sel] ** 2)):.0f} mm rms, pitch "
+                  f"{np.sqrt(np.mean(dp[sel] ** 2)):.0f} mrad rms")
     if os.environ.get("BANDS"):
         for g, band in (m["contact_agreement"].get("per_band") or {}).items():
             if not band or not band.get("per_foot"):
