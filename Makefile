@@ -1,5 +1,6 @@
 # `make report`: set up (venv + package + graphviz) and run the paper's ramp through the
-# closed-loop diagram, writing report/, beside the same ramp through the locomotion stack, with the whole-body
+# closed-loop diagram, writing report/, beside the same ramp through the locomotion stack (on the kinematic and on
+# the dynamic retargeting's plan), with the whole-body
 # stance layer and on the free-floating 3-D robot with the 3-D stack (report/compare/, report/comparison.html).
 # OPENBLAS_NUM_THREADS=1 for the runs and the tests: the MPCs' small matrices are slower with OpenBLAS's threads,
 # and the threads change the rounding, which the chaotic closed loops amplify (the stack's 4 s trot stays up with
@@ -28,7 +29,8 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 
 report: setup
 	OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_stack.yaml \
-	  --compare diagrams/paper_ramp_whole_body.yaml --compare diagrams/paper_ramp_3d.yaml --out report
+	  --compare diagrams/paper_ramp_dynamic.yaml --compare diagrams/paper_ramp_whole_body.yaml \
+	  --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup
 	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q

@@ -447,8 +447,11 @@ def _apply_stack(builder: DiagramBuilder, loop: ClosedLoop, controller: Stack, d
         raise ValueError("controller !Stack needs the run's speed profile (build_closed_loop(..., speeds=...)): its "
                          "references are retargeted over the whole run")
     plant, model = loop.plant, loop.model
-    plan = reference_plan(generate(np.asarray(loop.speeds, dtype=float), params), loop.robot, plant, model,
-                          controller.retarget, smoothing=controller.gains.reference_smoothing)
+    speeds = np.asarray(loop.speeds, dtype=float)
+    initial_speed = float(speeds[0]) if loop.config.initial_speed_from_command else 0.0
+    plan = reference_plan(generate(speeds, params), loop.robot, plant, model, controller.retarget,
+                          smoothing=controller.gains.reference_smoothing, dynamic=controller.dynamic_plan,
+                          initial_speed=initial_speed)
     stack = builder.AddSystem(StackController(plant, model, loop.robot, plan, loop.joint_map, controller.gains))
     stack.set_name("stack")
     builder.Connect(loop.generator.GetOutputPort("stance"), stack.GetInputPort("stance"))

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 
 from .balance import StanceBand, StanceGains, default_stance_bands
 from .control.config3d import Stack3dGains
+from .control.dynamic_plan import DynamicPlanConfig
 from .control.retarget import RetargetConfig
 from .control.stack import StackGains
 from .whole_body import WholeBodyBand, WholeBodyGains
@@ -116,10 +117,14 @@ class Stack:
     #: within 0.5 m/s^2 and Gauss-Newton settles within its 80 iterations, at 1.0 it does not)
     retarget: RetargetConfig = field(default_factory=lambda: RetargetConfig(
         forward_corner_frequency=1.0, force_weight=0.1, iterations=80))
+    #: the dynamic retargeting (:mod:`drake_gait.control.dynamic_plan`; ``enabled: true`` to use it, planar base):
+    #: the plan above as the start of a trajectory optimisation of the whole robot, whose result the stack tracks
+    dynamic_plan: DynamicPlanConfig = field(default_factory=DynamicPlanConfig)
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")
         self.retarget.validate(f"{where}.retarget")
+        self.dynamic_plan.validate(f"{where}.dynamic_plan")
 
 
 @dataclass

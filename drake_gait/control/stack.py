@@ -50,6 +50,7 @@ import numpy as np
 from ..core.generator import generate
 from ..joint_map import JointMap
 from ..robots.spec import QuadrupedSpec
+from .dynamic_plan import DynamicPlanConfig, as_retarget, optimise
 from .kinematics import leg_jacobian, leg_position, leg_trig
 from .retarget import RetargetConfig, _intervals, retarget_offline
 from .sagittal_mpc import MpcWeights, SagittalMpc
@@ -138,6 +139,9 @@ class ReferencePlan:
     leg_momentum_rate: np.ndarray | None = None
     #: (n, 12) rad/s^2, paper convention: the retargeted joints' acceleration (the swing's feedforward)
     qddot: np.ndarray | None = None
+    #: the dynamic retargeting's plan and record (:class:`~drake_gait.control.dynamic_plan.DynamicPlan`) when it
+    #: made this plan, else None
+    dynamic: object | None = None
 
     def index(self, t: float) -> int:
         """The sample at time ``t`` (clipped to the plan)."""
@@ -167,7 +171,8 @@ def smooth(y: np.ndarray, sigma: float, dt: float) -> np.ndarray:
 
 
 def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig | None = None,
-                   smoothing: float = 0.12, com_stride: int = 5) -> ReferencePlan:
+                   smoothing: float = 0.12, com_stride: int = 5, dynamic: DynamicPlanConfig | None = None,
+                   initial_speed: float = 0.0) -> ReferencePlan:
     """Retarget the generator's trajectory ``traj`` (a ``GaitTrajectory``) for ``spec`` and add the robot's COM
     along it, computed with ``plant`` (the planar model instance ``model``) every ``com_stride`` samples and
     interpolated between; the force plan's target is the COM and pitch smoothed over ``smoothing`` s.
@@ -175,18 +180,28 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
     With ``cfg.pitch_weight`` > 0 the retargeting runs twice: the second bounds the trunk's pitch acceleration
     to what the first plan's feet can balance of its legs' reaction (:func:`pitch_bounds`), so the trunk pitches
     where the ground cannot hold it level (centroidal dynamics: the legs' momentum rate plus the trunk's is
-    the feet's moment about the COM)."""
+    the feet's moment about the COM).
+
+    With ``dynamic.enabled`` the plan so made is the start of the dynamic retargeting
+    (:mod:`drake_gait.control.dynamic_plan`; ``initial_speed`` the simulation's first forward speed, m/s), and the
+    returned plan is the optimised one (its ``dynamic`` field the solver's record)."""
     cfg = cfg or RetargetConfig()
     first = replace(cfg, whole_body_rows=False)  # the legs' share comes from a first plan
-    plan = _plan(retarget_offline(traj, spec, first), traj, spec, plant, model, smoothing, com_stride)
+    rt = retarget_offline(traj, spec, first)
+    plan = _plan(rt, traj, spec, plant, model, smoothing, com_stride)
     legs = None
     if cfg.whole_body_rows:
         legs = legs_share(plan, spec)
-        plan = _plan(retarget_offline(traj, spec, cfg, legs=legs), traj, spec, plant, model, smoothing, com_stride)
+        rt = retarget_offline(traj, spec, cfg, legs=legs)
+        plan = _plan(rt, traj, spec, plant, model, smoothing, com_stride)
     if cfg.pitch_weight > 0.0:
         bounds = pitch_bounds(plan, spec, cfg.friction)
-        plan = _plan(retarget_offline(traj, spec, cfg if legs is not None else first, bounds, legs), traj, spec, plant, model, smoothing,
-                     com_stride)
+        rt = retarget_offline(traj, spec, cfg if legs is not None else first, bounds, legs)
+        plan = _plan(rt, traj, spec, plant, model, smoothing, com_stride)
+    if dynamic is not None and dynamic.enabled:
+        dyn = optimise(traj, spec, plant, model, plan, dynamic, initial_speed)
+        plan = _plan(as_retarget(rt, traj, spec, dyn), traj, spec, plant, model, smoothing, com_stride)
+        plan.dynamic = dyn
     return plan
 
 

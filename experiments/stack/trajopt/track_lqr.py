@@ -6,7 +6,7 @@ from a Riccati recursion on the plan's linearisation), instead of the stack's fo
 The linearisation: the plan's own step from knot k - 1 to knot k (backward Euler, as profile_plan.py) with the feet
 the schedule puts down at k held still at the velocity level (``J_i v_k = 0``, a plastic touchdown) and the others
 force-free, as implicit equations in ``(q_k, v_k, f_k)`` given ``(q_{k-1}, v_{k-1}, u_k)``; its Jacobians (CasADi,
-planar_casadi.py) give ``dx_k = A_k dx_{k-1} + B_k du_k``. The cost per knot: ``dx' Q dx + du' R du`` with ``Q``
+drake_gait/control/planar_dynamics.py) give ``dx_k = A_k dx_{k-1} + B_k du_k``. The cost per knot: ``dx' Q dx + du' R du`` with ``Q``
 on the trunk's z, pitch and the joints' positions (``LQR_Q_TRUNK``, ``LQR_Q_JOINT``; the trunk's x position not at
 all, its rate ``LQR_Q_VX``) and their rates (a tenth), ``R`` ``LQR_R`` per (N m)^2. In the simulation, every step
 in the interval (t_{k-1}, t_k]: ``u = u_k - K_k (x - x_plan(t))`` (the plan's state interpolated linearly, its
@@ -27,9 +27,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 sys.path.insert(0, str(Path(__file__).parent.parent / "whatif"))
 
 import track_plan  # noqa: E402
-from planar_casadi import build  # noqa: E402
 
 import drake_gait.control.stack as stack_module  # noqa: E402
+from drake_gait.control.planar_dynamics import build  # noqa: E402
 from drake_gait.model import add_quadruped  # noqa: E402
 from drake_gait.robots import table3  # noqa: E402
 

@@ -1,29 +1,29 @@
-"""The planar robot's dynamics as CasADi expressions, read from Drake's MultibodyPlant (its tree, frames, masses
-and inertias), so that a trajectory optimisation gets exact first and second derivatives in compiled form instead
-of Python AutoDiffXd (trot_cycle.py: 2-3 minutes a stride).
+"""The planar robot's rigid-body dynamics as CasADi expressions, read from Drake's MultibodyPlant (its tree, joint
+frames, masses and inertias), for the dynamic retargeting's trajectory optimisation
+(:mod:`drake_gait.control.dynamic_plan`): exact first and second derivatives in compiled form.
 
-    OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack/trajopt/planar_casadi.py   # checks against Drake
+``build(plant, model, spec)`` returns :class:`PlanarModel`, CasADi Functions of the plant's positions ``q`` (15:
+the planar base's x, z, nose-up pitch, then the 12 joints, model convention) and velocities ``v`` (15, ``v =
+qdot`` on the planar base and the revolute joints):
 
-``build(plant, model, spec)`` returns :class:`PlanarModel`: CasADi Functions of the plant's positions ``q`` (15)
-and velocities ``v`` (15, ``v = qdot`` on the planar base and revolute joints):
-
-- ``mass(q)``: M (15 x 15), ``bias(q, v)``: C(q, v) v (Drake's ``CalcBiasTerm``), ``gravity(q)``: tau_g
-  (``CalcGravityGeneralizedForces``): so ``M vdot + C v = tau_g + B u + J^T f``;
-- ``feet(q)``: the four foot-sphere centres' world (x, z) (2 x 4); ``feet_jac(q)``: their Jacobians (8 x 15, rows
-  x0 z0 x1 z1 ...), the translational Jacobian w.r.t. v;
+- ``mass(q)``: M (15 x 15); ``bias(q, v)``: C(q, v) v (Drake's ``CalcBiasTerm``); ``gravity(q)``: tau_g
+  (``CalcGravityGeneralizedForces``): ``M vdot + C v = tau_g + B u + J^T f``;
+- ``feet(q)``: the four foot-sphere centres' world (x, z) (2 x 4, LEGS order); ``feet_jac(q)``: their
+  translational Jacobians w.r.t. v (8 x 15, rows x0 z0 x1 z1 ...);
 - ``com(q)``: the whole robot's centre of mass (x, z);
-- ``inverse_dynamics(q, v, a, f)``: ``M a + C v - tau_g - J^T f`` (f: the feet's world x, z forces, 8), in the
-  projected Newton-Euler form (each body's COM acceleration and angular acceleration through its own Jacobian),
-  without forming M: a much smaller expression whose derivatives a solver evaluates quickly.
+- ``inverse_dynamics(q, v, a, f)``: ``M a + C v - tau_g - J^T f`` (f: the feet's world x, z ground forces, 8),
+  in projected Newton-Euler form (each body's COM acceleration and angular acceleration through its own
+  Jacobian), without forming M: 5.8k instructions against 41.6k for M and C v, which is what makes a solver's
+  Hessians cheap.
 
 Lagrange's equations of T(q, v) = sum 1/2 m |v_com|^2 + 1/2 w^T I w and V(q) = sum m g z_com, every body's pose
-composed from the joints' fixed frames and their motion (planar joint: x, y translation and a turn about its
-frame's z; revolute: a turn about its axis). Needs ``casadi`` (``.venv/bin/pip install casadi``), a lab dependency.
+composed from the joints' fixed frames and their motion (planar joint: x, y in its frame and a turn about its z;
+revolute: a turn about its axis). :func:`check` compares everything with Drake's own (to 3e-14 on Table 3's robot;
+tests/test_dynamic_plan.py).
 """
 
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 
 import casadi as ca
@@ -81,7 +81,8 @@ def build(plant, model, spec) -> PlanarModel:
             r_fm = _rot([0.0, 0.0, 1.0], q[s + 2])
             p_fm = ca.vertcat(q[s], q[s + 1], 0)
         else:
-            raise ValueError(f"planar_casadi: joint {j.name()} of type {j.type_name()} is not supported")
+            raise ValueError(f"planar_dynamics: joint {j.name()!r} is of type {j.type_name()!r}: only weld, revolute "
+                             "and planar joints are supported (the planar base's model)")
         r_bm, p_bm = ca.DM(x_bm.rotation().matrix()), ca.DM(x_bm.translation())
         r_wf = r_wp @ r_pf
         p_wf = p_wp + r_wp @ p_pf
@@ -154,8 +155,8 @@ def check(samples: int = 20, seed: int = 3) -> float:
     from pydrake.multibody.plant import MultibodyPlant
     from pydrake.multibody.tree import JacobianWrtVariable
 
-    from drake_gait.model import add_quadruped
-    from drake_gait.robots import table3
+    from ..model import add_quadruped
+    from ..robots import table3
 
     spec = table3()
     plant = MultibodyPlant(0.0)
@@ -193,8 +194,3 @@ def check(samples: int = 20, seed: int = 3) -> float:
     return worst
 
 
-if __name__ == "__main__":
-    err = check()
-    print("largest difference from Drake (M, C v, tau_g, feet, foot Jacobians, COM, inverse dynamics / 100 N)"
-          f" over 20 random states: {err:.2e}")
-    sys.exit(0 if err < 1e-9 else 1)

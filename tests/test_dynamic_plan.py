@@ -1,0 +1,101 @@
+"""The dynamic retargeting (drake_gait/control/dynamic_plan.py): its model against Drake's, its plan's constraints,
+its config's errors, and the stack following its plan on the planar base."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_gait.control.dynamic_plan import DynamicPlanConfig, optimise
+from drake_gait.control.planar_dynamics import build, check
+from drake_gait.control.retarget import RetargetConfig
+from drake_gait.control.stack import reference_plan
+from drake_gait.core import GaitParams, generate
+from drake_gait.core.profiles import parse_profile
+from drake_gait.model import add_quadruped
+from drake_gait.robots import table3
+
+
+def _plant():
+    plant = MultibodyPlant(0.0)
+    model = add_quadruped(plant, "planar")
+    plant.Finalize()
+    return plant, model
+
+
+def test_the_casadi_model_is_drakes():
+    # M, C v, tau_g, the feet, their Jacobians, the COM and the inverse dynamics over 20 random states
+    assert check() < 1e-9
+
+
+def test_config_errors_are_one_line_and_name_the_key():
+    DynamicPlanConfig().validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.knot = 0.0 is invalid: must be in \[0.005, 0.05\] s "
+                                         r"\(DynamicPlanConfig\)$"):
+        DynamicPlanConfig(knot=0.0).validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.step = 2.0 is invalid: must be within \(0, window = 1.2\]"):
+        DynamicPlanConfig(step=2.0).validate()
+    with pytest.raises(ValueError, match=r"^x.enabled = 'yes' is invalid: must be true or false"):
+        DynamicPlanConfig(enabled="yes").validate("x")
+    with pytest.raises(ValueError, match=r"^dynamic_plan.landing_speed = nan is invalid: must be > 0 m/s"):
+        DynamicPlanConfig(landing_speed=float("nan")).validate()
+    from drake_gait.scenario import ScenarioError, load_scenario
+
+    with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):
+        load_scenario("diagrams/trot_stack.yaml", {"controller.dynamic_plan.friction": -1.0})
+
+
+def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints():
+    spec = table3()
+    plant, model = _plant()
+    p = GaitParams(stance_stride=0.48)
+    _, v = parse_profile("constant:2.69", 1.8, p.body_length).sample(p.sample_period, 1.8)
+    traj = generate(v, p)
+    kinematic = reference_plan(traj, spec, plant, model, RetargetConfig(forward_corner_frequency=1.0,
+                                                                        force_weight=0.1, iterations=80))
+    cfg = DynamicPlanConfig(enabled=True)
+    dyn = optimise(traj, spec, plant, model, kinematic, cfg, initial_speed=2.69)
+    assert dyn.not_solved == []
+    assert dyn.residual < 1e-4  # N: the base's rows of the dynamics hold
+    assert dyn.deviation < 0.2  # rad: the issue's bound per band (the kinematic plan's is 0.12)
+    effort = np.concatenate([np.asarray(leg.effort, dtype=float) for leg in spec.legs])
+    assert np.all(np.abs(dyn.tau[1:]) <= effort * (1 + 1e-6))
+    pm = build(plant, model, spec)
+    feet = np.array([np.asarray(pm.feet(q)) for q in dyn.q])  # (n, 2, 4)
+    r, h = spec.foot_radius, cfg.knot
+    down = dyn.stance
+    np.testing.assert_allclose(feet[:, 1, :][down], r, atol=1e-6)
+    assert np.all(feet[:, 1, :][~down] >= r - 1e-6)
+    both = down[1:] & down[:-1]
+    np.testing.assert_allclose(np.diff(feet[:, 0, :], axis=0)[both], 0.0, atol=1e-6)  # no slip
+    land = down[1:] & ~down[:-1]
+    step = np.abs(np.diff(feet, axis=0)).transpose(0, 2, 1)[land]  # (landings, 2)
+    assert np.all(step <= cfg.landing_speed * h + 1e-6)
+    fx, fz = dyn.forces[:, 0::2], dyn.forces[:, 1::2]
+    assert np.all(np.abs(fx) <= cfg.friction * fz + 1e-6)
+    assert np.all(np.abs(dyn.forces[1:].reshape(-1, 4, 2)[~down[1:]]) < 1e-6)
+
+
+@pytest.mark.slow
+def test_the_stack_follows_the_dynamic_plan_of_a_trot():
+    # the 2.69 m/s trot through the stack on the dynamic plan (the kinematic one: 0.75 0.73 0.68 0.72 at 0.33 of the
+    # command over 4 s); measured 0.89 0.92 0.91 0.91 at 0.76 over 3 s
+    from drake_gait.report import compute_metrics
+    from drake_gait.run import simulate
+    from drake_gait.scenario import load_scenario
+
+    run = simulate(load_scenario("diagrams/trot_stack.yaml", {"duration": 3.0, "meshcat.record": False,
+                                                              "controller.dynamic_plan.enabled": True}))
+    m = compute_metrics(run)
+    agreement = list(m["contact_agreement"]["per_foot"].values())
+    x = run.column("x")
+    speed = (x[-1] - x[0]) / (run.t[-1] - run.t[0]) / float(run.command.mean())
+    print(f"dynamic plan, 3 s trot: fall {m['fall_time']}, agreement {np.round(agreement, 2).tolist()}, speed "
+          f"{speed:.2f} of the command, joints {m['joint_rms_error_rad']['overall']:.3f} rad from the generator's")
+    plan = run.diagram.GetSubsystemByName("stack").plan
+    assert plan.dynamic is not None and plan.dynamic.not_solved == []
+    assert m["fall_time"] is None
+    assert min(agreement) >= 0.85
+    assert speed >= 0.7
+    assert m["joint_rms_error_rad"]["overall"] < 0.2
