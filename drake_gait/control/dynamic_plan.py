@@ -41,8 +41,6 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-KNOT_FIELDS = ("knot", "window", "step")
-
 
 @dataclass
 class DynamicPlanConfig:
