@@ -312,15 +312,22 @@ def as_retarget(rt, traj, spec, dyn: DynamicPlan):
     last knot, its motion continued)."""
     import casadi as ca
 
-    from .kinematics import foot_position
-    from .retarget import RetargetResult, to_world
-
     t = np.asarray(traj.t, dtype=float)
-    dt = float(t[1] - t[0])
     spline = ca.interpolant("plan", "bspline", [dyn.t.tolist()], dyn.q.ravel().tolist())  # cubic, not-a-knot
     q15 = np.asarray(spline(np.minimum(t, dyn.t[-1])[None, :])).T
     past = t > dyn.t[-1]
     q15[past] = dyn.q[-1] + (t[past, None] - dyn.t[-1]) * dyn.v[-1]
+    return retarget_from_positions(rt, traj, spec, q15)
+
+
+def retarget_from_positions(rt, traj, spec, q15: np.ndarray):
+    """``rt`` with its joints and trunk replaced by ``q15`` (n, 15: the planar plant's positions at the generator's
+    samples, base x, z, nose-up pitch then the joints in model convention); rates by central differences, feet by
+    forward kinematics, footholds and clearance kept."""
+    from .kinematics import foot_position
+    from .retarget import RetargetResult, to_world
+
+    dt = float(traj.t[1] - traj.t[0])
     sign = np.asarray(spec.sign, dtype=float)
     q_model = q15[:, 3:]
     bx, bz, bp = q15[:, 0] - q15[0, 0] + rt.body_x[0], q15[:, 1], q15[:, 2]
@@ -331,5 +338,5 @@ def as_retarget(rt, traj, spec, dyn: DynamicPlan):
                           body_zdot=np.gradient(bz, dt), body_pitchdot=np.gradient(bp, dt),
                           feet_world=to_world(bx, bz, bp, feet), footholds=rt.footholds, stance_miss=rt.stance_miss)
 
-
-__all__ = ["DynamicPlan", "DynamicPlanConfig", "WindowProblem", "as_retarget", "optimise", "swing_fraction"]
+__all__ = ["DynamicPlan", "DynamicPlanConfig", "WindowProblem", "as_retarget", "optimise", "retarget_from_positions",
+           "swing_fraction"]

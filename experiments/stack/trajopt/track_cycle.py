@@ -25,8 +25,7 @@ sys.path.insert(0, str(Path(__file__).parent.parent / "whatif"))
 import assist  # noqa: E402
 
 import drake_gait.control.stack as stack_module  # noqa: E402
-from drake_gait.control.kinematics import foot_position  # noqa: E402
-from drake_gait.control.retarget import RetargetResult, to_world  # noqa: E402
+from drake_gait.control.dynamic_plan import retarget_from_positions  # noqa: E402
 
 _kinematic = stack_module._plan
 _stack_torques = stack_module.StackController._torques
@@ -73,16 +72,12 @@ def _cycle_plan(rt, traj, spec, plant, model, smoothing, com_stride):
     # TRACK_FROM_START=1: the stride from t = 0 (the generator's constant-speed run is periodic from its start)
     w = np.ones_like(t) if os.environ.get("TRACK_FROM_START") else np.clip((t - (t0 - 0.2)) / 0.2, 0.0, 1.0)
     w = (w * w * (3.0 - 2.0 * w))[:, None]
-    q_model = (1 - w) * (np.asarray(rt.q) * sign) + w * cyc[:, jq]
-    bx = (1 - w[:, 0]) * rt.body_x + w[:, 0] * cyc[:, 0]
-    bz = (1 - w[:, 0]) * rt.body_z + w[:, 0] * cyc[:, 1]
-    bp = (1 - w[:, 0]) * rt.body_pitch + w[:, 0] * cyc[:, 2]
-    feet = np.stack([foot_position(leg, q_model[:, 3 * i:3 * i + 3]) for i, leg in enumerate(spec.legs)], axis=1)
-    qp = q_model * sign
-    rt2 = RetargetResult(q=qp, qdot=np.gradient(qp, dt, axis=0), body_x=bx, body_z=bz, body_pitch=bp, feet=feet,
-                         swing_clearance=rt.swing_clearance, body_xdot=np.gradient(bx, dt), body_zdot=np.gradient(bz, dt),
-                         body_pitchdot=np.gradient(bp, dt), feet_world=to_world(bx, bz, bp, feet),
-                         footholds=rt.footholds, stance_miss=rt.stance_miss)
+    q15 = np.empty((len(t), 15))
+    q15[:, jq] = (1 - w) * (np.asarray(rt.q) * sign) + w * cyc[:, jq]
+    q15[:, 0] = (1 - w[:, 0]) * rt.body_x + w[:, 0] * cyc[:, 0]
+    q15[:, 1] = (1 - w[:, 0]) * rt.body_z + w[:, 0] * cyc[:, 1]
+    q15[:, 2] = (1 - w[:, 0]) * rt.body_pitch + w[:, 0] * cyc[:, 2]
+    rt2 = retarget_from_positions(rt, traj, spec, q15)
     return _kinematic(rt2, traj, spec, plant, model, smoothing, com_stride)
 
 
