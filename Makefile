@@ -29,7 +29,7 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 
 report: setup
 	OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_stack.yaml \
-	  --compare diagrams/paper_ramp_dynamic_stack.yaml --compare diagrams/paper_ramp_whole_body.yaml \
+	  --compare diagrams/paper_ramp_receding_stack.yaml --compare diagrams/paper_ramp_whole_body.yaml \
 	  --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup

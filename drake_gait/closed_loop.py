@@ -452,7 +452,14 @@ def _apply_stack(builder: DiagramBuilder, loop: ClosedLoop, controller: Stack, d
     plan = reference_plan(generate(speeds, params), loop.robot, plant, model, controller.retarget,
                           smoothing=controller.gains.reference_smoothing, dynamic=controller.dynamic_plan,
                           initial_speed=initial_speed)
-    stack = builder.AddSystem(StackController(plant, model, loop.robot, plan, loop.joint_map, controller.gains))
+    if controller.receding.enabled:
+        from .control.receding import receding_controller
+
+        system = receding_controller(plant, model, loop.robot, plan, loop.joint_map, controller.gains,
+                                     controller.receding, controller.dynamic_plan)
+    else:
+        system = StackController(plant, model, loop.robot, plan, loop.joint_map, controller.gains)
+    stack = builder.AddSystem(system)
     stack.set_name("stack")
     builder.Connect(loop.generator.GetOutputPort("stance"), stack.GetInputPort("stance"))
     builder.Connect(plant.get_state_output_port(), stack.GetInputPort("plant_state"))

@@ -23,6 +23,7 @@ from dataclasses import dataclass, field
 from .balance import StanceBand, StanceGains, default_stance_bands
 from .control.config3d import Stack3dGains
 from .control.dynamic_plan import DynamicPlanConfig
+from .control.receding import RecedingConfig
 from .control.retarget import RetargetConfig
 from .control.stack import StackGains
 from .whole_body import WholeBodyBand, WholeBodyGains
@@ -120,11 +121,18 @@ class Stack:
     #: the dynamic retargeting (:mod:`drake_gait.control.dynamic_plan`; ``enabled: true`` to use it, planar base):
     #: the plan above as the start of a trajectory optimisation of the whole robot, whose result the stack tracks
     dynamic_plan: DynamicPlanConfig = field(default_factory=DynamicPlanConfig)
+    #: the dynamic plan re-solved from the measured state as the run goes (:mod:`drake_gait.control.receding`;
+    #: ``enabled: true`` to use it, with the dynamic plan): its torques and a joint PD in place of the force plan's
+    receding: RecedingConfig = field(default_factory=RecedingConfig)
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")
         self.retarget.validate(f"{where}.retarget")
         self.dynamic_plan.validate(f"{where}.dynamic_plan")
+        self.receding.validate(f"{where}.receding")
+        if self.receding.enabled and not self.dynamic_plan.enabled:
+            raise ValueError(f"{where}.receding.enabled = True is invalid: the receding window re-solves the dynamic "
+                             f"plan, so it needs {where}.dynamic_plan.enabled: true (Stack)")
 
 
 @dataclass

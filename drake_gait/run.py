@@ -363,6 +363,12 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         return run_result3d(loaded, built, ctx, monitor, wall, t[:n], data, html)
     qcol, _ = _joint_columns(built.loop.plant, built.loop.model)
     ds = data["desired_state"]
+    extras = {"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
+        built.loop.plant.GetMyContextFromRoot(ctx),
+        built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])}
+    stack = getattr(built.loop, "stack", None)
+    if stack is not None:  # the stack's force plans (or receding windows) and those not solved, for metrics.json
+        extras["mpc_solves"], extras["mpc_failures"] = stack.solve_counts(stack.GetMyContextFromRoot(ctx))
     return RunResult(
         loaded=loaded, t=t[:n], command=data["command"][:, 0],
         q_desired=data["q_desired"], q_measured=built.joint_map.to_paper(data["state"][:, qcol]),
@@ -371,8 +377,5 @@ def simulate(loaded: LoadedScenario, progress: bool | Callable[[str], None] = Fa
         diagram=built.diagram, meshcat_html=html, foot_height=data["foot_height"],
         effort_limit=np.array([built.loop.plant.GetJointActuatorByName(n, built.loop.model).effort_limit()
                                for n in JOINT_NAMES]),
-        mpc_forces=data.get("mpc_forces"), foot_force=data.get("foot_force"),
-        extras={"final_trunk_x": float(built.loop.plant.EvalBodyPoseInWorld(
-            built.loop.plant.GetMyContextFromRoot(ctx),
-            built.loop.plant.GetBodyByName("trunk", built.loop.model)).translation()[0])},
+        mpc_forces=data.get("mpc_forces"), foot_force=data.get("foot_force"), extras=extras,
     )

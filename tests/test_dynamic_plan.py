@@ -7,12 +7,8 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_gait.control.dynamic_plan import DynamicPlanConfig, optimise
+from drake_gait.control.dynamic_plan import DynamicPlanConfig
 from drake_gait.control.planar_dynamics import build, check
-from drake_gait.control.retarget import RetargetConfig
-from drake_gait.control.stack import reference_plan
-from drake_gait.core import GaitParams, generate
-from drake_gait.core.profiles import parse_profile
 from drake_gait.model import add_quadruped
 from drake_gait.robots import table3
 
@@ -46,16 +42,28 @@ def test_config_errors_are_one_line_and_name_the_key():
         load_scenario("diagrams/trot_stack.yaml", {"controller.dynamic_plan.friction": -1.0})
 
 
-def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints():
+@pytest.fixture(scope="module")
+def trot():
+    """The 2.69 m/s trot through the stack on the dynamic plan, 3 s (the stack plans 4 s): (loaded scenario, run,
+    metrics)."""
+    from drake_gait.report import compute_metrics
+    from drake_gait.run import simulate
+    from drake_gait.scenario import load_scenario
+
+    loaded = load_scenario("diagrams/trot_stack.yaml", {"duration": 3.0, "meshcat.record": False,
+                                                        "controller.dynamic_plan.enabled": True})
+    run = simulate(loaded)
+    return loaded, run, compute_metrics(run)
+
+
+@pytest.mark.slow
+def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
+    loaded, run, _ = trot
     spec = table3()
     plant, model = _plant()
-    p = GaitParams(stance_stride=0.48)
-    _, v = parse_profile("constant:2.69", 1.8, p.body_length).sample(p.sample_period, 1.8)
-    traj = generate(v, p)
-    kinematic = reference_plan(traj, spec, plant, model, RetargetConfig(forward_corner_frequency=1.0,
-                                                                        force_weight=0.1, iterations=80))
-    cfg = DynamicPlanConfig(enabled=True)
-    dyn = optimise(traj, spec, plant, model, kinematic, cfg, initial_speed=2.69)
+    cfg = loaded.scenario.controller.dynamic_plan
+    dyn = run.diagram.GetSubsystemByName("stack").plan.dynamic
+    assert dyn is not None and dyn.t[-1] >= 3.0
     assert dyn.not_solved == []
     assert dyn.residual < 1e-4  # N: the base's rows of the dynamics hold
     assert dyn.deviation < 0.2  # rad: the issue's bound per band (the kinematic plan's is 0.12)
@@ -78,16 +86,10 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints():
 
 
 @pytest.mark.slow
-def test_the_stack_follows_the_dynamic_plan_of_a_trot():
-    # the 2.69 m/s trot through the stack on the dynamic plan (the kinematic one: 0.75 0.73 0.68 0.72 at 0.33 of the
-    # command over 4 s); measured 0.89 0.92 0.91 0.91 at 0.76 over 3 s
-    from drake_gait.report import compute_metrics
-    from drake_gait.run import simulate
-    from drake_gait.scenario import load_scenario
-
-    run = simulate(load_scenario("diagrams/trot_stack.yaml", {"duration": 3.0, "meshcat.record": False,
-                                                              "controller.dynamic_plan.enabled": True}))
-    m = compute_metrics(run)
+def test_the_stack_follows_the_dynamic_plan_of_a_trot(trot):
+    # the kinematic plan's stack on this trot: 0.75 0.73 0.68 0.72 at 0.33 of the command over 4 s; measured 0.89
+    # 0.92 0.91 0.91 at 0.76 over 3 s
+    _, run, m = trot
     agreement = list(m["contact_agreement"]["per_foot"].values())
     x = run.column("x")
     speed = (x[-1] - x[0]) / (run.t[-1] - run.t[0]) / float(run.command.mean())
@@ -99,3 +101,36 @@ def test_the_stack_follows_the_dynamic_plan_of_a_trot():
     assert min(agreement) >= 0.85
     assert speed >= 0.7
     assert m["joint_rms_error_rad"]["overall"] < 0.2
+
+
+@pytest.mark.slow
+def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(trot):
+    # a receding window (drake_gait/control/receding.py) starts from the simulation's state: here the
+    # plan's at a knot where a foot lands next, with the trunk 8 mm higher (its stance feet off the ground)
+    from drake_gait.control.dynamic_plan import WindowProblem, swing_floor
+
+    loaded, run, _ = trot
+    spec = table3()
+    plant, model = _plant()
+    pm = build(plant, model, spec)
+    cfg = loaded.scenario.controller.dynamic_plan
+    dyn = run.diagram.GetSubsystemByName("stack").plan.dynamic
+    n = 10
+    a = int(np.flatnonzero((dyn.stance[1:] & ~dyn.stance[:-1]).any(axis=1))[5])  # knot a + 1: a landing
+    sl = np.arange(a, a + n + 1)
+    q0, v0 = dyn.q[a].copy(), dyn.v[a].copy()
+    q0[pm.base_start + 1] += 0.008
+    stance = dyn.stance[sl]
+    floor = swing_floor(stance, cfg.clearance)
+    prob = WindowProblem(pm, spec, cfg, n)
+    q, v, f, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
+                                 (dyn.q[sl], dyn.v[sl], dyn.forces[sl]), (0.0, 0.0, 0.0), measured=True)
+    assert status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+    np.testing.assert_allclose(q[0], q0, atol=1e-8)
+    np.testing.assert_allclose(v[0], v0, atol=1e-8)
+    feet = np.array([np.asarray(pm.feet(qk)) for qk in q])
+    np.testing.assert_allclose(feet[1:, 1, :][stance[1:]], spec.foot_radius, atol=1e-6)
+    # the measured window alone may not be solved as a plan's: the same start refused without `measured`
+    _, _, _, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
+                                 (dyn.q[sl], dyn.v[sl], dyn.forces[sl]), (0.0, 0.0, 0.0))
+    assert status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")

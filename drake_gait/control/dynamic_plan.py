@@ -114,6 +114,7 @@ class DynamicPlan:
     tau: np.ndarray  # (n + 1, 12) the joints' torques the plan takes (knot 0: none), N m
     stance: np.ndarray  # (n + 1, 4) bool: the schedule at the knots
     q_generator: np.ndarray  # (n + 1, 12) the generator's joints at the knots, model convention
+    command: np.ndarray  # (n + 1,) the forward speed command at the knots, m/s
     #: the windows IPOPT did not solve (their start, s, and its status), the largest base-row residual, N (N m),
     #: and the solver's wall time, s
     not_solved: list[str] = field(default_factory=list)
@@ -124,6 +125,15 @@ class DynamicPlan:
     def deviation(self) -> float:
         """RMS of the plan's joints minus the generator's, rad."""
         return float(np.sqrt(np.mean((self.q[:, 3:] - self.q_generator) ** 2)))
+
+
+def swing_floor(stance: np.ndarray, clearance: float) -> np.ndarray:
+    """The swing floor above the foot's ground height per knot and foot (module docstring): ``clearance (1 - (2u -
+    1)^4)`` in swing, 0 in stance and at a swing's last knot (the landing bound's, not the floor's)."""
+    stance = np.asarray(stance, bool)
+    floor = clearance * (1.0 - (2.0 * swing_fraction(stance) - 1.0) ** 4) * (~stance)
+    floor[:-1][~stance[:-1] & stance[1:]] = 0.0
+    return floor
 
 
 def swing_fraction(stance: np.ndarray) -> np.ndarray:
@@ -140,13 +150,15 @@ def swing_fraction(stance: np.ndarray) -> np.ndarray:
 
 class WindowProblem:
     """One window of ``n`` knot intervals (module docstring), built once and solved per window with new
-    parameters: :meth:`solve`."""
+    parameters: :meth:`solve`. A receding window started from a measured state (``solve(..., measured=True)``)
+    drops knot 0's foot and limit rows and widens its first step's landing bound to what the start needs."""
 
     def __init__(self, pm, spec, cfg: DynamicPlanConfig, n: int):
         import casadi as ca
 
         h = cfg.knot
         self.n, self.h = n, h
+        self.feet, self.radius, self.landing_step = pm.feet, spec.foot_radius, cfg.landing_speed * h
         nq = pm.nq
         opti = ca.Opti()
         self.opti = opti
@@ -158,6 +170,8 @@ class WindowProblem:
         self.down = opti.parameter(4, n + 1)
         self.floor = opti.parameter(4, n + 1)
         self.fixed = opti.parameter(1)  # 1: the start state is given
+        self.measured = opti.parameter(1)  # 1: ... and it is a measured state (knot 0's bounds do not apply)
+        self.land0 = opti.parameter(4)  # the first step's landing bound per foot, m
         self.q_start = opti.parameter(nq)
         self.v_start = opti.parameter(nq)
         self.v_base0 = opti.parameter(3)
@@ -174,17 +188,21 @@ class WindowProblem:
         fx = ca.horzcat(*[feet[0, i::4].T for i in range(4)]).T  # 4 x (n + 1)
         fz = ca.horzcat(*[feet[1, i::4].T for i in range(4)]).T
         d = self.down
+        # a measured start may sit a little off the ground or past a limit: its knot's foot and limit rows are the
+        # simulation's, not the plan's
+        w0 = ca.horzcat(1 - self.measured, ca.DM.ones(1, n))
         opti.subject_to(ca.vec(q[:, 1:] - q[:, :-1] - h * v[:, 1:]) == 0)
         opti.subject_to(ca.vec(resm[[bq, bq + 1, bq + 2], :]) == 0)
         opti.subject_to(opti.bounded(np.tile(-effort, n), ca.vec(resm[jq, :]), np.tile(effort, n)))
-        opti.subject_to(opti.bounded(np.tile(lower, n + 1), ca.vec(q[jq, :]), np.tile(upper, n + 1)))
-        opti.subject_to(ca.vec(fz - r - self.floor) >= 0)
-        opti.subject_to(ca.vec(d * (fz - r)) <= 0)
+        qj0 = q[jq, :] * ca.repmat(w0, 12, 1) + ca.repmat((1 - w0), 12, 1) * ca.DM(0.5 * (lower + upper))
+        opti.subject_to(opti.bounded(np.tile(lower, n + 1), ca.vec(qj0), np.tile(upper, n + 1)))
+        opti.subject_to(ca.vec((fz - r - self.floor) * ca.repmat(w0, 4, 1)) >= 0)
+        opti.subject_to(ca.vec(d * (fz - r) * ca.repmat(w0, 4, 1)) <= 0)
         opti.subject_to(ca.vec(d[:, 1:] * d[:, :-1] * (fx[:, 1:] - fx[:, :-1])) == 0)
         land = d[:, 1:] * (1 - d[:, :-1])
+        bound = ca.horzcat(self.land0, cfg.landing_speed * h * ca.DM.ones(4, n - 1))
         for rows in (fx, fz):
-            opti.subject_to(opti.bounded(-cfg.landing_speed * h, ca.vec(land * (rows[:, 1:] - rows[:, :-1])),
-                                         cfg.landing_speed * h))
+            opti.subject_to(opti.bounded(-ca.vec(bound), ca.vec(land * (rows[:, 1:] - rows[:, :-1])), ca.vec(bound)))
         fxx, fzz = f[0::2, :], f[1::2, :]
         opti.subject_to(ca.vec(fzz) >= 0)
         opti.subject_to(ca.vec(fzz - cfg.f_max * d) <= 0)
@@ -206,10 +224,12 @@ class WindowProblem:
                     {"print_level": 0, "sb": "yes", "max_iter": int(cfg.iterations), "tol": cfg.tolerance,
                      "acceptable_tol": 1e-4, "mu_strategy": "adaptive"})
 
-    def solve(self, q_gen, v_cmd, down, floor, start, guess, v_base0):
+    def solve(self, q_gen, v_cmd, down, floor, start, guess, v_base0, measured: bool = False):
         """One window: the generator's joints ``q_gen`` (n + 1, 12), the command (n + 1), the schedule ``down`` and
-        floor (n + 1, 4), ``start`` ((q, v) or None: free but for the base's rates ``v_base0``), ``guess`` (q, v, f).
-        Returns (q, v, f, status)."""
+        floor (n + 1, 4), ``start`` ((q, v) or None: free but for the base's rates ``v_base0``), ``guess`` (q, v, f);
+        ``measured``: ``start`` is a measured state (a receding window), so knot 0's foot and limit rows are dropped
+        and a foot landing at knot 1 may move as far as the ground is from it (1 mm more), if that is more than the
+        landing bound. Returns (q, v, f, status)."""
         o = self.opti
         o.set_value(self.q_gen, q_gen.T)
         o.set_value(self.v_cmd, v_cmd[None, :])
@@ -217,6 +237,13 @@ class WindowProblem:
         o.set_value(self.floor, floor.T)
         nq = self.q.shape[0]
         o.set_value(self.fixed, 0.0 if start is None else 1.0)
+        measured = bool(measured and start is not None)
+        o.set_value(self.measured, 1.0 if measured else 0.0)
+        land0 = np.full(4, self.landing_step)
+        if measured:
+            gap = np.abs(np.asarray(self.feet(start[0])).reshape(2, 4)[1] - self.radius) + 1e-3
+            land0 = np.maximum(land0, gap)
+        o.set_value(self.land0, land0)
         o.set_value(self.q_start, np.zeros(nq) if start is None else start[0])
         o.set_value(self.v_start, np.zeros(nq) if start is None else start[1])
         o.set_value(self.v_base0, np.asarray(v_base0, dtype=float))
@@ -250,8 +277,7 @@ def optimise(traj, spec, plant, model, kinematic, cfg: DynamicPlanConfig, initia
     stance = np.asarray(traj.stance, bool)[idx]
     q_gen = np.asarray(traj.q)[idx] * sign
     v_cmd = np.asarray(traj.command, dtype=float)[idx]
-    floor = cfg.clearance * (1.0 - (2.0 * swing_fraction(stance) - 1.0) ** 4) * (~stance)
-    floor[:-1][~stance[:-1] & stance[1:]] = 0.0  # a swing's last knot: the landing bound's, not the floor's
+    floor = swing_floor(stance, cfg.clearance)
     pidx = np.clip(np.round(tk / kinematic.dt).astype(int), 0, len(kinematic.q) - 1)
     nq = pm.nq
     kin_q = np.zeros((n_all + 1, nq))
@@ -302,8 +328,8 @@ def optimise(traj, spec, plant, model, kinematic, cfg: DynamicPlanConfig, initia
         res = np.asarray(prob.residual(Q[k], V[k], V[k - 1], F[k])).ravel()
         tau[k] = res[pm.joint_starts]
         residual = max(residual, float(np.abs(res[pm.base_start:pm.base_start + 3]).max()))
-    return DynamicPlan(t=tk, q=Q, v=V, forces=F, tau=tau, stance=stance, q_generator=q_gen, not_solved=not_solved,
-                       residual=residual, seconds=time.perf_counter() - t0)
+    return DynamicPlan(t=tk, q=Q, v=V, forces=F, tau=tau, stance=stance, q_generator=q_gen, command=v_cmd,
+                       not_solved=not_solved, residual=residual, seconds=time.perf_counter() - t0)
 
 
 def as_retarget(rt, traj, spec, dyn: DynamicPlan):
@@ -339,4 +365,4 @@ def retarget_from_positions(rt, traj, spec, q15: np.ndarray):
                           feet_world=to_world(bx, bz, bp, feet), footholds=rt.footholds, stance_miss=rt.stance_miss)
 
 __all__ = ["DynamicPlan", "DynamicPlanConfig", "WindowProblem", "as_retarget", "optimise", "retarget_from_positions",
-           "swing_fraction"]
+           "swing_floor", "swing_fraction"]

@@ -1,0 +1,21 @@
+# The paper ramp (0 -> 7.5 body lengths/s, walk to rotary gallop, 20 s) through the locomotion stack on the dynamic
+# retargeting re-solved as the run goes (issue 12; beyond the paper): the dynamic plan of
+# paper_ramp_dynamic_stack.yaml (about three minutes before the run), then every 60 ms a 0.6 s window of the same
+# problem solved from the measured state (drake_gait/control/receding.py: a whole-body nonlinear MPC), whose
+# torques, with joint PDs about its motion, drive the robot. A simulation, not real time: 1-5 s per window.
+# docs/closed-loop.md says what it reaches; experiments/stack/README.md how its values were found.
+#
+# The one generator value beyond the paper, as in paper_ramp_stack.yaml: eq (19)'s stance stride L = 0.48 m.
+description: "paper ramp through the locomotion stack on the receding dynamic plan (whole-body MPC), planar base"
+profile: paper-ramp
+duration: null          # the ramp's own length, 20 s
+generator: python
+params:
+  stance_stride: 0.48
+plant:
+  base: planar
+controller: !Stack
+  dynamic_plan: {enabled: true}
+  receding: {enabled: true}
+meshcat:
+  record: true

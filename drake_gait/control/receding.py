@@ -1,0 +1,182 @@
+"""The receding window (beyond the paper; issue 12): the dynamic plan (:mod:`drake_gait.control.dynamic_plan`)
+re-solved from the measured state as the run goes, a whole-body nonlinear MPC in place of the stack's single-body
+force plan and its joint PDs about the retargeted references.
+
+**Contract.** Every ``every`` knots (at the plan's knot times, from t = 0) the window problem of ``knots`` knot
+intervals (:class:`~drake_gait.control.dynamic_plan.WindowProblem`: the same dynamics, costs and bounds as the
+plan's) is solved from the plant's state then (``measured``: knot 0's foot and limit rows dropped, a landing at
+knot 1 allowed to cover the foot's measured gap), on the plan's schedule, the generator's joints and the command,
+started from the previous window's solution where it reaches and the dynamic plan beyond. Between solves, in the
+knot interval (t_{a+j-1}, t_{a+j}] after the solve at t_a:
+
+    u = tau_j + kp (q_ref - q) + kd (v_ref - v),   clipped to the effort limits,
+
+``tau_j`` the window's joint torques of that step (its inverse dynamics), ``q_ref``, ``v_ref`` its knots
+interpolated linearly, ``kp``, ``kd`` the stack's rule (:func:`~drake_gait.control.stack.joint_gains`: the joint's
+inertia at the start's pose, a second-order response at ``joint_frequency``, damping ratio 1). The window's first
+forces go to the stack's ``mpc_forces`` port. A window IPOPT does not solve is used as it stands and counted
+(:meth:`solve_counts`). Cost: one window of 30 knots takes 1-5 s (IPOPT, exact Hessians): a simulation, not a
+real-time controller.
+
+(No ``from __future__ import annotations``: ``yaml_load_typed`` reads :class:`RecedingConfig`'s field types.)
+"""
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+
+@dataclass
+class RecedingConfig:
+    """Switch and values of the receding window (module docstring; off by default; needs the dynamic plan). The
+    values come from experiments/stack/README.md ("A receding window").
+    """
+
+    #: re-solve the dynamic plan from the measured state as the run goes
+    enabled: bool = False
+    #: the window's length in knot intervals of the dynamic plan's ``knot``, and the knots between solves
+    knots: int = 30
+    every: int = 3
+    #: the joints' PD about the window's motion: natural frequency, Hz (stack.joint_gains, damping ratio 1)
+    joint_frequency: float = 4.0
+
+    def validate(self, where: str = "receding") -> None:
+        """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
+        if not isinstance(self.enabled, bool):
+            raise ValueError(f"{where}.enabled = {self.enabled!r} is invalid: must be true or false (RecedingConfig)")
+        rules = {
+            "knots": (lambda v: int(v) == v and 2 <= v <= 200, "must be an integer in [2, 200]"),
+            "every": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
+            "joint_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
+        }
+        for f in fields(self):
+            if f.name == "enabled":
+                continue
+            ok, rule = rules[f.name]
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and ok(value)):
+                raise ValueError(f"{where}.{f.name} = {value!r} is invalid: {rule} (RecedingConfig)")
+        if self.every > self.knots:
+            raise ValueError(f"{where}.every = {self.every!r} is invalid: must be at most knots = {self.knots!r} "
+                             "(RecedingConfig)")
+
+
+def window_guess(dyn, a: int, n: int, x0: np.ndarray, previous):
+    """The guess (q, v, f) of the window at knots a .. a + n (past the plan's end: its last knot repeated): the
+    previous window's solution ``previous = (a_prev, q, v, f)`` where it reaches, the dynamic plan ``dyn`` moved on
+    from it beyond, knot 0 the measured state ``x0`` (q, v)."""
+    sl = np.clip(np.arange(a, a + n + 1), 0, len(dyn.t) - 1)
+    nq = dyn.q.shape[1]
+    gq, gv, gf = dyn.q[sl].copy(), dyn.v[sl].copy(), dyn.forces[sl].copy()
+    gq[:, 0] += x0[0] - gq[0, 0]
+    if previous is not None:
+        a_prev, q, v, f = previous
+        keep = n + 1 - (a - a_prev)
+        if 0 < keep <= n + 1:
+            gq[:keep], gv[:keep], gf[:keep] = q[a - a_prev:], v[a - a_prev:], f[a - a_prev:]
+            gq[keep:, 0] += gq[keep - 1, 0] - dyn.q[sl][keep - 1, 0]
+    gq[0], gv[0] = x0[:nq], x0[nq:]
+    return sl, (gq, gv, gf)
+
+
+def _make_system():
+    from pydrake.systems.framework import BasicVector
+
+    from .dynamic_plan import WindowProblem, swing_floor
+    from .planar_dynamics import build
+    from .stack import StackController, joint_gains
+
+    class RecedingStackController(StackController):
+        """The stack with the receding window of the module docstring in place of its force plan and joint PDs
+        (the same ports; its contract is the module docstring's)."""
+
+        def __init__(self, plant, model, spec, plan, joint_map, gains, receding: RecedingConfig, dynamic_cfg):
+            if plan.dynamic is None:
+                raise ValueError("controller.receding.enabled needs controller.dynamic_plan.enabled: true (Stack)")
+            receding.validate("controller.receding")
+            super().__init__(plant, model, spec, plan, joint_map, gains)
+            self.receding, self.dyn = receding, plan.dynamic
+            self._pm = build(plant, model, spec)
+            n = int(receding.knots)
+            self._n, self._h = n, float(dynamic_cfg.knot)
+            self._problem = WindowProblem(self._pm, spec, dynamic_cfg, n)
+            self._floor = swing_floor(self.dyn.stance, dynamic_cfg.clearance)
+            q0 = joint_map.to_model(plan.q[0])
+            self._kp, self._kd = joint_gains(plant, model, spec, q0, receding.joint_frequency, 1.0)
+            self._effort = np.concatenate([np.asarray(leg.effort, dtype=float) for leg in spec.legs])
+            nq = self._pm.nq
+            # the window: its start knot and whether it is set, its (n + 1) knots' q, v (15 + 15), the joints'
+            # torques of each step (12; knot 0: none) and forces (8); the solves and those not solved
+            self.groups["window_start"] = self.DeclareDiscreteState(np.zeros(2))
+            self.groups["window"] = self.DeclareDiscreteState(np.zeros((n + 1) * (2 * nq + 12 + 8)))
+            self.groups["window_solves"] = self.DeclareDiscreteState(np.zeros(2))
+            self.DeclarePeriodicDiscreteUpdateEvent(receding.every * self._h, 0.0, self._solve_window)
+            self.DeclareInitializationDiscreteUpdateEvent(self._solve_window)
+
+        def _solve(self, context, discrete):
+            """The stack's force plan: not used (the window's forces are written in its place)."""
+
+        def _unpack(self, flat):
+            n, nq = self._n, self._pm.nq
+            w = np.asarray(flat).reshape(n + 1, 2 * nq + 20)
+            return w[:, :nq], w[:, nq:2 * nq], w[:, 2 * nq:2 * nq + 12], w[:, 2 * nq + 12:]
+
+        def _solve_window(self, context, discrete):
+            x = np.asarray(self._state_in.Eval(context), dtype=float)
+            a = int(round(context.get_time() / self._h))
+            start = context.get_discrete_state(self.groups["window_start"]).value()
+            previous = None
+            if start[1] > 0.5:
+                q, v, _, f = self._unpack(context.get_discrete_state(self.groups["window"]).value())
+                previous = (int(start[0]), q, v, f)
+            sl, guess = window_guess(self.dyn, a, self._n, x, previous)
+            nq = self._pm.nq
+            q, v, f, status = self._problem.solve(self.dyn.q_generator[sl], self.dyn.command[sl], self.dyn.stance[sl],
+                                                  self._floor[sl], (x[:nq], x[nq:]), guess, (0.0, 0.0, 0.0),
+                                                  measured=True)
+            tau = np.zeros((self._n + 1, 12))
+            for k in range(1, self._n + 1):
+                tau[k] = np.asarray(self._problem.residual(q[k], v[k], v[k - 1], f[k])).ravel()[self._pm.joint_starts]
+            discrete.get_mutable_vector(self.groups["window"]).SetFromVector(np.hstack([q, v, tau, f]).ravel())
+            discrete.get_mutable_vector(self.groups["window_start"]).SetFromVector([a, 1.0])
+            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(f[1])
+            counts = context.get_discrete_state(self.groups["window_solves"]).value()
+            failed = status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+            discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
+                                                                                     counts[1] + failed])
+
+        def _calc_actuation(self, context, output: BasicVector) -> None:
+            x = np.asarray(self._state_in.Eval(context), dtype=float)
+            t = context.get_time()
+            a = context.get_discrete_state(self.groups["window_start"]).value()[0]
+            q, v, tau, _ = self._unpack(context.get_discrete_state(self.groups["window"]).value())
+            j = int(min(max(math.ceil(t / self._h - a - 1e-9), 1), self._n))
+            s = min(max((t - (a + j - 1) * self._h) / self._h, 0.0), 1.0)
+            jq, nq = self._pm.joint_starts, self._pm.nq
+            q_ref = (1 - s) * q[j - 1, jq] + s * q[j, jq]
+            v_ref = (1 - s) * v[j - 1, jq] + s * v[j, jq]
+            u = tau[j] + self._kp * (q_ref - x[jq]) + self._kd * (v_ref - x[nq + np.asarray(jq)])
+            output.SetFromVector(np.clip(u, -self._effort, self._effort))
+
+        def solve_counts(self, context) -> tuple[int, int]:
+            """(window solves, windows IPOPT did not solve) so far in ``context``."""
+            n = context.get_discrete_state(self.groups["window_solves"]).value()
+            return int(n[0]), int(n[1])
+
+    return RecedingStackController
+
+
+_SYSTEM = None
+
+
+def receding_controller(*args, **kwargs):
+    """A ``RecedingStackController`` (module docstring): StackController's arguments, then the
+    :class:`RecedingConfig` and the dynamic plan's :class:`~drake_gait.control.dynamic_plan.DynamicPlanConfig`."""
+    global _SYSTEM
+    if _SYSTEM is None:
+        _SYSTEM = _make_system()
+    return _SYSTEM(*args, **kwargs)
+
+
+__all__ = ["RecedingConfig", "receding_controller", "window_guess"]
