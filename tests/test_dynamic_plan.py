@@ -1,5 +1,6 @@
 """The dynamic retargeting (drake_gait/control/dynamic_plan.py): its model against Drake's, its plan's constraints,
-its config's errors, and the stack following its plan on the planar base."""
+its config's errors, a window from a measured state, and a trot through the receding window
+(drake_gait/control/receding.py) on the planar base."""
 
 from __future__ import annotations
 
@@ -44,14 +45,15 @@ def test_config_errors_are_one_line_and_name_the_key():
 
 @pytest.fixture(scope="module")
 def trot():
-    """The 2.69 m/s trot through the stack on the dynamic plan, 3 s (the stack plans 4 s): (loaded scenario, run,
-    metrics)."""
+    """The 2.69 m/s trot, 3 s, through the stack on the dynamic plan with the receding window (the stack plans 4 s;
+    one run for this module's plan tests and tests/test_receding.py's): (loaded scenario, run, metrics)."""
     from drake_gait.report import compute_metrics
     from drake_gait.run import simulate
     from drake_gait.scenario import load_scenario
 
     loaded = load_scenario("diagrams/trot_stack.yaml", {"duration": 3.0, "meshcat.record": False,
-                                                        "controller.dynamic_plan.enabled": True})
+                                                        "controller.dynamic_plan.enabled": True,
+                                                        "controller.receding.enabled": True})
     run = simulate(loaded)
     return loaded, run, compute_metrics(run)
 
@@ -86,21 +88,23 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
 
 
 @pytest.mark.slow
-def test_the_stack_follows_the_dynamic_plan_of_a_trot(trot):
-    # the kinematic plan's stack on this trot: 0.75 0.73 0.68 0.72 at 0.33 of the command over 4 s; measured 0.89
-    # 0.92 0.91 0.91 at 0.76 over 3 s
+def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
+    # measured 0.86 0.97 0.86 0.96 at 0.79 of the command, joints 0.167 rad, 51 windows all solved (over 2 s the
+    # right front foot's start weighs more: 0.84). The stack on the same dynamic plan without the window (the 3 s
+    # trot of commit 6af2f2f): 0.89 0.92 0.91 0.91 at 0.76; on the kinematic plan (4 s): 0.75 0.73 0.68 0.72 at 0.33
     _, run, m = trot
     agreement = list(m["contact_agreement"]["per_foot"].values())
     x = run.column("x")
     speed = (x[-1] - x[0]) / (run.t[-1] - run.t[0]) / float(run.command.mean())
-    print(f"dynamic plan, 3 s trot: fall {m['fall_time']}, agreement {np.round(agreement, 2).tolist()}, speed "
-          f"{speed:.2f} of the command, joints {m['joint_rms_error_rad']['overall']:.3f} rad from the generator's")
-    plan = run.diagram.GetSubsystemByName("stack").plan
-    assert plan.dynamic is not None and plan.dynamic.not_solved == []
+    solves, failed = run.extras["mpc_solves"], run.extras["mpc_failures"]
+    print(f"receding window, 3 s trot: fall {m['fall_time']}, agreement {np.round(agreement, 2).tolist()}, speed "
+          f"{speed:.2f} of the command, joints {m['joint_rms_error_rad']['overall']:.3f} rad, windows {solves} "
+          f"({failed} not solved)")
     assert m["fall_time"] is None
     assert min(agreement) >= 0.85
-    assert speed >= 0.7
+    assert speed >= 0.75
     assert m["joint_rms_error_rad"]["overall"] < 0.2
+    assert solves >= int(3.0 / 0.06) and failed <= 0.05 * solves
 
 
 @pytest.mark.slow
