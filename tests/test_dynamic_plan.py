@@ -46,7 +46,7 @@ def test_config_errors_are_one_line_and_name_the_key():
 @pytest.fixture(scope="module")
 def trot():
     """The 2.69 m/s trot, 3 s, through the stack on the dynamic plan with the receding window (the stack plans 4 s;
-    one run for this module's plan tests and tests/test_receding.py's): (loaded scenario, run, metrics)."""
+    one run for this module's plan tests and the window's): (loaded scenario, run, metrics)."""
     from drake_gait.report import compute_metrics
     from drake_gait.run import simulate
     from drake_gait.scenario import load_scenario
