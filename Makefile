@@ -33,10 +33,10 @@ report: setup
 	  --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadfile
 
 test-fast: setup
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -m "not slow"
+	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
 
 lint: setup
 	$(VENV)/bin/ruff check .
