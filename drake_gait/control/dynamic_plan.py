@@ -42,6 +42,19 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 
+def check_numbers(config, rules: dict, where: str) -> None:
+    """Raise ValueError (one line: ``where.field = value is invalid: rule (ConfigClass)``) for the first of the
+    dataclass ``config``'s fields named in ``rules`` (name: (predicate, rule)) whose value is not a finite number
+    that meets its predicate."""
+    for f in fields(config):
+        if f.name not in rules:
+            continue
+        ok, rule = rules[f.name]
+        value = getattr(config, f.name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and ok(value)):
+            raise ValueError(f"{where}.{f.name} = {value!r} is invalid: {rule} ({type(config).__name__})")
+
+
 @dataclass
 class DynamicPlanConfig:
     """Switch and values of the dynamic retargeting (module docstring; off by default). The values come from the
@@ -90,13 +103,7 @@ class DynamicPlanConfig:
             "iterations": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "tolerance": (lambda v: 0.0 < v < 1.0, "must be in (0, 1)"),
         }
-        for f in fields(self):
-            if f.name == "enabled":
-                continue
-            ok, rule = rules[f.name]
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and ok(value)):
-                raise ValueError(f"{where}.{f.name} = {value!r} is invalid: {rule} (DynamicPlanConfig)")
+        check_numbers(self, rules, where)
         n_win, n_step = round(self.window / self.knot), round(self.step / self.knot)
         if n_step < 1 or n_step > n_win:
             raise ValueError(f"{where}.step = {self.step!r} is invalid: must be within (0, window = {self.window!r}] "
@@ -364,5 +371,5 @@ def retarget_from_positions(rt, traj, spec, q15: np.ndarray):
                           body_zdot=np.gradient(bz, dt), body_pitchdot=np.gradient(bp, dt),
                           feet_world=to_world(bx, bz, bp, feet), footholds=rt.footholds, stance_miss=rt.stance_miss)
 
-__all__ = ["DynamicPlan", "DynamicPlanConfig", "WindowProblem", "as_retarget", "optimise", "retarget_from_positions",
+__all__ = ["DynamicPlan", "DynamicPlanConfig", "WindowProblem", "as_retarget", "check_numbers", "optimise", "retarget_from_positions",
            "swing_floor", "swing_fraction"]

@@ -22,9 +22,11 @@ real-time controller.
 """
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
+
+from .dynamic_plan import check_numbers
 
 
 @dataclass
@@ -50,13 +52,7 @@ class RecedingConfig:
             "every": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "joint_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
         }
-        for f in fields(self):
-            if f.name == "enabled":
-                continue
-            ok, rule = rules[f.name]
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and ok(value)):
-                raise ValueError(f"{where}.{f.name} = {value!r} is invalid: {rule} (RecedingConfig)")
+        check_numbers(self, rules, where)
         if self.every > self.knots:
             raise ValueError(f"{where}.every = {self.every!r} is invalid: must be at most knots = {self.knots!r} "
                              "(RecedingConfig)")
