@@ -5,13 +5,15 @@
 # torques, with joint PDs about its motion, drive the robot. A simulation, not real time: 1-5 s per window.
 # docs/closed-loop.md says what it reaches; experiments/stack/README.md how its values were found.
 #
-# The one generator value beyond the paper, as in paper_ramp_stack.yaml: eq (19)'s stance stride L = 0.48 m.
+# The one generator value beyond the paper: eq (19)'s stance stride L = 0.28 m, from one study at 0.48, 0.40, 0.36,
+# 0.32 and 0.28 m (campaigns/receding_stride.yaml; experiments/stack/README.md, "The stride the robot reaches"). The
+# kinematic stack (paper_ramp_stack.yaml) keeps 0.48 m, the paper-faithful file the paper's 0.66 m.
 description: "paper ramp through the locomotion stack on the receding dynamic plan (whole-body MPC), planar base"
 profile: paper-ramp
 duration: null          # the ramp's own length, 20 s
 generator: python
 params:
-  stance_stride: 0.48
+  stance_stride: 0.28
 plant:
   base: planar
 controller: !Stack

@@ -37,6 +37,8 @@ def test_config_errors_are_one_line_and_name_the_key():
         DynamicPlanConfig(enabled="yes").validate("x")
     with pytest.raises(ValueError, match=r"^dynamic_plan.landing_speed = nan is invalid: must be > 0 m/s"):
         DynamicPlanConfig(landing_speed=float("nan")).validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.min_load = 0.5 is invalid: must be in \[0, 0.25\] \(a fraction"):
+        DynamicPlanConfig(min_load=0.5).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):
@@ -45,15 +47,14 @@ def test_config_errors_are_one_line_and_name_the_key():
 
 @pytest.fixture(scope="module")
 def trot():
-    """The 2.69 m/s trot, 3 s, through the stack on the dynamic plan with the receding window (the stack plans 4 s;
-    one run for this module's plan tests and the window's): (loaded scenario, run, metrics)."""
+    """The 2.69 m/s trot, 3 s, through the stack on the dynamic plan with the receding window
+    (diagrams/trot_receding_stack.yaml; one run for this module's plan tests and the window's): (loaded scenario,
+    run, metrics)."""
     from drake_gait.report import compute_metrics
     from drake_gait.run import simulate
     from drake_gait.scenario import load_scenario
 
-    loaded = load_scenario("diagrams/trot_stack.yaml", {"duration": 3.0, "meshcat.record": False,
-                                                        "controller.dynamic_plan.enabled": True,
-                                                        "controller.receding.enabled": True})
+    loaded = load_scenario("diagrams/trot_receding_stack.yaml", {"duration": 3.0, "meshcat.record": False})
     run = simulate(loaded)
     return loaded, run, compute_metrics(run)
 
@@ -84,14 +85,16 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
     assert np.all(step <= cfg.landing_speed * h + 1e-6)
     fx, fz = dyn.forces[:, 0::2], dyn.forces[:, 1::2]
     assert np.all(np.abs(fx) <= cfg.friction * fz + 1e-6)
+    assert np.all(fz[1:][down[1:]] >= cfg.min_load * spec.mass * 9.81 - 1e-6)  # a foot down carries its share
     assert np.all(np.abs(dyn.forces[1:].reshape(-1, 4, 2)[~down[1:]]) < 1e-6)
 
 
 @pytest.mark.slow
 def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
-    # measured 0.86 0.97 0.86 0.96 at 0.79 of the command, joints 0.167 rad, 51 windows all solved (over 2 s the
-    # right front foot's start weighs more: 0.84). The stack on the same dynamic plan without the window (the 3 s
-    # trot of commit 6af2f2f): 0.89 0.92 0.91 0.91 at 0.76; on the kinematic plan (4 s): 0.75 0.73 0.68 0.72 at 0.33
+    # trot_receding_stack.yaml (stance_stride 0.28 m, min_load 0.1): measured 0.88 0.97 0.87 0.97 at 0.90 of the
+    # command, joints 0.160 rad, 51 windows all solved. At stance_stride 0.48 without min_load (session 14): 0.86
+    # 0.97 0.86 0.96 at 0.79, joints 0.167. The stack on the same dynamic plan without the window (the 3 s trot of
+    # commit 6af2f2f): 0.89 0.92 0.91 0.91 at 0.76; on the kinematic plan (4 s): 0.75 0.73 0.68 0.72 at 0.33
     _, run, m = trot
     agreement = list(m["contact_agreement"]["per_foot"].values())
     x = run.column("x")
@@ -102,7 +105,7 @@ def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
           f"({failed} not solved)")
     assert m["fall_time"] is None
     assert min(agreement) >= 0.85
-    assert speed >= 0.75
+    assert speed >= 0.85
     assert m["joint_rms_error_rad"]["overall"] < 0.2
     assert solves >= int(3.0 / 0.06) and failed <= 0.05 * solves
 

@@ -18,7 +18,7 @@ pitch, then the 12 joints, model convention) and the four feet's ground forces (
   keeps its x (no slip); a swing foot is over the floor ``r + clearance (1 - (2u - 1)^4)`` (u: the swing's
   fraction; 0 at its last knot); a foot coming down moved at most ``landing_speed * h`` in x and in z over that
   step (the simulation's compliant ground bounces a foot that arrives fast); the first step has no impulse;
-* ``0 <= fz <= f_max`` on a foot down and zero force on a foot in swing, ``|fx| <= friction fz``.
+* ``min_load m g <= fz <= f_max`` on a foot down and zero force on a foot in swing, ``|fx| <= friction fz``.
 
 Cost: ``sum |q_joints - q_generator|^2`` (the issue's "as close as possible to the generator's joint angles"), plus
 ``speed_weight`` times the trunk's forward velocity's squared error from the command, ``torque_weight`` times the
@@ -80,6 +80,9 @@ class DynamicPlanConfig:
     landing_speed: float = 0.3
     #: largest vertical force on one foot, N
     f_max: float = 2000.0
+    #: smallest vertical force on a foot the schedule puts down, as a fraction of the robot's weight (a foot the
+    #: plan leaves unloaded hovers on the compliant ground, out of contact)
+    min_load: float = 0.1
     #: IPOPT's iteration limit per window and its tolerance
     iterations: int = 300
     tolerance: float = 1.0e-6
@@ -100,6 +103,7 @@ class DynamicPlanConfig:
             "clearance": (lambda v: 0.0 <= v <= 0.2, "must be in [0, 0.2] m"),
             "landing_speed": (lambda v: v > 0.0, "must be > 0 m/s"),
             "f_max": (lambda v: v > 0.0, "must be > 0 N"),
+            "min_load": (lambda v: 0.0 <= v <= 0.25, "must be in [0, 0.25] (a fraction of the robot's weight)"),
             "iterations": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "tolerance": (lambda v: 0.0 < v < 1.0, "must be in (0, 1)"),
         }
@@ -211,7 +215,8 @@ class WindowProblem:
         for rows in (fx, fz):
             opti.subject_to(opti.bounded(-ca.vec(bound), ca.vec(land * (rows[:, 1:] - rows[:, :-1])), ca.vec(bound)))
         fxx, fzz = f[0::2, :], f[1::2, :]
-        opti.subject_to(ca.vec(fzz) >= 0)
+        opti.subject_to(ca.vec(fzz[:, :1]) >= 0)
+        opti.subject_to(ca.vec(fzz[:, 1:] - cfg.min_load * spec.mass * 9.81 * d[:, 1:]) >= 0)
         opti.subject_to(ca.vec(fzz - cfg.f_max * d) <= 0)
         opti.subject_to(ca.vec(fxx - cfg.friction * fzz) <= 0)
         opti.subject_to(ca.vec(-fxx - cfg.friction * fzz) <= 0)

@@ -1,0 +1,21 @@
+# A constant trot at 2.69 m/s (4.48 body lengths/s) through the locomotion stack on the receding dynamic plan
+# (issue 12; beyond the paper): the dynamic plan of the run (drake_gait/control/dynamic_plan.py), re-solved every
+# 60 ms from the measured state over a 0.6 s window (drake_gait/control/receding.py: a whole-body nonlinear MPC),
+# whose torques, with joint PDs about its motion, drive the robot. A simulation, not real time (1-5 s a window).
+# Compare diagrams/trot.yaml (eq 27) and trot_stack.yaml (the stack on its kinematic plan).
+#
+# The one generator value beyond the paper, as in paper_ramp_receding_stack.yaml: eq (19)'s stance stride
+# L = 0.28 m (campaigns/receding_stride.yaml; experiments/stack/README.md, "The stride the robot reaches").
+description: "constant trot, 2.69 m/s, through the locomotion stack on the receding dynamic plan, planar base"
+profile: constant:2.69
+duration: 8.0
+generator: python
+params:
+  stance_stride: 0.28
+plant:
+  base: planar
+controller: !Stack
+  dynamic_plan: {enabled: true}
+  receding: {enabled: true}
+meshcat:
+  record: true
