@@ -1,6 +1,6 @@
 # The paper ramp (0 -> 7.5 body lengths/s, walk to rotary gallop, 20 s) through the locomotion stack on the dynamic
-# retargeting re-solved as the run goes (issue 12; beyond the paper): the dynamic plan of
-# paper_ramp_dynamic_stack.yaml (about three minutes before the run), then every 60 ms a 0.6 s window of the same
+# retargeting re-solved as the run goes (issue 12; beyond the paper): the dynamic plan (as paper_ramp_dynamic_stack.yaml
+# makes it, here at the stride below; about three minutes before the run), then every 60 ms a 0.6 s window of the same
 # problem solved from the measured state (drake_gait/control/receding.py: a whole-body nonlinear MPC), whose
 # torques, with joint PDs about its motion, drive the robot. A simulation, not real time: 1-5 s per window.
 # docs/closed-loop.md says what it reaches; experiments/stack/README.md how its values were found.
