@@ -12,7 +12,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: setup report test test-fast lint bench fmu
+.PHONY: setup report test test-fast acceptance lint bench fmu
 setup: $(STAMP)
 
 $(STAMP): pyproject.toml scripts/install-system-deps.sh
@@ -37,6 +37,16 @@ test: setup
 
 test-fast: setup
 	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
+
+# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 3.5 hours on 2 cores; each
+# campaign resumes what out/acceptance/<campaign>/ holds), then their targets (acceptance/, not part of `make test`)
+ACCEPTANCE := receding_robustness_plant receding_robustness receding_robustness_mass receding_robustness_push
+acceptance: setup
+	for c in $(ACCEPTANCE); do \
+	  OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait campaign campaigns/$$c.yaml --out out/acceptance/$$c --workers 2 \
+	    || exit 1; \
+	done
+	$(PY) -m pytest -q acceptance
 
 lint: setup
 	$(VENV)/bin/ruff check .

@@ -1,0 +1,63 @@
+"""The acceptance campaigns' runs as the campaign recorded them (``drake_gait.campaign``'s ids, run.json, metrics.json)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+from drake_gait.campaign import load_spec, plan, run_dir, stored
+
+ROOT = Path(__file__).resolve().parents[1]
+
+#: issue 12's list, each campaign a part of it (campaigns/<name>.yaml); the first holds the paper ramp itself
+CAMPAIGNS = ("receding_robustness_plant", "receding_robustness", "receding_robustness_mass", "receding_robustness_push")
+
+#: the paper ramp (20 s, friction 1.0: the scenario's own values) in receding_robustness_plant's grid
+RAMP = ("receding_robustness_plant", {"duration": 20.0, "plant.friction": 1.0})
+
+
+@dataclass(frozen=True)
+class Run:
+    id: str
+    values: dict
+    record: dict | None       # run.json: None if the campaign has not run it into this folder
+    metrics: dict | None      # metrics.json: None if not run, or if the run raised
+
+    @property
+    def label(self) -> str:
+        return " ".join(f"{k}={v}" for k, v in self.values.items())
+
+
+def spec_path(name: str) -> Path:
+    return ROOT / "campaigns" / f"{name}.yaml"
+
+
+def command(name: str, out: Path) -> str:
+    return f"drake-gait campaign campaigns/{name}.yaml --out {out / name} --workers 2"
+
+
+def campaign_runs(name: str, out: Path) -> list[Run]:
+    """Every variant of campaign ``name``, with what ``out/<name>/`` holds of it."""
+    folder = Path(out) / name
+    runs = []
+    for v in plan(load_spec(spec_path(name)), folder):
+        record = stored(folder, v.id)
+        path = run_dir(folder, v.id) / "metrics.json"
+        metrics = json.loads(path.read_text()) if record is not None and path.is_file() else None
+        runs.append(Run(id=v.id, values=v.values, record=record, metrics=metrics))
+    return runs
+
+
+def summary_rows(name: str, run: Run) -> str:
+    """One line of the acceptance table: what the run did, or that it is missing."""
+    head = f"{name:<26} {run.label[:58]:<58}"
+    if run.record is None:
+        return f"{head} not run"
+    if run.metrics is None:
+        return f"{head} raised: {run.record['row'].get('error')}"
+    m = run.metrics
+    fell = f"at {m['fall_time']:.2f} s" if m["fell"] else "no"
+    feet = " ".join(f"{m['contact_agreement']['per_foot'][leg]:.2f}" for leg in ("lf", "lh", "rf", "rh"))
+    return (f"{head} {fell:<14} {m['distance_m']:6.1f} {m['mean_speed_mps']['overall']['ratio']:5.2f} "
+            f"{feet:<22} {m['joint_rms_error_rad']['overall']:6.3f}")

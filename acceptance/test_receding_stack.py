@@ -1,0 +1,114 @@
+"""Issue 12's targets for the locomotion stack (``diagrams/paper_ramp_receding_stack.yaml``: the receding window on
+the dynamic plan, its one configuration), on the runs of the acceptance campaigns (see conftest.py).
+
+The paper ramp (20 s, friction 1.0): no fall; the measured joints within 0.15 rad RMS of the generator's
+references over the ramp, within 0.20 rad in every gait band (the 12 joints pooled) and no joint above 0.25 rad;
+the trunk's mean speed at least 0.8 of the command's in every band; contact agreement at least 0.90 per foot over
+the ramp and 0.85 per foot in every band; Table 2's footfall order measured in every band. Every other run of the
+campaigns (the ramp stretched to 30 s and compressed to 14 s, the gallop and the canter held, up to 4.5 m/s and
+back, a jump to 3 m/s, three seeded random profiles, friction 0.6, trunk mass +-10 %, pushes of +-40 N mid-trot
+and mid-gallop): no fall (metrics.json's ``fall_criterion``: |pitch| > 0.7 rad, the trunk below 0.22 m, or a body
+other than a foot on the ground).
+
+A target the stack does not reach is a strict xfail with the number measured; it fails only on an
+AssertionError, so a run that is missing or raised fails outright."""
+
+from __future__ import annotations
+
+import pytest
+from runs import CAMPAIGNS, RAMP, ROOT, campaign_runs, command
+
+BANDS = ("walk", "trot", "canter", "transverse_gallop", "rotary_gallop")
+LEGS = ("lf", "lh", "rf", "rh")
+_DEFAULT_OUT = ROOT / "out" / "acceptance"
+
+
+def _missing(name: str, run, out) -> None:
+    if run.record is None:
+        pytest.fail(f"{name}: run {run.label} ({run.id}) is not recorded in {out / name}: {command(name, out)}")
+    if run.metrics is None:
+        pytest.fail(f"{name}: run {run.label} ({run.id}) raised: {run.record['row'].get('error')}")
+
+
+def _cases():
+    # the variants as the specs define them (the folder only decides where their random profiles are written)
+    for name in CAMPAIGNS:
+        for run in campaign_runs(name, _DEFAULT_OUT):
+            yield pytest.param(name, run.id, id=f"{name}:{run.label}")
+
+
+def _find(name: str, vid: str, out):
+    run = next(r for r in campaign_runs(name, out) if r.id == vid)
+    _missing(name, run, out)
+    return run
+
+
+@pytest.mark.parametrize(("name", "vid"), list(_cases()))
+def test_every_run_stays_up(name, vid, acceptance_out):
+    m = _find(name, vid, acceptance_out).metrics
+    assert not m["fell"], f"fell at {m['fall_time']} s: {m['fall_reason']}"
+
+
+@pytest.fixture(scope="module")
+def ramp(acceptance_out) -> dict:
+    name, values = RAMP
+    matches = [r for r in campaign_runs(name, acceptance_out) if r.values == values]
+    assert len(matches) == 1, f"{name} has no single variant {values}"
+    _missing(name, matches[0], acceptance_out)
+    return matches[0].metrics
+
+
+def _xfail(reason: str):
+    return pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)
+
+
+def test_ramp_no_fall(ramp):
+    assert not ramp["fell"], f"fell at {ramp['fall_time']} s: {ramp['fall_reason']}"
+
+
+@_xfail("measured (session 15): 0.157 rad RMS over the ramp: the plan's own deviation from the generator is 0.118, "
+        "tracking and the window's corrections add the rest")
+def test_ramp_joints_within_0_15_rad_of_the_generator(ramp):
+    assert ramp["joint_rms_error_rad"]["overall"] <= 0.15
+
+
+@pytest.mark.parametrize("band", BANDS)
+def test_ramp_joints_within_0_20_rad_in_every_band(ramp, band):
+    assert ramp["joint_rms_error_rad"]["per_band"][band] <= 0.20
+
+
+def test_ramp_no_joint_above_0_25_rad(ramp):
+    worst = max(ramp["joint_rms_error_rad"]["per_joint"].items(), key=lambda kv: kv[1])
+    assert worst[1] <= 0.25, worst
+
+
+_SPEED_MISS = {"walk": "measured (session 15): 0.62 of the command: at the plan's trunk height the generator's hind "
+                       "foot ends its swing below the ground, and the window does not carry the trunk forward"}
+
+
+@pytest.mark.parametrize("band", [pytest.param(b, marks=_xfail(_SPEED_MISS[b])) if b in _SPEED_MISS else b
+                                  for b in BANDS])
+def test_ramp_speed_at_least_0_8_of_the_command_in_every_band(ramp, band):
+    assert ramp["mean_speed_mps"][band]["ratio"] >= 0.8
+
+
+def test_ramp_contact_agreement_at_least_0_90_per_foot(ramp):
+    per_foot = ramp["contact_agreement"]["per_foot"]
+    assert min(per_foot.values()) >= 0.90, per_foot
+
+
+_AGREEMENT_MISS = {"canter": "measured (session 15): the left front foot 0.82 in the canter (it lands 7 mm late and "
+                             "bounces once)"}
+
+
+@pytest.mark.parametrize("band", [pytest.param(b, marks=_xfail(_AGREEMENT_MISS[b])) if b in _AGREEMENT_MISS else b
+                                  for b in BANDS])
+def test_ramp_contact_agreement_at_least_0_85_per_foot_in_every_band(ramp, band):
+    per_foot = ramp["contact_agreement"]["per_band"][band]["per_foot"]
+    assert min(per_foot.values()) >= 0.85, per_foot
+
+
+@pytest.mark.parametrize("band", BANDS)
+def test_ramp_footfall_order_is_table2s_in_every_band(ramp, band):
+    f = ramp["footfalls"][band]
+    assert f["measured_order"] == f["expected_order"], f
