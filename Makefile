@@ -1,7 +1,7 @@
 # `make report`: set up (venv + package + graphviz) and run the paper's ramp through the
 # closed-loop diagram, writing report/, beside the same ramp through the locomotion stack (on the kinematic and on
-# the dynamic retargeting's plan), with the whole-body
-# stance layer and on the free-floating 3-D robot with the 3-D stack (report/compare/, report/comparison.html).
+# the dynamic retargeting's plan with its receding window), and on the free-floating 3-D robot with the 3-D stack
+# (report/compare/, report/comparison.html).
 # OPENBLAS_NUM_THREADS=1 for the runs and the tests: the MPCs' small matrices are slower with OpenBLAS's threads,
 # and the threads change the rounding, which the chaotic closed loops amplify (the stack's 4 s trot stays up with
 # one thread and falls at 1.16 s with them): one thread makes every run the same on every run of the suite.  `make test`: set up and run the whole test suite (what
@@ -29,8 +29,7 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 
 report: setup
 	OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_stack.yaml \
-	  --compare diagrams/paper_ramp_receding_stack.yaml --compare diagrams/paper_ramp_whole_body.yaml \
-	  --compare diagrams/paper_ramp_3d.yaml --out report
+	  --compare diagrams/paper_ramp_receding_stack.yaml --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup
 	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadfile

@@ -297,7 +297,10 @@ def test_a_study_resumes_without_repeating_trials_and_writes_its_best_point(tmp_
 def test_write_best_keeps_the_header_and_gives_the_plant_the_trial_scored(tmp_path):
     # what tests/test_tools_tune.py checked of the old tool's file round trip, for its replacement: the written
     # file is the base scenario with exactly the scored values (no rounding), its header comment kept
-    ramp = ROOT / "diagrams" / "paper_ramp_whole_body.yaml"
+    ramp = tmp_path / "ramp.yaml"  # a tagged controller with a list of bands (the torque mode's layout)
+    ramp.write_text("# paper_ramp.yaml with made-up torque-mode values\nprofile: paper-ramp\nplant: {base: planar}\n"
+                    "controller: !WholeBody\n  gains: {kz: 3000.0}\n  joints: {traction_moment: 0.5}\n  bands:\n"
+                    "  - start: 2.8\n    full: 3.2\n    gains: {sweep: 0.22}\n")
     spec = _spec(tmp_path / "s.yaml", scenario=str(ramp), space={
         "controller.joints.traction_moment": {"low": 0.0, "high": 1.0}, "controller.gains.kz": {"low": 1000, "high": 8000}})
 
@@ -409,7 +412,12 @@ def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, listener, address
     assert not (tmp_path / "out" / "runs").exists()
 
 
-@pytest.mark.parametrize("path", sorted((ROOT / "campaigns").glob("*.yaml")), ids=lambda p: p.name)
+#: the lab's specs of the torque mode (experiments/locomotion/whole_body/), kept runnable beside the product's
+LAB_SPECS = [ROOT / "experiments" / "locomotion" / "whole_body" / f"{n}.yaml"
+             for n in ("whole_body_robustness", "trot_random_profiles", "tune_trot_whole_body")]
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "campaigns").glob("*.yaml")) + LAB_SPECS, ids=lambda p: p.name)
 def test_the_example_specs_are_valid(path, tmp_path):
     if "space" in yaml.safe_load(path.read_text()):
         tspec = load_tune_spec(path)

@@ -98,8 +98,8 @@ def test_run_out_below_a_file(walk, tmp_path, no_simulation, capsys):
 def test_run_compare_folder_in_the_way(walk, tmp_path, no_simulation, capsys):
     out = tmp_path / "report"
     (out / "compare").mkdir(parents=True)
-    (out / "compare" / "walk_whole_body").write_text("x")
-    _one_error(capsys, main(["run", str(walk), "--compare", str(ROOT / "diagrams" / "walk_whole_body.yaml"),
+    (out / "compare" / "walk_stack").write_text("x")
+    _one_error(capsys, main(["run", str(walk), "--compare", str(ROOT / "diagrams" / "walk_stack.yaml"),
                              "--out", str(out)]), "exists and is a file, not a folder")
     assert not no_simulation
 

@@ -90,16 +90,17 @@ def test_load_split_meets_the_total_shifts_load_with_the_moment_and_keeps_every_
     assert f.min() >= 40.0 - 1e-9 and f.sum() == pytest.approx(206.0)
 
 
-def test_scenario_files_turn_the_layer_on_only_in_the_balanced_and_whole_body_scenarios():
+def test_scenario_files_turn_the_layer_on_only_in_the_balanced_scenarios():
     for path in DIAGRAMS.glob("*.yaml"):
         controller = load_scenario(path).scenario.controller
         assert isinstance(controller, StanceLayerConfig) == path.stem.endswith("_balanced"), path.name
-        assert isinstance(controller, WholeBody) == path.stem.endswith("_whole_body"), path.name
+        # (the torque mode's files, the loop the stack replaces, are in experiments/locomotion/whole_body/)
+        assert not isinstance(controller, WholeBody), path.name
         # (the *_3d files drive the free-floating 3-D robot with the 3-D stack: tests/test_3d_scenarios.py)
         assert isinstance(controller, Stack3d) == path.stem.endswith("_3d"), path.name
         # (the *_stack files run the locomotion stack: tests/test_locomotion_stack.py)
         assert isinstance(controller, Stack) == path.stem.endswith("_stack"), path.name
-        assert isinstance(controller, PlantPd) == (not path.stem.endswith(("_balanced", "_whole_body", "_3d", "_stack"))), \
+        assert isinstance(controller, PlantPd) == (not path.stem.endswith(("_balanced", "_3d", "_stack"))), \
             path.name
 
 

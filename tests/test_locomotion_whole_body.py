@@ -4,6 +4,10 @@ Every number is measured from the plant's contact results and trunk pose through
 (``drake_gait.run.simulate``: scenario file -> GaitGenerator -> layer -> actuation input), the path
 ``drake-gait run`` takes. Bounds are the measured values (experiments/locomotion/findings.md, findings
 18-22) rounded down; unmet targets are strict xfails with the measured numbers in their reasons.
+
+The torque mode is the loop the locomotion stack replaces (issue 12): its scenario files, whose values came from
+random searches, live with that lab record in experiments/locomotion/whole_body/, not in diagrams/; these tests
+keep the controller that stays in the package working as recorded there.
 """
 
 import math
@@ -17,13 +21,19 @@ from drake_gait.core.params import GaitParams
 from drake_gait.run import simulate
 from drake_gait.scenario import load_scenario
 
-DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
+ROOT = Path(__file__).resolve().parent.parent
+DIAGRAMS = ROOT / "diagrams"
+WHOLE_BODY = ROOT / "experiments" / "locomotion" / "whole_body"
 PARAMS = GaitParams()
 SETTLE = 1.0
 
 
+def _file(name: str) -> Path:
+    return (WHOLE_BODY if name.endswith("_whole_body") else DIAGRAMS) / f"{name}.yaml"
+
+
 def _run(name, overrides=None):
-    return simulate(load_scenario(DIAGRAMS / f"{name}.yaml", overrides), record=False)
+    return simulate(load_scenario(_file(name), overrides), record=False)
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +63,7 @@ def test_whole_body_walk_and_trot_agree_ninety_percent_per_foot_in_table2_order(
 def test_whole_body_walk_and_trot_move_forward_at_the_stride_geometry(gait, request):
     run = request.getfixturevalue(f"{gait}_wb")
     sel = run.t >= SETTLE
-    controller = load_scenario(DIAGRAMS / f"{gait}_whole_body.yaml").scenario.controller
+    controller = load_scenario(_file(f"{gait}_whole_body")).scenario.controller
     geometry = controller.gains.sweep / PARAMS.stance_stride  # 0.356 / 0.66 = 0.54
     ratio = M.mean_speed(run.t[sel], run.trunk[sel, 0]) / run.command[sel].mean()
     # measured 0.58 (0.687 of 1.19 m/s) and 0.61 (1.647 of 2.69 m/s)
@@ -95,7 +105,7 @@ def test_whole_body_ramp_never_falls(ramp_wb):
 @pytest.mark.parametrize("gait", ["walk", "trot", "canter", "transverse_gallop", "rotary_gallop"])
 def test_whole_body_ramp_moves_forward_in_every_band_at_the_stride_geometry(ramp_wb, gait):
     run, bands = ramp_wb
-    controller = load_scenario(DIAGRAMS / "paper_ramp_whole_body.yaml").scenario.controller
+    controller = load_scenario(_file("paper_ramp_whole_body")).scenario.controller
     b = bands[gait]
     assert b is not None, gait
     ratio = b["mean_speed"] / b["mean_command"]
@@ -173,7 +183,8 @@ def test_whole_body_ramp_walk_band_contact_lost_in_place_is_no_footfall(ramp_wb)
 def test_whole_body_ramp_no_fall_survives_a_friction_change():
     # the values were searched for this (friction 0.8 in the score, the kept point checked at the others); friction
     # 0.6 and a 0.24 m gallop sweep are chaotic (last-bit numerics decide them: friction 0.6 fell at 17.281 s and the
-    # 0.24 m sweep agreed 0.912 on session 8's machine, neither on session 6's): campaigns/whole_body_robustness.yaml
+    # 0.24 m sweep agreed 0.912 on session 8's machine, neither on session 6's):
+    # experiments/locomotion/whole_body/whole_body_robustness.yaml
     change = {"plant.friction": 0.8}
     run = _run("paper_ramp_whole_body", change)
     assert not run.fall.fallen, (change, run.fall.time, run.fall.reason)

@@ -14,6 +14,20 @@ DIAGRAMS = Path(__file__).resolve().parent.parent / "diagrams"
 EXPECTED = {"paper_ramp", "walk", "trot", "gallop", "speed_step", "free_base", "walk_fmu"}
 
 
+#: a tagged controller with nested groups and a list of speed bands (the torque mode's layout, its values made up)
+WHOLE_BODY_BANDS = """profile: paper-ramp
+plant: {base: planar}
+controller: !WholeBody
+  gains: {kz: 3000.0, height: 0.45}
+  joints: {kp_swing: 4000.0, plan: 0.5}
+  bands:
+  - start: 2.8
+    full: 3.2
+    gains: {sweep: 0.22, kz: 1800.0}
+    joints: {kp_swing: 4100.0}
+"""
+
+
 def _write(tmp_path: Path, text: str, name: str = "s.yaml") -> Path:
     path = tmp_path / name
     path.write_text(text)
@@ -205,7 +219,7 @@ def test_controller_is_a_tagged_union(tmp_path):
 def test_overrides_reach_into_the_tagged_controller(tmp_path):
     from drake_gait.scenario import apply_overrides
 
-    ramp = DIAGRAMS / "paper_ramp_whole_body.yaml"
+    ramp = _write(tmp_path, WHOLE_BODY_BANDS)
     s = load_scenario(ramp, {"controller.gains.kz": 1234.0, "controller.bands.0.joints.kp_swing": 99.0,
                              "plant.friction": 0.8})
     c = s.scenario.controller
@@ -226,7 +240,7 @@ def test_overrides_reach_into_the_tagged_controller(tmp_path):
 def test_tagged_scenario_round_trips_through_yaml(tmp_path):
     from drake_gait.scenario import yaml_dump_scenario, yaml_load_scenario
 
-    ramp = DIAGRAMS / "paper_ramp_whole_body.yaml"
+    ramp = _write(tmp_path, WHOLE_BODY_BANDS, "wb.yaml")
     raw = yaml_load_scenario(ramp.read_text())
     text = yaml_dump_scenario(raw)
     assert "controller: !WholeBody" in text and "_tag" not in text

@@ -5,7 +5,7 @@ and third joint's reference (the layer's output, or the generator's where there 
 limit (``balance.joint_limits``: the robot spec's limits less a 0.02 rad margin), where the stance layer's
 final clip holds it; and the band's range of the paper's and of the layer's LH knee reference.
 
-usage: .venv/bin/python experiments/locomotion/joint_limits.py diagrams/paper_ramp_whole_body.yaml [...]
+usage: .venv/bin/python experiments/locomotion/joint_limits.py experiments/locomotion/whole_body/paper_ramp_whole_body.yaml [...]
 """
 import sys
 

@@ -5,7 +5,7 @@ For every gait band, per foot: the fraction of samples with desired stance but n
 (median and 90th percentile, mm above the ground) and how many separate stretches they form; and the
 contact-only footfall order beside the order of footfalls that were steps (metrics.touchdowns).
 
-usage: .venv/bin/python experiments/locomotion/misses.py diagrams/paper_ramp_whole_body.yaml [KEY=value ...]
+usage: .venv/bin/python experiments/locomotion/misses.py experiments/locomotion/whole_body/paper_ramp_whole_body.yaml [KEY=value ...]
        (KEY a dotted scenario key: plant.friction, controller.gains.kz, controller.bands.0.joints.plan, ...)
 """
 import sys

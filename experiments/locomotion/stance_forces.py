@@ -6,7 +6,8 @@ up positive: what the torque mode's ``swing_moment_ff`` and the stride plan know
 stance, and per foot the measured ground force from the plant's contact results (world x, world z,
 N) beside the vertical force the stance layer asked for.
 
-usage: .venv/bin/python experiments/locomotion/stance_forces.py diagrams/paper_ramp_whole_body.yaml T0 T1 [--every 0.01]
+usage: .venv/bin/python experiments/locomotion/stance_forces.py \
+    experiments/locomotion/whole_body/paper_ramp_whole_body.yaml T0 T1 [--every 0.01]
 """
 import argparse
 import math

@@ -1,7 +1,7 @@
-# drake-gait tune campaigns/tune_trot_whole_body.yaml --out out/tune_trot --trials 100 --write-best trot_tuned.yaml
+# drake-gait tune experiments/locomotion/whole_body/tune_trot_whole_body.yaml --out out/tune_trot --trials 100 --write-best trot_tuned.yaml
 # The whole-body torque mode's stance gains, each trial scored by the lowest per-foot contact agreement
 # (a fall: 0.5 t_fall / duration) over a walk and a trot at two frictions.
-scenario: ../diagrams/trot_whole_body.yaml
+scenario: trot_whole_body.yaml
 duration: 4.0
 grid:
   profile: ["constant:1.19", "constant:2.69"]
