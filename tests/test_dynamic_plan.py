@@ -39,10 +39,22 @@ def test_config_errors_are_one_line_and_name_the_key():
         DynamicPlanConfig(landing_speed=float("nan")).validate()
     with pytest.raises(ValueError, match=r"^dynamic_plan.min_load = 0.5 is invalid: must be in \[0, 0.25\] \(a fraction"):
         DynamicPlanConfig(min_load=0.5).validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.speed_reference = -1.0 is invalid: must be in \[0, 10\] m/s"):
+        DynamicPlanConfig(speed_reference=-1.0).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):
         load_scenario("diagrams/trot_stack.yaml", {"controller.dynamic_plan.friction": -1.0})
+
+
+def test_the_speed_weight_below_the_reference_counts_the_relative_error():
+    from drake_gait.control.dynamic_plan import speed_weights
+
+    w = speed_weights([0.0, 0.4, 0.8, 1.6, 3.2, -0.8], 0.3, 1.6)
+    # 9x at a third of the reference and below, (1.6 / v)^2 between, the weight itself from the reference up
+    assert w == pytest.approx([2.7, 2.7, 1.2, 0.3, 0.3, 1.2])
+    # 0.1 m/s off at 0.8 m/s costs as 0.2 m/s off at 1.6 m/s
+    assert w[2] * 0.1 ** 2 == pytest.approx(w[3] * 0.2 ** 2)
 
 
 @pytest.fixture(scope="module")

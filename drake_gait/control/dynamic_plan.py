@@ -71,6 +71,10 @@ class DynamicPlanConfig:
     friction: float = 0.6
     #: cost of the trunk's forward velocity error from the command, per (m/s)^2 and knot, against rad^2
     speed_weight: float = 0.3
+    #: below this command, m/s, the velocity error counts relative to the command (as the same fraction of
+    #: ``speed_reference`` would), up to 9 times ``speed_weight`` (at a third of it and below):
+    #: ``speed_weight * min(9, (speed_reference / command)^2)`` per (m/s)^2; 0: ``speed_weight`` at every speed
+    speed_reference: float = 0.0
     #: costs per N^2 of the forces, per (N m)^2 of the joints' torques, per N^2 of a force's change between knots
     force_weight: float = 1.0e-6
     torque_weight: float = 1.0e-5
@@ -97,6 +101,7 @@ class DynamicPlanConfig:
             "step": (lambda v: v > 0.0, "must be > 0 s"),
             "friction": (lambda v: 0.0 < v <= 2.0, "must be in (0, 2]"),
             "speed_weight": (lambda v: v >= 0.0, "must be >= 0"),
+            "speed_reference": (lambda v: 0.0 <= v <= 10.0, "must be in [0, 10] m/s"),
             "force_weight": (lambda v: v >= 0.0, "must be >= 0"),
             "torque_weight": (lambda v: v >= 0.0, "must be >= 0"),
             "force_rate_weight": (lambda v: v >= 0.0, "must be >= 0"),
@@ -145,6 +150,14 @@ def swing_floor(stance: np.ndarray, clearance: float) -> np.ndarray:
     floor = clearance * (1.0 - (2.0 * swing_fraction(stance) - 1.0) ** 4) * (~stance)
     floor[:-1][~stance[:-1] & stance[1:]] = 0.0
     return floor
+
+
+def speed_weights(command, weight: float, reference: float) -> np.ndarray:
+    """The speed cost's weight per knot (DynamicPlanConfig.speed_reference): ``weight`` at commands of at least
+    ``reference`` m/s, below it ``weight (reference / max(command, reference / 3))^2``, so that a velocity error
+    costs as the same fraction of ``reference`` would, at most 9 times ``weight``."""
+    c = np.maximum(np.abs(np.asarray(command, dtype=float)), reference / 3.0)
+    return weight * np.maximum(1.0, (reference / c) ** 2)
 
 
 def swing_fraction(stance: np.ndarray) -> np.ndarray:
@@ -225,8 +238,14 @@ class WindowProblem:
         opti.subject_to((1 - self.fixed) * (v[bq:bq + 3, 0] - self.v_base0) == 0)
         # the first window's first step has no impulse: the simulation starts at the plan's joint rates
         opti.subject_to((1 - self.fixed) * (v[:, 1] - v[:, 0]) == 0)
+        self.speed_reference, self.speed_weight = float(cfg.speed_reference), float(cfg.speed_weight)
+        if self.speed_reference > 0.0:
+            self.w_speed = opti.parameter(1, n + 1)  # per knot: solve() sets it from the command
+            speed_cost = ca.sum2(self.w_speed * (v[bq, :] - self.v_cmd) ** 2)
+        else:
+            speed_cost = cfg.speed_weight * ca.sumsqr(v[bq, :] - self.v_cmd)
         cost = (ca.sumsqr(q[jq, :] - self.q_gen)
-                + cfg.speed_weight * ca.sumsqr(v[bq, :] - self.v_cmd)
+                + speed_cost
                 + cfg.force_weight * ca.sumsqr(f)
                 + 1e-6 / h * ca.sumsqr(v[:, 1:] - v[:, :-1])
                 + cfg.torque_weight * ca.sumsqr(resm[jq, :])
@@ -245,6 +264,8 @@ class WindowProblem:
         o = self.opti
         o.set_value(self.q_gen, q_gen.T)
         o.set_value(self.v_cmd, v_cmd[None, :])
+        if self.speed_reference > 0.0:
+            o.set_value(self.w_speed, speed_weights(v_cmd, self.speed_weight, self.speed_reference)[None, :])
         o.set_value(self.down, down.T.astype(float))
         o.set_value(self.floor, floor.T)
         nq = self.q.shape[0]
