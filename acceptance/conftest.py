@@ -4,7 +4,9 @@ three to four hours on two cores, far beyond the suite's 15 minutes.
 The runs are the four robustness campaigns (``campaigns/receding_robustness*.yaml``), recorded under
 ``--acceptance-out`` (default ``out/acceptance/<campaign>/``, where ``make acceptance`` runs them; a campaign
 resumes what is recorded there). The tests only read what the campaigns wrote: a run that is missing fails and
-names the command that makes it. The end of the output is a table of every run's numbers."""
+names the command that makes it. The end of the output is a table of every run's numbers. (A campaign's run ids hash
+the base scenario's absolute path and text: run the campaigns and these tests from the same checkout, and an edit of
+``diagrams/paper_ramp_receding_stack.yaml`` makes every run new.)"""
 
 from __future__ import annotations
 
