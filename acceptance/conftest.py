@@ -17,7 +17,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from runs import CAMPAIGNS, ROOT, campaign_runs, summary_rows  # noqa: E402
+from runs import CAMPAIGNS, ROOT, campaign_runs, summary_row  # noqa: E402
 
 
 def pytest_addoption(parser):
@@ -38,4 +38,4 @@ def pytest_terminal_summary(terminalreporter, exitstatus, config):
                   f"{'agreement LF LH RF RH':<22} {'joints':>6}")
     for name in CAMPAIGNS:
         for run in campaign_runs(name, out):
-            tr.write_line(summary_rows(name, run))
+            tr.write_line(summary_row(name, run))

@@ -49,7 +49,7 @@ def campaign_runs(name: str, out: Path) -> list[Run]:
     return runs
 
 
-def summary_rows(name: str, run: Run) -> str:
+def summary_row(name: str, run: Run) -> str:
     """One line of the acceptance table: what the run did, or that it is missing."""
     head = f"{name:<26} {run.label[:58]:<58}"
     if run.record is None:

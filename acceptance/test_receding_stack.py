@@ -19,7 +19,6 @@ import pytest
 from runs import CAMPAIGNS, RAMP, ROOT, campaign_runs, command
 
 BANDS = ("walk", "trot", "canter", "transverse_gallop", "rotary_gallop")
-LEGS = ("lf", "lh", "rf", "rh")
 _DEFAULT_OUT = ROOT / "out" / "acceptance"
 
 
