@@ -65,8 +65,8 @@ def test_ramp_no_fall(ramp):
     assert not ramp["fell"], f"fell at {ramp['fall_time']} s: {ramp['fall_reason']}"
 
 
-@_xfail("measured (session 15): 0.157 rad RMS over the ramp: the plan's own deviation from the generator is 0.118, "
-        "tracking and the window's corrections add the rest")
+@_xfail("measured (session 17, speed_reference 2.0): 0.160 rad RMS over the ramp: the plan's own deviation from the "
+        "generator is 0.120, tracking and the window's corrections add the rest")
 def test_ramp_joints_within_0_15_rad_of_the_generator(ramp):
     assert ramp["joint_rms_error_rad"]["overall"] <= 0.15
 
@@ -81,12 +81,7 @@ def test_ramp_no_joint_above_0_25_rad(ramp):
     assert worst[1] <= 0.25, worst
 
 
-_SPEED_MISS = {"walk": "measured (session 15): 0.62 of the command: at the plan's trunk height the generator's hind "
-                       "foot ends its swing below the ground, and the window does not carry the trunk forward"}
-
-
-@pytest.mark.parametrize("band", [pytest.param(b, marks=_xfail(_SPEED_MISS[b])) if b in _SPEED_MISS else b
-                                  for b in BANDS])
+@pytest.mark.parametrize("band", BANDS)
 def test_ramp_speed_at_least_0_8_of_the_command_in_every_band(ramp, band):
     assert ramp["mean_speed_mps"][band]["ratio"] >= 0.8
 
@@ -96,8 +91,8 @@ def test_ramp_contact_agreement_at_least_0_90_per_foot(ramp):
     assert min(per_foot.values()) >= 0.90, per_foot
 
 
-_AGREEMENT_MISS = {"canter": "measured (session 15): the left front foot 0.82 in the canter (it lands 7 mm late and "
-                             "bounces once)"}
+_AGREEMENT_MISS = {"canter": "measured (session 17): the left front foot 0.82 in the canter (it lands, bounces and "
+                             "hovers 1-3 mm up through most of its 0.09 s stance)"}
 
 
 @pytest.mark.parametrize("band", [pytest.param(b, marks=_xfail(_AGREEMENT_MISS[b])) if b in _AGREEMENT_MISS else b

@@ -41,6 +41,8 @@ def test_config_errors_are_one_line_and_name_the_key():
         DynamicPlanConfig(min_load=0.5).validate()
     with pytest.raises(ValueError, match=r"^dynamic_plan.speed_reference = -1.0 is invalid: must be in \[0, 10\] m/s"):
         DynamicPlanConfig(speed_reference=-1.0).validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.ground_stiffness = 10.0 is invalid: must be 0 \(rigid\) or >= 1000"):
+        DynamicPlanConfig(ground_stiffness=10.0).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):

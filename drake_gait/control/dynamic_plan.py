@@ -14,7 +14,8 @@ pitch, then the 12 joints, model convention) and the four feet's ground forces (
 * backward Euler ``q_k = q_{k-1} + h v_k``; the base's three rows of ``M (v_k - v_{k-1}) / h + C v_k - tau_g =
   J^T f_k`` (:mod:`drake_gait.control.planar_dynamics`), the joints' rows (their torques) within the effort
   limits; the joints within their position limits;
-* a foot the schedule puts down is on the ground (sphere centre a radius up) and, down at two successive knots,
+* a foot the schedule puts down is on the ground (sphere centre a radius up; with ``ground_stiffness`` k, its
+  load's deflection ``fz / k`` below that) and, down at two successive knots,
   keeps its x (no slip); a swing foot is over the floor ``r + clearance (1 - (2u - 1)^4)`` (u: the swing's
   fraction; 0 at its last knot); a foot coming down moved at most ``landing_speed * h`` in x and in z over that
   step (the simulation's compliant ground bounces a foot that arrives fast); the first step has no impulse;
@@ -87,6 +88,9 @@ class DynamicPlanConfig:
     #: smallest vertical force on a foot the schedule puts down, as a fraction of the robot's weight (a foot the
     #: plan leaves unloaded hovers on the compliant ground, out of contact)
     min_load: float = 0.1
+    #: the ground's stiffness the plan assumes, N/m: a foot down sits ``fz / ground_stiffness`` below the surface
+    #: (the simulation's compliant point contact at rest); 0: a rigid ground, the foot on the surface
+    ground_stiffness: float = 0.0
     #: IPOPT's iteration limit per window and its tolerance
     iterations: int = 300
     tolerance: float = 1.0e-6
@@ -108,6 +112,7 @@ class DynamicPlanConfig:
             "clearance": (lambda v: 0.0 <= v <= 0.2, "must be in [0, 0.2] m"),
             "landing_speed": (lambda v: v > 0.0, "must be > 0 m/s"),
             "f_max": (lambda v: v > 0.0, "must be > 0 N"),
+            "ground_stiffness": (lambda v: v == 0.0 or v >= 1.0e3, "must be 0 (rigid) or >= 1000 N/m"),
             "min_load": (lambda v: 0.0 <= v <= 0.25, "must be in [0, 0.25] (a fraction of the robot's weight)"),
             "iterations": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "tolerance": (lambda v: 0.0 < v < 1.0, "must be in (0, 1)"),
@@ -220,8 +225,10 @@ class WindowProblem:
         opti.subject_to(opti.bounded(np.tile(-effort, n), ca.vec(resm[jq, :]), np.tile(effort, n)))
         qj0 = q[jq, :] * ca.repmat(w0, 12, 1) + ca.repmat((1 - w0), 12, 1) * ca.DM(0.5 * (lower + upper))
         opti.subject_to(opti.bounded(np.tile(lower, n + 1), ca.vec(qj0), np.tile(upper, n + 1)))
-        opti.subject_to(ca.vec((fz - r - self.floor) * ca.repmat(w0, 4, 1)) >= 0)
-        opti.subject_to(ca.vec(d * (fz - r) * ca.repmat(w0, 4, 1)) <= 0)
+        # the foot's height above its rest on the ground: a compliant ground's rest is its load's deflection down
+        sink = f[1::2, :] / cfg.ground_stiffness if cfg.ground_stiffness > 0.0 else 0.0
+        opti.subject_to(ca.vec((fz - r + sink - self.floor) * ca.repmat(w0, 4, 1)) >= 0)
+        opti.subject_to(ca.vec(d * (fz - r + sink) * ca.repmat(w0, 4, 1)) <= 0)
         opti.subject_to(ca.vec(d[:, 1:] * d[:, :-1] * (fx[:, 1:] - fx[:, :-1])) == 0)
         land = d[:, 1:] * (1 - d[:, :-1])
         bound = ca.horzcat(self.land0, cfg.landing_speed * h * ca.DM.ones(4, n - 1))
