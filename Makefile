@@ -39,7 +39,7 @@ test-fast: setup
 
 # issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 3.5 hours on 2 cores; each
 # campaign resumes what out/acceptance/<campaign>/ holds), then their targets (acceptance/, not part of `make test`)
-ACCEPTANCE := receding_robustness_plant receding_robustness_push receding_robustness_mass receding_robustness
+ACCEPTANCE := receding_robustness_plant receding_robustness receding_robustness_push receding_robustness_mass
 acceptance: setup
 	for c in $(ACCEPTANCE); do \
 	  OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait campaign campaigns/$$c.yaml --out out/acceptance/$$c --workers 2 \

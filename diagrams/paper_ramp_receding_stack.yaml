@@ -8,8 +8,10 @@
 # The one generator value beyond the paper: eq (19)'s stance stride L = 0.28 m, from one study at 0.48, 0.40, 0.36,
 # 0.32 and 0.28 m (campaigns/receding_stride.yaml; experiments/stack/README.md, "The stride the robot reaches"). The
 # kinematic stack (paper_ramp_stack.yaml) keeps 0.48 m, the paper-faithful file the paper's 0.66 m.
-# The one plan value beyond its defaults: below 2.0 m/s the window weighs the speed error relative to the command
-# (dynamic_plan.speed_reference; experiments/stack/README.md, "The walk's speed": the walk band 0.62 -> 0.83 of it).
+# The plan's two choices beyond its defaults: below 2.0 m/s the window weighs the speed error relative to the
+# command (dynamic_plan.speed_reference; experiments/stack/README.md, "The walk's speed": the walk band 0.62 -> 0.83
+# of it), and its ground is the plant's compliant one, each foot down at its load's deflection (compliant_ground; the
+# stiffness is the plant's, closed_loop.ground_stiffness; "The plan on the compliant ground": joints 0.160 -> 0.144).
 description: "paper ramp through the locomotion stack on the receding dynamic plan (whole-body MPC), planar base"
 profile: paper-ramp
 duration: null          # the ramp's own length, 20 s
@@ -19,7 +21,7 @@ params:
 plant:
   base: planar
 controller: !Stack
-  dynamic_plan: {enabled: true, speed_reference: 2.0}
+  dynamic_plan: {enabled: true, speed_reference: 2.0, compliant_ground: true}
   receding: {enabled: true}
 meshcat:
   record: true

@@ -6,8 +6,8 @@
 #
 # The one generator value beyond the paper, as in paper_ramp_receding_stack.yaml: eq (19)'s stance stride
 # L = 0.28 m (campaigns/receding_stride.yaml; experiments/stack/README.md, "The stride the robot reaches").
-# The one plan value beyond its defaults, as there: dynamic_plan.speed_reference 2.0 m/s (experiments/stack/README.md,
-# "The walk's speed").
+# The plan's two choices beyond its defaults, as there: dynamic_plan.speed_reference 2.0 m/s and compliant_ground
+# (experiments/stack/README.md, "The walk's speed" and "The plan on the compliant ground").
 description: "constant walk, 1.19 m/s, through the locomotion stack on the receding dynamic plan, planar base"
 profile: constant:1.19
 duration: 8.0
@@ -17,7 +17,7 @@ params:
 plant:
   base: planar
 controller: !Stack
-  dynamic_plan: {enabled: true, speed_reference: 2.0}
+  dynamic_plan: {enabled: true, speed_reference: 2.0, compliant_ground: true}
   receding: {enabled: true}
 meshcat:
   record: true

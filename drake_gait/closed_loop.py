@@ -320,11 +320,21 @@ def trajectory_generator(traj: GaitTrajectory, joint_map: JointMap = QUADRUPED_J
 # ---------------------------------------------------------------------------------------------
 
 
+#: the ground's point contact stiffness over the feet's: much stiffer, so that the foot's compliance is what SAP sees
+GROUND_STIFFNESS_RATIO = 100.0
+
+
+def ground_stiffness(config: PlantConfig) -> float:
+    """The stiffness a foot meets on the ground, N/m: the foot's and the ground's point contact stiffness in series
+    (as SAP combines them), so that a foot at rest under a load f sits f / ground_stiffness(config) deep."""
+    k = float(config.contact_params().stiffness)
+    return k * GROUND_STIFFNESS_RATIO / (1.0 + GROUND_STIFFNESS_RATIO)
+
+
 def _add_ground(plant: MultibodyPlant, config: PlantConfig) -> None:
     props = ProximityProperties()
-    # the ground is much stiffer than a foot so that the foot's compliance is what SAP sees
     c = config.contact_params()
-    props.AddProperty("material", "point_contact_stiffness", 100.0 * c.stiffness)
+    props.AddProperty("material", "point_contact_stiffness", GROUND_STIFFNESS_RATIO * c.stiffness)
     props.AddProperty("material", "hunt_crossley_dissipation", c.dissipation)
     props.AddProperty("material", "relaxation_time", c.relaxation_time)
     props.AddProperty("material", "coulomb_friction", CoulombFriction(c.friction, c.friction))
@@ -451,12 +461,13 @@ def _apply_stack(builder: DiagramBuilder, loop: ClosedLoop, controller: Stack, d
     initial_speed = float(speeds[0]) if loop.config.initial_speed_from_command else 0.0
     plan = reference_plan(generate(speeds, params), loop.robot, plant, model, controller.retarget,
                           smoothing=controller.gains.reference_smoothing, dynamic=controller.dynamic_plan,
-                          initial_speed=initial_speed)
+                          initial_speed=initial_speed, ground_stiffness=ground_stiffness(loop.config))
     if controller.receding.enabled:
         from .control.receding import receding_controller
 
         system = receding_controller(plant, model, loop.robot, plan, loop.joint_map, controller.gains,
-                                     controller.receding, controller.dynamic_plan)
+                                     controller.receding, controller.dynamic_plan,
+                                     ground_stiffness=ground_stiffness(loop.config))
     else:
         system = StackController(plant, model, loop.robot, plan, loop.joint_map, controller.gains)
     stack = builder.AddSystem(system)

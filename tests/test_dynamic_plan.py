@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
+from drake_gait.closed_loop import ground_stiffness
 from drake_gait.control.dynamic_plan import DynamicPlanConfig
 from drake_gait.control.planar_dynamics import build, check
 from drake_gait.model import add_quadruped
@@ -41,8 +42,8 @@ def test_config_errors_are_one_line_and_name_the_key():
         DynamicPlanConfig(min_load=0.5).validate()
     with pytest.raises(ValueError, match=r"^dynamic_plan.speed_reference = -1.0 is invalid: must be in \[0, 10\] m/s"):
         DynamicPlanConfig(speed_reference=-1.0).validate()
-    with pytest.raises(ValueError, match=r"^dynamic_plan.ground_stiffness = 10.0 is invalid: must be 0 \(rigid\) or >= 1000"):
-        DynamicPlanConfig(ground_stiffness=10.0).validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.compliant_ground = 1 is invalid: must be true or false"):
+        DynamicPlanConfig(compliant_ground=1).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):
@@ -90,7 +91,9 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
     feet = np.array([np.asarray(pm.feet(q)) for q in dyn.q])  # (n, 2, 4)
     r, h = spec.foot_radius, cfg.knot
     down = dyn.stance
-    np.testing.assert_allclose(feet[:, 1, :][down], r, atol=1e-6)
+    # a foot down sits its load's deflection deep on the compliant ground (closed_loop.ground_stiffness)
+    sink = dyn.forces[:, 1::2] / ground_stiffness(loaded.scenario.plant) if cfg.compliant_ground else 0.0 * feet[:, 1]
+    np.testing.assert_allclose((feet[:, 1, :] + sink)[1:][down[1:]], r, atol=1e-6)  # (knot 0 records no force)
     assert np.all(feet[:, 1, :][~down] >= r - 1e-6)
     both = down[1:] & down[:-1]
     np.testing.assert_allclose(np.diff(feet[:, 0, :], axis=0)[both], 0.0, atol=1e-6)  # no slip
@@ -105,8 +108,9 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
 
 @pytest.mark.slow
 def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
-    # trot_receding_stack.yaml (stance_stride 0.28 m, min_load 0.1): measured 0.88 0.97 0.87 0.97 at 0.90 of the
-    # command, joints 0.160 rad, 51 windows all solved. At stance_stride 0.48 without min_load (session 14): 0.86
+    # trot_receding_stack.yaml (stance_stride 0.28 m, min_load 0.1, compliant_ground): measured 0.89 0.98 0.89 0.98
+    # at 0.93 of the command, joints 0.133 rad, 51 windows all solved; on a rigid ground in the plan 0.88 0.97 0.87
+    # 0.97 at 0.90, joints 0.160. At stance_stride 0.48 without min_load (session 14): 0.86
     # 0.97 0.86 0.96 at 0.79, joints 0.167. The stack on the same dynamic plan without the window (the 3 s trot of
     # commit 6af2f2f): 0.89 0.92 0.91 0.91 at 0.76; on the kinematic plan (4 s): 0.75 0.73 0.68 0.72 at 0.33
     _, run, m = trot
@@ -143,15 +147,56 @@ def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(t
     q0[pm.base_start + 1] += 0.008
     stance = dyn.stance[sl]
     floor = swing_floor(stance, cfg.clearance)
-    prob = WindowProblem(pm, spec, cfg, n)
+    k = ground_stiffness(loaded.scenario.plant)
+    prob = WindowProblem(pm, spec, cfg, n, k)
     q, v, f, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
                                  (dyn.q[sl], dyn.v[sl], dyn.forces[sl]), (0.0, 0.0, 0.0), measured=True)
     assert status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
     np.testing.assert_allclose(q[0], q0, atol=1e-8)
     np.testing.assert_allclose(v[0], v0, atol=1e-8)
     feet = np.array([np.asarray(pm.feet(qk)) for qk in q])
-    np.testing.assert_allclose(feet[1:, 1, :][stance[1:]], spec.foot_radius, atol=1e-6)
+    sink = f[:, 1::2] / k if cfg.compliant_ground else 0.0 * feet[:, 1]
+    np.testing.assert_allclose((feet[:, 1, :] + sink)[1:][stance[1:]], spec.foot_radius, atol=1e-6)
     # the measured window alone may not be solved as a plan's: the same start refused without `measured`
     _, _, _, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
                                  (dyn.q[sl], dyn.v[sl], dyn.forces[sl]), (0.0, 0.0, 0.0))
     assert status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+def test_a_foot_at_rest_sits_its_load_over_the_ground_stiffness_deep():
+    # closed_loop.ground_stiffness, the compliant ground the plan assumes (dynamic_plan.compliant_ground): a
+    # 5.25 kg sphere with the feet's contact properties resting on the loop's ground, SAP at the loop's time step
+    from pydrake.geometry import ProximityProperties, Sphere
+    from pydrake.math import RigidTransform
+    from pydrake.multibody.plant import AddMultibodyPlant, CoulombFriction, MultibodyPlantConfig
+    from pydrake.multibody.tree import SpatialInertia
+    from pydrake.systems.analysis import Simulator
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_gait.closed_loop import PlantConfig, _add_ground
+
+    config = PlantConfig()
+    c = config.contact_params()
+    builder = DiagramBuilder()
+    plant, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=config.time_step, discrete_contact_approximation="sap",
+                                                      contact_model="point",
+                                                      sap_near_rigid_threshold=config.sap_near_rigid_threshold),
+                                 builder)
+    mass, r = 5.25, table3().foot_radius
+    body = plant.AddRigidBody("foot", SpatialInertia.SolidSphereWithMass(mass, r))
+    props = ProximityProperties()
+    props.AddProperty("material", "point_contact_stiffness", c.stiffness)
+    props.AddProperty("material", "hunt_crossley_dissipation", c.dissipation)
+    props.AddProperty("material", "relaxation_time", c.relaxation_time)
+    props.AddProperty("material", "coulomb_friction", CoulombFriction(c.friction, c.friction))
+    plant.RegisterCollisionGeometry(body, RigidTransform(), Sphere(r), "foot", props)
+    _add_ground(plant, config)
+    plant.Finalize()
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    ctx = plant.GetMyMutableContextFromRoot(sim.get_mutable_context())
+    plant.SetFreeBodyPose(ctx, body, RigidTransform([0.0, 0.0, r]))
+    sim.AdvanceTo(1.0)
+    depth = r - plant.EvalBodyPoseInWorld(ctx, body).translation()[2]
+    print(f"depth {depth * 1e3:.3f} mm: k depth {depth * ground_stiffness(config):.2f} N for m g {mass * 9.81:.2f} N")
+    assert depth * ground_stiffness(config) == pytest.approx(mass * 9.81, rel=0.02)

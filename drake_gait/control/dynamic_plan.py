@@ -14,8 +14,8 @@ pitch, then the 12 joints, model convention) and the four feet's ground forces (
 * backward Euler ``q_k = q_{k-1} + h v_k``; the base's three rows of ``M (v_k - v_{k-1}) / h + C v_k - tau_g =
   J^T f_k`` (:mod:`drake_gait.control.planar_dynamics`), the joints' rows (their torques) within the effort
   limits; the joints within their position limits;
-* a foot the schedule puts down is on the ground (sphere centre a radius up; with ``ground_stiffness`` k, its
-  load's deflection ``fz / k`` below that) and, down at two successive knots,
+* a foot the schedule puts down is on the ground (sphere centre a radius up; with ``compliant_ground``, its
+  load's static deflection ``fz / k`` below that, ``k`` the plant's contact stiffness) and, down at two successive knots,
   keeps its x (no slip); a swing foot is over the floor ``r + clearance (1 - (2u - 1)^4)`` (u: the swing's
   fraction; 0 at its last knot); a foot coming down moved at most ``landing_speed * h`` in x and in z over that
   step (the simulation's compliant ground bounces a foot that arrives fast); the first step has no impulse;
@@ -88,17 +88,20 @@ class DynamicPlanConfig:
     #: smallest vertical force on a foot the schedule puts down, as a fraction of the robot's weight (a foot the
     #: plan leaves unloaded hovers on the compliant ground, out of contact)
     min_load: float = 0.1
-    #: the ground's stiffness the plan assumes, N/m: a foot down sits ``fz / ground_stiffness`` below the surface
-    #: (the simulation's compliant point contact at rest); 0: a rigid ground, the foot on the surface
-    ground_stiffness: float = 0.0
+    #: the plan's ground is the simulation's compliant one: a foot down sits its load's static deflection
+    #: ``fz / k`` below the surface (``k`` the plant's foot and ground stiffness in series, which the builder
+    #: passes: :func:`drake_gait.closed_loop.ground_stiffness`); false: a rigid ground, the foot on the surface
+    compliant_ground: bool = False
     #: IPOPT's iteration limit per window and its tolerance
     iterations: int = 300
     tolerance: float = 1.0e-6
 
     def validate(self, where: str = "dynamic_plan") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
-        if not isinstance(self.enabled, bool):
-            raise ValueError(f"{where}.enabled = {self.enabled!r} is invalid: must be true or false (DynamicPlanConfig)")
+        for name in ("enabled", "compliant_ground"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{where}.{name} = {getattr(self, name)!r} is invalid: must be true or false "
+                                 "(DynamicPlanConfig)")
         rules = {
             "knot": (lambda v: 0.005 <= v <= 0.05, "must be in [0.005, 0.05] s"),
             "window": (lambda v: v > 0.0, "must be > 0 s"),
@@ -112,7 +115,6 @@ class DynamicPlanConfig:
             "clearance": (lambda v: 0.0 <= v <= 0.2, "must be in [0, 0.2] m"),
             "landing_speed": (lambda v: v > 0.0, "must be > 0 m/s"),
             "f_max": (lambda v: v > 0.0, "must be > 0 N"),
-            "ground_stiffness": (lambda v: v == 0.0 or v >= 1.0e3, "must be 0 (rigid) or >= 1000 N/m"),
             "min_load": (lambda v: 0.0 <= v <= 0.25, "must be in [0, 0.25] (a fraction of the robot's weight)"),
             "iterations": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "tolerance": (lambda v: 0.0 < v < 1.0, "must be in (0, 1)"),
@@ -182,8 +184,12 @@ class WindowProblem:
     parameters: :meth:`solve`. A receding window started from a measured state (``solve(..., measured=True)``)
     drops knot 0's foot and limit rows and widens its first step's landing bound to what the start needs."""
 
-    def __init__(self, pm, spec, cfg: DynamicPlanConfig, n: int):
+    def __init__(self, pm, spec, cfg: DynamicPlanConfig, n: int, ground_stiffness: float = 0.0):
         import casadi as ca
+
+        if cfg.compliant_ground and not ground_stiffness > 0.0:
+            raise ValueError(f"dynamic_plan.compliant_ground needs the plant's contact stiffness, got "
+                             f"{ground_stiffness!r} N/m (WindowProblem)")
 
         h = cfg.knot
         self.n, self.h = n, h
@@ -226,7 +232,7 @@ class WindowProblem:
         qj0 = q[jq, :] * ca.repmat(w0, 12, 1) + ca.repmat((1 - w0), 12, 1) * ca.DM(0.5 * (lower + upper))
         opti.subject_to(opti.bounded(np.tile(lower, n + 1), ca.vec(qj0), np.tile(upper, n + 1)))
         # the foot's height above its rest on the ground: a compliant ground's rest is its load's deflection down
-        sink = f[1::2, :] / cfg.ground_stiffness if cfg.ground_stiffness > 0.0 else 0.0
+        sink = f[1::2, :] / float(ground_stiffness) if cfg.compliant_ground else 0.0
         opti.subject_to(ca.vec((fz - r + sink - self.floor) * ca.repmat(w0, 4, 1)) >= 0)
         opti.subject_to(ca.vec(d * (fz - r + sink) * ca.repmat(w0, 4, 1)) <= 0)
         opti.subject_to(ca.vec(d[:, 1:] * d[:, :-1] * (fx[:, 1:] - fx[:, :-1])) == 0)
@@ -299,11 +305,12 @@ class WindowProblem:
 
 
 def optimise(traj, spec, plant, model, kinematic, cfg: DynamicPlanConfig, initial_speed: float = 0.0,
-             log=None) -> DynamicPlan:
+             log=None, ground_stiffness: float = 0.0) -> DynamicPlan:
     """The dynamic plan of the generator's ``traj`` over its whole length (module docstring), started from the
     kinematic plan ``kinematic`` (a :class:`~drake_gait.control.stack.ReferencePlan` of the same run);
     ``initial_speed`` the simulation's starting forward speed, m/s; ``log`` (a callable taking a line) hears of
-    every window: its span, IPOPT's status, the wall time, its joints' deviation and speed."""
+    every window: its span, IPOPT's status, the wall time, its joints' deviation and speed; ``ground_stiffness``
+    the plant's contact stiffness, N/m (used with ``cfg.compliant_ground``)."""
     from .planar_dynamics import build
 
     cfg.validate()
@@ -326,7 +333,7 @@ def optimise(traj, spec, plant, model, kinematic, cfg: DynamicPlanConfig, initia
     kin_v = np.gradient(kin_q, h, axis=0)
     n_win = max(1, min(int(round(cfg.window / h)), n_all))
     n_step = max(1, min(int(round(cfg.step / h)), n_win))
-    prob = WindowProblem(pm, spec, cfg, n_win)
+    prob = WindowProblem(pm, spec, cfg, n_win, ground_stiffness)
     Q = np.full((n_all + 1, nq), np.nan)
     V = np.full((n_all + 1, nq), np.nan)
     F = np.zeros((n_all + 1, 8))

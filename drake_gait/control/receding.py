@@ -87,7 +87,8 @@ def _make_system():
         """The stack with the receding window of the module docstring in place of its force plan and joint PDs
         (the same ports; its contract is the module docstring's)."""
 
-        def __init__(self, plant, model, spec, plan, joint_map, gains, receding: RecedingConfig, dynamic_cfg):
+        def __init__(self, plant, model, spec, plan, joint_map, gains, receding: RecedingConfig, dynamic_cfg,
+                     ground_stiffness: float = 0.0):
             if plan.dynamic is None:
                 raise ValueError("controller.receding.enabled needs controller.dynamic_plan.enabled: true (Stack)")
             receding.validate("controller.receding")
@@ -96,7 +97,7 @@ def _make_system():
             self._pm = build(plant, model, spec)
             n = int(receding.knots)
             self._n, self._h = n, float(dynamic_cfg.knot)
-            self._problem = WindowProblem(self._pm, spec, dynamic_cfg, n)
+            self._problem = WindowProblem(self._pm, spec, dynamic_cfg, n, ground_stiffness)
             self._floor = swing_floor(self.dyn.stance, dynamic_cfg.clearance)
             q0 = joint_map.to_model(plan.q[0])
             self._kp, self._kd = joint_gains(plant, model, spec, q0, receding.joint_frequency, 1.0)
@@ -168,7 +169,8 @@ _SYSTEM = None
 
 def receding_controller(*args, **kwargs):
     """A ``RecedingStackController`` (module docstring): StackController's arguments, then the
-    :class:`RecedingConfig` and the dynamic plan's :class:`~drake_gait.control.dynamic_plan.DynamicPlanConfig`."""
+    :class:`RecedingConfig`, the dynamic plan's :class:`~drake_gait.control.dynamic_plan.DynamicPlanConfig` and
+    (keyword ``ground_stiffness``) the plant's contact stiffness, N/m, for its ``compliant_ground``."""
     global _SYSTEM
     if _SYSTEM is None:
         _SYSTEM = _make_system()

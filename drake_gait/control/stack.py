@@ -172,7 +172,7 @@ def smooth(y: np.ndarray, sigma: float, dt: float) -> np.ndarray:
 
 def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig | None = None,
                    smoothing: float = 0.12, com_stride: int = 5, dynamic: DynamicPlanConfig | None = None,
-                   initial_speed: float = 0.0) -> ReferencePlan:
+                   initial_speed: float = 0.0, ground_stiffness: float = 0.0) -> ReferencePlan:
     """Retarget the generator's trajectory ``traj`` (a ``GaitTrajectory``) for ``spec`` and add the robot's COM
     along it, computed with ``plant`` (the planar model instance ``model``) every ``com_stride`` samples and
     interpolated between; the force plan's target is the COM and pitch smoothed over ``smoothing`` s.
@@ -183,7 +183,8 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
     the feet's moment about the COM).
 
     With ``dynamic.enabled`` the plan so made is the start of the dynamic retargeting
-    (:mod:`drake_gait.control.dynamic_plan`; ``initial_speed`` the simulation's first forward speed, m/s), and the
+    (:mod:`drake_gait.control.dynamic_plan`; ``initial_speed`` the simulation's first forward speed, m/s,
+    ``ground_stiffness`` the plant's contact stiffness, N/m, for ``dynamic.compliant_ground``), and the
     returned plan is the optimised one (its ``dynamic`` field the solver's record)."""
     cfg = cfg or RetargetConfig()
     first = replace(cfg, whole_body_rows=False)  # the legs' share comes from a first plan
@@ -199,7 +200,7 @@ def reference_plan(traj, spec: QuadrupedSpec, plant, model, cfg: RetargetConfig 
         rt = retarget_offline(traj, spec, cfg if legs is not None else first, bounds, legs)
         plan = _plan(rt, traj, spec, plant, model, smoothing, com_stride)
     if dynamic is not None and dynamic.enabled:
-        dyn = optimise(traj, spec, plant, model, plan, dynamic, initial_speed)
+        dyn = optimise(traj, spec, plant, model, plan, dynamic, initial_speed, ground_stiffness=ground_stiffness)
         plan = _plan(as_retarget(rt, traj, spec, dyn), traj, spec, plant, model, smoothing, com_stride)
         plan.dynamic = dyn
     return plan
