@@ -65,8 +65,6 @@ def test_ramp_no_fall(ramp):
     assert not ramp["fell"], f"fell at {ramp['fall_time']} s: {ramp['fall_reason']}"
 
 
-@_xfail("measured (session 17, speed_reference 2.0): 0.160 rad RMS over the ramp: the plan's own deviation from the "
-        "generator is 0.120, tracking and the window's corrections add the rest")
 def test_ramp_joints_within_0_15_rad_of_the_generator(ramp):
     assert ramp["joint_rms_error_rad"]["overall"] <= 0.15
 
@@ -91,8 +89,8 @@ def test_ramp_contact_agreement_at_least_0_90_per_foot(ramp):
     assert min(per_foot.values()) >= 0.90, per_foot
 
 
-_AGREEMENT_MISS = {"canter": "measured (session 17): the left front foot 0.82 in the canter (it lands, bounces and "
-                             "hovers 1-3 mm up through most of its 0.09 s stance)"}
+_AGREEMENT_MISS = {"canter": "measured (session 17, compliant_ground): the left front foot 0.79 in the canter (it "
+                             "lands, bounces and hovers 1-3 mm up through most of its 0.09 s stance)"}
 
 
 @pytest.mark.parametrize("band", [pytest.param(b, marks=_xfail(_AGREEMENT_MISS[b])) if b in _AGREEMENT_MISS else b
