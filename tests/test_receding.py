@@ -17,6 +17,8 @@ def test_config_errors_are_one_line_and_name_the_key():
         RecedingConfig(every=40).validate()
     with pytest.raises(ValueError, match=r"^x.joint_frequency = inf is invalid: must be in \(0, 50\] Hz"):
         RecedingConfig(joint_frequency=float("inf")).validate("x")
+    with pytest.raises(ValueError, match=r"^receding.swing_frequency = -1.0 is invalid: must be in \[0, 50\] Hz"):
+        RecedingConfig(swing_frequency=-1.0).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match=r"controller.receding.enabled' \(from override\) = True is invalid: the "

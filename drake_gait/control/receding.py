@@ -13,7 +13,9 @@ knot interval (t_{a+j-1}, t_{a+j}] after the solve at t_a:
 
 ``tau_j`` the window's joint torques of that step (its inverse dynamics), ``q_ref``, ``v_ref`` its knots
 interpolated linearly, ``kp``, ``kd`` the stack's rule (:func:`~drake_gait.control.stack.joint_gains`: the joint's
-inertia at the start's pose, a second-order response at ``joint_frequency``, damping ratio 1). The window's first
+inertia at the start's pose, a second-order response at ``joint_frequency``, damping ratio 1; with
+``swing_frequency`` > 0, the joints of a leg in the schedule's swing or whose foot is above the ground at
+``swing_frequency``). The window's first
 forces go to the stack's ``mpc_forces`` port. A window IPOPT does not solve is used as it stands and counted
 (:meth:`solve_counts`). Cost: one window of 30 knots takes 1-5 s (IPOPT, exact Hessians): a simulation, not a
 real-time controller.
@@ -42,6 +44,9 @@ class RecedingConfig:
     every: int = 3
     #: the joints' PD about the window's motion: natural frequency, Hz (stack.joint_gains, damping ratio 1)
     joint_frequency: float = 4.0
+    #: the same for the joints of a leg whose foot is off the ground (the schedule's swing, or a foot the schedule
+    #: puts down that the ground does not hold yet), Hz (0: ``joint_frequency``)
+    swing_frequency: float = 0.0
 
     def validate(self, where: str = "receding") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
@@ -51,6 +56,7 @@ class RecedingConfig:
             "knots": (lambda v: int(v) == v and 2 <= v <= 200, "must be an integer in [2, 200]"),
             "every": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "joint_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
+            "swing_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: joint_frequency)"),
         }
         check_numbers(self, rules, where)
         if self.every > self.knots:
@@ -101,6 +107,9 @@ def _make_system():
             self._floor = swing_floor(self.dyn.stance, dynamic_cfg.clearance)
             q0 = joint_map.to_model(plan.q[0])
             self._kp, self._kd = joint_gains(plant, model, spec, q0, receding.joint_frequency, 1.0)
+            self._kp_swing, self._kd_swing = (joint_gains(plant, model, spec, q0, receding.swing_frequency, 1.0)
+                                              if receding.swing_frequency > 0.0 else (self._kp, self._kd))
+            self._radius = float(spec.foot_radius)
             self._effort = np.concatenate([np.asarray(leg.effort, dtype=float) for leg in spec.legs])
             nq = self._pm.nq
             # the window: its start knot and whether it is set, its (n + 1) knots' q, v (15 + 15), the joints'
@@ -153,7 +162,14 @@ def _make_system():
             jq, nq = self._pm.joint_starts, self._pm.nq
             q_ref = (1 - s) * q[j - 1, jq] + s * q[j, jq]
             v_ref = (1 - s) * v[j - 1, jq] + s * v[j, jq]
-            u = tau[j] + self._kp * (q_ref - x[jq]) + self._kd * (v_ref - x[nq + np.asarray(jq)])
+            if self.receding.swing_frequency > 0.0:
+                height = np.asarray(self._pm.feet(x[:nq])).reshape(2, 4)[1] - self._radius
+                off = ~self.dyn.stance[min(int(a) + j, len(self.dyn.stance) - 1)] | (height > 0.0)
+                kp = np.where(np.repeat(off, 3), self._kp_swing, self._kp)
+                kd = np.where(np.repeat(off, 3), self._kd_swing, self._kd)
+            else:
+                kp, kd = self._kp, self._kd
+            u = tau[j] + kp * (q_ref - x[jq]) + kd * (v_ref - x[nq + np.asarray(jq)])
             output.SetFromVector(np.clip(u, -self._effort, self._effort))
 
         def solve_counts(self, context) -> tuple[int, int]:
