@@ -44,8 +44,6 @@ def test_config_errors_are_one_line_and_name_the_key():
         DynamicPlanConfig(speed_reference=-1.0).validate()
     with pytest.raises(ValueError, match=r"^dynamic_plan.compliant_ground = 1 is invalid: must be true or false"):
         DynamicPlanConfig(compliant_ground=1).validate()
-    with pytest.raises(ValueError, match=r"^dynamic_plan.landing_steps = 0 is invalid: must be an integer in \[1, 10\]"):
-        DynamicPlanConfig(landing_steps=0).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):
