@@ -459,15 +459,16 @@ def _apply_stack(builder: DiagramBuilder, loop: ClosedLoop, controller: Stack, d
     plant, model = loop.plant, loop.model
     speeds = np.asarray(loop.speeds, dtype=float)
     initial_speed = float(speeds[0]) if loop.config.initial_speed_from_command else 0.0
+    k_ground = ground_stiffness(loop.config)
     plan = reference_plan(generate(speeds, params), loop.robot, plant, model, controller.retarget,
                           smoothing=controller.gains.reference_smoothing, dynamic=controller.dynamic_plan,
-                          initial_speed=initial_speed, ground_stiffness=ground_stiffness(loop.config))
+                          initial_speed=initial_speed, ground_stiffness=k_ground)
     if controller.receding.enabled:
         from .control.receding import receding_controller
 
         system = receding_controller(plant, model, loop.robot, plan, loop.joint_map, controller.gains,
                                      controller.receding, controller.dynamic_plan,
-                                     ground_stiffness=ground_stiffness(loop.config))
+                                     ground_stiffness=k_ground)
     else:
         system = StackController(plant, model, loop.robot, plan, loop.joint_map, controller.gains)
     stack = builder.AddSystem(system)
