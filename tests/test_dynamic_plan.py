@@ -92,7 +92,7 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
     r, h = spec.foot_radius, cfg.knot
     down = dyn.stance
     # a foot down sits its load's deflection deep on the compliant ground (closed_loop.ground_stiffness)
-    sink = dyn.forces[:, 1::2] / ground_stiffness(loaded.scenario.plant) if cfg.compliant_ground else 0.0 * feet[:, 1]
+    sink = dyn.forces[:, 1::2] / ground_stiffness(loaded.scenario.plant) if cfg.compliant_ground else 0.0
     np.testing.assert_allclose((feet[:, 1, :] + sink)[1:][down[1:]], r, atol=1e-6)  # (knot 0 records no force)
     assert np.all(feet[:, 1, :][~down] >= r - 1e-6)
     both = down[1:] & down[:-1]
@@ -155,7 +155,7 @@ def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(t
     np.testing.assert_allclose(q[0], q0, atol=1e-8)
     np.testing.assert_allclose(v[0], v0, atol=1e-8)
     feet = np.array([np.asarray(pm.feet(qk)) for qk in q])
-    sink = f[:, 1::2] / k if cfg.compliant_ground else 0.0 * feet[:, 1]
+    sink = f[:, 1::2] / k if cfg.compliant_ground else 0.0
     np.testing.assert_allclose((feet[:, 1, :] + sink)[1:][stance[1:]], spec.foot_radius, atol=1e-6)
     # the measured window alone may not be solved as a plan's: the same start refused without `measured`
     _, _, _, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
