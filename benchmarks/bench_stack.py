@@ -1,12 +1,14 @@
 """The stack's closed loop beside the paper-faithful one (issue 12, "Speed"): the paper ramp through the sagittal
-locomotion stack (diagrams/paper_ramp_stack.yaml) and through the paper's closed loop (diagrams/paper_ramp.yaml,
-eq 27's PD in the plant), each simulated over the same span of the ramp through drake_gait.run.simulate (no
-Meshcat), alternately in this one process, so both see the same machine load.
+locomotion stack with its receding window (diagrams/paper_ramp_receding_stack.yaml: the configuration that meets
+the issue's fidelity targets), through the stack on its kinematic plan (diagrams/paper_ramp_stack.yaml) and
+through the paper's closed loop (diagrams/paper_ramp.yaml, eq 27's PD in the plant), each simulated over the same
+span of the ramp through drake_gait.run.simulate (no Meshcat), alternately in this one process, so all see the
+same machine load.
 
 Prints each run's simulated time, wall time in AdvanceTo, real-time factor and the time spent outside AdvanceTo
 (building the diagram and posing the robot; for the stack that is mostly its offline retargeting and reference
 plan, :func:`drake_gait.control.stack.reference_plan`, over the whole profile plus a second). Two ratios of the
-stack's wall time to the paper-faithful loop's over the same simulated time:
+stack's wall time to the paper-faithful loop's over the same simulated time, per stack:
 
 * the closed loop, AdvanceTo only (the real-time factors' ratio, what ``make report`` prints): issue 12's target,
   at most 1.5, is checked on this one ("the stack's closed loop over the ramp");
@@ -36,8 +38,10 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.side_by_side import alternate, arguments  # noqa: E402
 
-RUNS = (("stack", ROOT / "diagrams" / "paper_ramp_stack.yaml"),
-        ("paper-faithful loop", ROOT / "diagrams" / "paper_ramp.yaml"))
+STACKS = (("stack, receding window", ROOT / "diagrams" / "paper_ramp_receding_stack.yaml"),
+          ("stack, kinematic plan", ROOT / "diagrams" / "paper_ramp_stack.yaml"))
+PAPER = ("paper-faithful loop", ROOT / "diagrams" / "paper_ramp.yaml")
+RUNS = (*STACKS, PAPER)
 #: issue 12: the stack's closed loop may cost at most this multiple of the paper-faithful loop's wall time
 TARGET = 1.5
 
@@ -45,15 +49,16 @@ TARGET = 1.5
 def main(argv=None) -> int:
     args = arguments(__doc__.splitlines()[0], 20.0, argv)
     loop, outside = alternate(RUNS, args.duration, args.repeat)
-    (ns, _), (npf, _) = RUNS
-    ws, wp, bs, bp = loop[ns], loop[npf], outside[ns], outside[npf]
-    ratio, ratio_total = ws / wp, (ws + bs) / (wp + bp)
-    print(f"over the first {args.duration:g} s of the paper ramp: {ns} {args.duration / ws:.2f}x real time, {npf} "
-          f"{args.duration / wp:.2f}x real time (AdvanceTo)")
-    print(f"closed loop (AdvanceTo) wall time stack / paper-faithful = {ratio:.2f} (issue 12's target: <= {TARGET:g}; "
-          f"{'met' if ratio <= TARGET else 'NOT met'} here)")
-    print(f"whole run (plan building included: {bs:.1f} s vs {bp:.1f} s outside AdvanceTo) stack / paper-faithful = "
-          f"{ratio_total:.2f} ({'within' if ratio_total <= TARGET else 'beyond'} {TARGET:g}; not the issue's measure)")
+    npf = PAPER[0]
+    wp, bp = loop[npf], outside[npf]
+    print(f"over the first {args.duration:g} s of the paper ramp: {npf} {args.duration / wp:.2f}x real time (AdvanceTo)")
+    for ns, _ in STACKS:
+        ws, bs = loop[ns], outside[ns]
+        ratio, ratio_total = ws / wp, (ws + bs) / (wp + bp)
+        print(f"{ns}: {args.duration / ws:.2f}x real time; closed loop (AdvanceTo) wall time / paper-faithful = "
+              f"{ratio:.2f} (issue 12's target: <= {TARGET:g}; {'met' if ratio <= TARGET else 'NOT met'} here); whole "
+              f"run (plan building included: {bs:.1f} s vs {bp:.1f} s outside AdvanceTo) = {ratio_total:.2f} "
+              f"({'within' if ratio_total <= TARGET else 'beyond'} {TARGET:g}; not the issue's measure)")
     return 0
 
 

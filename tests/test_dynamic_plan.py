@@ -44,10 +44,23 @@ def test_config_errors_are_one_line_and_name_the_key():
         DynamicPlanConfig(speed_reference=-1.0).validate()
     with pytest.raises(ValueError, match=r"^dynamic_plan.compliant_ground = 1 is invalid: must be true or false"):
         DynamicPlanConfig(compliant_ground=1).validate()
+    with pytest.raises(ValueError, match=r"^dynamic_plan.landing_steps = 0 is invalid: must be an integer in \[1, 10\]"):
+        DynamicPlanConfig(landing_steps=0).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match="controller.dynamic_plan.friction"):
         load_scenario("diagrams/trot_stack.yaml", {"controller.dynamic_plan.friction": -1.0})
+
+
+def test_the_swing_floor_clears_the_landing_steps_before_a_touchdown():
+    from drake_gait.control.dynamic_plan import swing_floor
+
+    stance = np.array([1, 1] + [0] * 10 + [1, 1], bool)[:, None]
+    one, three = swing_floor(stance, 0.03)[:, 0], swing_floor(stance, 0.03, 3)[:, 0]
+    assert one[11] == 0.0 and one[10] > 0.02  # the swing's last knot: the landing bound's
+    np.testing.assert_array_equal(three[9:12], 0.0)  # its last three
+    np.testing.assert_array_equal(three[:9], one[:9])
+    assert 0.0299 < one.max() <= 0.03 and (one[stance[:, 0]] == 0.0).all()
 
 
 def test_the_speed_weight_below_the_reference_counts_the_relative_error():

@@ -18,7 +18,9 @@ pitch, then the 12 joints, model convention) and the four feet's ground forces (
   load's static deflection ``fz / k`` below that, ``k`` the plant's contact stiffness) and, down at two successive knots,
   keeps its x (no slip); a swing foot is over the floor ``r + clearance (1 - (2u - 1)^4)`` (u: the swing's
   fraction; 0 at its last knot); a foot coming down moved at most ``landing_speed * h`` in x and in z over that
-  step (the simulation's compliant ground bounces a foot that arrives fast); the first step has no impulse;
+  step and over the ``landing_steps - 1`` before it (from a window's second step on: its first starts from a
+  measured state) (the simulation's compliant ground bounces a foot that arrives fast); the first step has no
+  impulse;
 * ``min_load m g <= fz <= f_max`` on a foot down and zero force on a foot in swing, ``|fx| <= friction fz``.
 
 Cost: ``sum |q_joints - q_generator|^2`` (the issue's "as close as possible to the generator's joint angles"), plus
@@ -83,6 +85,8 @@ class DynamicPlanConfig:
     #: the swing floor's height, m, and the largest speed of a foot over the step it lands in, m/s
     clearance: float = 0.03
     landing_speed: float = 0.3
+    #: the steps before a touchdown over which ``landing_speed`` bounds the foot's motion (1: the landing step)
+    landing_steps: int = 1
     #: largest vertical force on one foot, N
     f_max: float = 2000.0
     #: smallest vertical force on a foot the schedule puts down, as a fraction of the robot's weight (a foot the
@@ -114,6 +118,7 @@ class DynamicPlanConfig:
             "force_rate_weight": (lambda v: v >= 0.0, "must be >= 0"),
             "clearance": (lambda v: 0.0 <= v <= 0.2, "must be in [0, 0.2] m"),
             "landing_speed": (lambda v: v > 0.0, "must be > 0 m/s"),
+            "landing_steps": (lambda v: int(v) == v and 1 <= v <= 10, "must be an integer in [1, 10]"),
             "f_max": (lambda v: v > 0.0, "must be > 0 N"),
             "min_load": (lambda v: 0.0 <= v <= 0.25, "must be in [0, 0.25] (a fraction of the robot's weight)"),
             "iterations": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
@@ -150,12 +155,17 @@ class DynamicPlan:
         return float(np.sqrt(np.mean((self.q[:, 3:] - self.q_generator) ** 2)))
 
 
-def swing_floor(stance: np.ndarray, clearance: float) -> np.ndarray:
+def swing_floor(stance: np.ndarray, clearance: float, landing_steps: int = 1) -> np.ndarray:
     """The swing floor above the foot's ground height per knot and foot (module docstring): ``clearance (1 - (2u -
-    1)^4)`` in swing, 0 in stance and at a swing's last knot (the landing bound's, not the floor's)."""
+    1)^4)`` in swing, 0 in stance and over a swing's last ``landing_steps`` knots (the landing bound's, not the
+    floor's: a foot held to ``landing_speed`` over the steps before its touchdown may not reach a floor there)."""
     stance = np.asarray(stance, bool)
     floor = clearance * (1.0 - (2.0 * swing_fraction(stance) - 1.0) ** 4) * (~stance)
-    floor[:-1][~stance[:-1] & stance[1:]] = 0.0
+    touch = ~stance[:-1] & stance[1:]  # knot k is a swing's last: the foot is down at k + 1
+    for j in range(max(int(landing_steps), 1)):
+        last = np.zeros_like(stance)
+        last[:len(touch) - j] = touch[j:]
+        floor[last & ~stance] = 0.0
     return floor
 
 
@@ -240,6 +250,12 @@ class WindowProblem:
         bound = ca.horzcat(self.land0, cfg.landing_speed * h * ca.DM.ones(4, n - 1))
         for rows in (fx, fz):
             opti.subject_to(opti.bounded(-ca.vec(bound), ca.vec(land * (rows[:, 1:] - rows[:, :-1])), ca.vec(bound)))
+        # the steps before a landing's, from the window's second on (its first starts from a measured state)
+        for back in range(1, min(int(cfg.landing_steps), n - 1)):
+            early = d[:, 1 + back:] * (1 - d[:, back:-1])  # the step from knot i to i + 1, i = 0 .. n - 1 - back
+            for rows in (fx, fz):
+                step = early[:, 1:] * (rows[:, 2:n + 1 - back] - rows[:, 1:n - back])
+                opti.subject_to(opti.bounded(-self.landing_step, ca.vec(step), self.landing_step))
         fxx, fzz = f[0::2, :], f[1::2, :]
         opti.subject_to(ca.vec(fzz[:, :1]) >= 0)
         opti.subject_to(ca.vec(fzz[:, 1:] - cfg.min_load * spec.mass * 9.81 * d[:, 1:]) >= 0)
@@ -324,7 +340,7 @@ def optimise(traj, spec, plant, model, kinematic, cfg: DynamicPlanConfig, initia
     stance = np.asarray(traj.stance, bool)[idx]
     q_gen = np.asarray(traj.q)[idx] * sign
     v_cmd = np.asarray(traj.command, dtype=float)[idx]
-    floor = swing_floor(stance, cfg.clearance)
+    floor = swing_floor(stance, cfg.clearance, cfg.landing_steps)
     pidx = np.clip(np.round(tk / kinematic.dt).astype(int), 0, len(kinematic.q) - 1)
     nq = pm.nq
     kin_q = np.zeros((n_all + 1, nq))

@@ -104,7 +104,7 @@ def _make_system():
             n = int(receding.knots)
             self._n, self._h = n, float(dynamic_cfg.knot)
             self._problem = WindowProblem(self._pm, spec, dynamic_cfg, n, ground_stiffness)
-            self._floor = swing_floor(self.dyn.stance, dynamic_cfg.clearance)
+            self._floor = swing_floor(self.dyn.stance, dynamic_cfg.clearance, dynamic_cfg.landing_steps)
             q0 = joint_map.to_model(plan.q[0])
             self._kp, self._kd = joint_gains(plant, model, spec, q0, receding.joint_frequency, 1.0)
             self._kp_swing, self._kd_swing = (joint_gains(plant, model, spec, q0, receding.swing_frequency, 1.0)
