@@ -87,8 +87,6 @@ class DynamicPlanConfig:
     landing_speed: float = 0.3
     #: the steps before a touchdown over which ``landing_speed`` bounds the foot's motion (1: the landing step)
     landing_steps: int = 1
-    #: over the steps before the landing's, bound only the foot's vertical motion (the bounce is vertical)
-    landing_vertical: bool = False
     #: largest vertical force on one foot, N
     f_max: float = 2000.0
     #: smallest vertical force on a foot the schedule puts down, as a fraction of the robot's weight (a foot the
@@ -104,7 +102,7 @@ class DynamicPlanConfig:
 
     def validate(self, where: str = "dynamic_plan") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
-        for name in ("enabled", "compliant_ground", "landing_vertical"):
+        for name in ("enabled", "compliant_ground"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{where}.{name} = {getattr(self, name)!r} is invalid: must be true or false "
                                  "(DynamicPlanConfig)")
@@ -255,7 +253,7 @@ class WindowProblem:
         # the steps before a landing's, from the window's second on (its first starts from a measured state)
         for back in range(1, min(int(cfg.landing_steps), n - 1)):
             early = d[:, 1 + back:] * (1 - d[:, back:-1])  # the step from knot i to i + 1, i = 0 .. n - 1 - back
-            for rows in ((fz,) if cfg.landing_vertical else (fx, fz)):
+            for rows in (fx, fz):
                 step = early[:, 1:] * (rows[:, 2:n + 1 - back] - rows[:, 1:n - back])
                 opti.subject_to(opti.bounded(-self.landing_step, ca.vec(step), self.landing_step))
         fxx, fzz = f[0::2, :], f[1::2, :]
