@@ -8,6 +8,12 @@
 # CI runs).  `make test-fast`: the unit tests only (no test marked `slow`: no long closed-loop runs).
 # bash: the pip step reads PIPESTATUS (pip's own exit status behind the filter of its output)
 SHELL := /bin/bash
+# The runs' numerics, the same on every x86 machine: OpenBLAS on one thread (above), and numpy's AVX2 kernels where
+# the CPU has AVX-512 (numpy picks its sin, cos, exp, ... kernels at run time and its AVX-512 ones round
+# differently; the chaotic closed loops amplify that: on an AVX-512 machine the kinematic stack's ramp stays up
+# and the 3-D turn falls at 11.1 s, where with AVX2 the one falls at 17.8 s and the other holds; disabling a
+# feature the CPU lacks is a no-op)
+NUMERICS := OPENBLAS_NUM_THREADS=1 NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
 VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
@@ -28,24 +34,24 @@ $(STAMP): pyproject.toml scripts/install-system-deps.sh
 	@echo "setup: done"
 
 report: setup
-	OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_stack.yaml \
+	$(NUMERICS) $(VENV)/bin/drake-gait run diagrams/paper_ramp.yaml --compare diagrams/paper_ramp_stack.yaml \
 	  --compare diagrams/paper_ramp_receding_stack.yaml --compare diagrams/paper_ramp_3d.yaml --out report
 
 test: setup
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadfile
+	$(NUMERICS) $(PY) -m pytest -q -n 2 --dist loadfile
 
 test-fast: setup
-	OPENBLAS_NUM_THREADS=1 $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
+	$(NUMERICS) $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
 
-# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 3.5 hours on 2 cores; each
+# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 2.5 hours on 2 cores; each
 # campaign resumes what out/acceptance/<campaign>/ holds), then their targets (acceptance/, not part of `make test`)
 ACCEPTANCE := receding_robustness_plant receding_robustness receding_robustness_push receding_robustness_mass
 acceptance: setup
 	for c in $(ACCEPTANCE); do \
-	  OPENBLAS_NUM_THREADS=1 $(VENV)/bin/drake-gait campaign campaigns/$$c.yaml --out out/acceptance/$$c --workers 2 \
+	  $(NUMERICS) $(VENV)/bin/drake-gait campaign campaigns/$$c.yaml --out out/acceptance/$$c --workers 2 \
 	    || exit 1; \
 	done
-	$(PY) -m pytest -q acceptance
+	$(NUMERICS) $(PY) -m pytest -q acceptance
 
 lint: setup
 	$(VENV)/bin/ruff check .
