@@ -17,7 +17,7 @@ pitch, then the 12 joints, model convention) and the four feet's ground forces (
 * a foot the schedule puts down is on the ground (sphere centre a radius up; with ``compliant_ground``, its
   load's static deflection ``fz / k`` below that, ``k`` the plant's contact stiffness) and, down at two successive knots,
   keeps its x (no slip); a swing foot is over the floor ``r + clearance (1 - (2u - 1)^4)`` (u: the swing's
-  fraction; 0 at its last knot); a foot coming down moved at most ``landing_speed * h`` in x and in z over that
+  fraction; 0 over its last ``landing_steps`` knots); a foot coming down moved at most ``landing_speed * h`` in x and in z over that
   step and over the ``landing_steps - 1`` before it (from a window's second step on: its first starts from a
   measured state) (the simulation's compliant ground bounces a foot that arrives fast); the first step has no
   impulse;
