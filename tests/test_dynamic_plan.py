@@ -145,6 +145,8 @@ def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
 def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(trot):
     # a receding window (drake_gait/control/receding.py) starts from the simulation's state: here the
     # plan's at a knot where a foot lands next, with the trunk 8 mm higher (its stance feet off the ground)
+    import casadi as ca
+
     from drake_gait.control.dynamic_plan import WindowProblem, swing_floor
 
     loaded, run, _ = trot
@@ -170,6 +172,11 @@ def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(t
     feet = np.array([np.asarray(pm.feet(qk)) for qk in q])
     sink = f[:, 1::2] / k if cfg.compliant_ground else 0.0
     np.testing.assert_allclose((feet[:, 1, :] + sink)[1:][stance[1:]], spec.foot_radius, atol=1e-6)
+    # the cost is the sum of squares of its residuals (WindowProblem.cost_residuals, a Gauss-Newton model's)
+    o = prob.opti
+    cost = float(o.value(o.f))
+    assert cost > 0.0
+    assert float(o.value(ca.sumsqr(prob.cost_residuals))) == pytest.approx(cost, rel=1e-9)
     # the measured window alone may not be solved as a plan's: the same start refused without `measured`
     _, _, _, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
                                  (dyn.q[sl], dyn.v[sl], dyn.forces[sl]), (0.0, 0.0, 0.0))

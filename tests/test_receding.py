@@ -19,6 +19,8 @@ def test_config_errors_are_one_line_and_name_the_key():
         RecedingConfig(joint_frequency=float("inf")).validate("x")
     with pytest.raises(ValueError, match=r"^receding.swing_frequency = -1.0 is invalid: must be in \[0, 50\] Hz"):
         RecedingConfig(swing_frequency=-1.0).validate()
+    with pytest.raises(ValueError, match=r"^receding.lift_resolve = 0.1 is invalid: must be in \[0, 0.05\] m \(0: off\)"):
+        RecedingConfig(lift_resolve=0.1).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match=r"controller.receding.enabled' \(from override\) = True is invalid: the "

@@ -271,8 +271,16 @@ class WindowProblem:
         if self.speed_reference > 0.0:
             self.w_speed = opti.parameter(1, n + 1)  # per knot: solve() sets it from the command
             speed_cost = ca.sum2(self.w_speed * (v[bq, :] - self.v_cmd) ** 2)
+            speed_res = ca.sqrt(self.w_speed) * (v[bq, :] - self.v_cmd)
         else:
             speed_cost = cfg.speed_weight * ca.sumsqr(v[bq, :] - self.v_cmd)
+            speed_res = math.sqrt(cfg.speed_weight) * (v[bq, :] - self.v_cmd)
+        # the cost as a sum of squares, |residuals|^2 (a Gauss-Newton step's model: :class:`RealTimeIteration`)
+        self.cost_residuals = ca.vertcat(ca.vec(q[jq, :] - self.q_gen), ca.vec(speed_res),
+                                         math.sqrt(cfg.force_weight) * ca.vec(f),
+                                         math.sqrt(1e-6 / h) * ca.vec(v[:, 1:] - v[:, :-1]),
+                                         math.sqrt(cfg.torque_weight) * ca.vec(resm[jq, :]),
+                                         math.sqrt(cfg.force_rate_weight) * ca.vec(f[:, 1:] - f[:, :-1]))
         cost = (ca.sumsqr(q[jq, :] - self.q_gen)
                 + speed_cost
                 + cfg.force_weight * ca.sumsqr(f)
@@ -290,6 +298,17 @@ class WindowProblem:
         ``measured``: ``start`` is a measured state (a receding window), so knot 0's foot and limit rows are dropped
         and a foot landing at knot 1 may move as far as the ground is from it (1 mm more), if that is more than the
         landing bound. Returns (q, v, f, status)."""
+        self.set_window(q_gen, v_cmd, down, floor, start, guess, v_base0, measured)
+        o = self.opti
+        try:
+            sol = o.solve()
+            val, status = sol.value, sol.stats()["return_status"]
+        except RuntimeError:
+            val, status = o.debug.value, o.stats()["return_status"]
+        return np.asarray(val(self.q)).T, np.asarray(val(self.v)).T, np.asarray(val(self.f)).T, status
+
+    def set_window(self, q_gen, v_cmd, down, floor, start, guess, v_base0, measured: bool = False) -> None:
+        """Set the window's parameters and initial guess (:meth:`solve`'s arguments) without solving."""
         o = self.opti
         o.set_value(self.q_gen, q_gen.T)
         o.set_value(self.v_cmd, v_cmd[None, :])
@@ -312,12 +331,6 @@ class WindowProblem:
         o.set_initial(self.q, guess[0].T)
         o.set_initial(self.v, guess[1].T)
         o.set_initial(self.f, guess[2].T)
-        try:
-            sol = o.solve()
-            val, status = sol.value, sol.stats()["return_status"]
-        except RuntimeError:
-            val, status = o.debug.value, o.stats()["return_status"]
-        return np.asarray(val(self.q)).T, np.asarray(val(self.v)).T, np.asarray(val(self.f)).T, status
 
 
 def optimise(traj, spec, plant, model, kinematic, cfg: DynamicPlanConfig, initial_speed: float = 0.0,

@@ -47,6 +47,9 @@ class RecedingConfig:
     #: the same for the joints of a leg whose foot is off the ground (the schedule's swing, or a foot the schedule
     #: puts down that the ground does not hold yet), Hz (0: ``joint_frequency``)
     swing_frequency: float = 0.0
+    #: re-solve at a knot between the ``every`` ones when a foot the schedule puts down there is above the ground
+    #: by more than this, m (a landing that bounced: the window then plans from it); 0: only every ``every`` knots
+    lift_resolve: float = 0.0
 
     def validate(self, where: str = "receding") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
@@ -57,6 +60,7 @@ class RecedingConfig:
             "every": (lambda v: int(v) == v and v >= 1, "must be an integer >= 1"),
             "joint_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
             "swing_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: joint_frequency)"),
+            "lift_resolve": (lambda v: 0.0 <= v <= 0.05, "must be in [0, 0.05] m (0: off)"),
         }
         check_numbers(self, rules, where)
         if self.every > self.knots:
@@ -117,7 +121,10 @@ def _make_system():
             self.groups["window_start"] = self.DeclareDiscreteState(np.zeros(2))
             self.groups["window"] = self.DeclareDiscreteState(np.zeros((n + 1) * (2 * nq + 12 + 8)))
             self.groups["window_solves"] = self.DeclareDiscreteState(np.zeros(2))
-            self.DeclarePeriodicDiscreteUpdateEvent(receding.every * self._h, 0.0, self._solve_window)
+            if receding.lift_resolve > 0.0:
+                self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._knot_update)
+            else:
+                self.DeclarePeriodicDiscreteUpdateEvent(receding.every * self._h, 0.0, self._solve_window)
             self.DeclareInitializationDiscreteUpdateEvent(self._solve_window)
 
         def _solve(self, context, discrete):
@@ -127,6 +134,23 @@ def _make_system():
             n, nq = self._n, self._pm.nq
             w = np.asarray(flat).reshape(n + 1, 2 * nq + 20)
             return w[:, :nq], w[:, nq:2 * nq], w[:, 2 * nq:2 * nq + 12], w[:, 2 * nq + 12:]
+
+        def _knot_update(self, context, discrete):
+            """At every knot: the window's solve when ``every`` knots have passed since the last, or when a foot the
+            schedule puts down is above the ground by more than ``lift_resolve``; otherwise nothing changes."""
+            a = int(round(context.get_time() / self._h))
+            start = context.get_discrete_state(self.groups["window_start"]).value()
+            since = a - int(start[0])
+            if start[1] < 0.5 or since >= self.receding.every:
+                self._solve_window(context, discrete)
+                return
+            if since < 1:
+                return
+            x = np.asarray(self._state_in.Eval(context), dtype=float)
+            height = np.asarray(self._pm.feet(x[:self._pm.nq])).reshape(2, 4)[1] - self._radius
+            down = self.dyn.stance[min(a, len(self.dyn.stance) - 1)]
+            if np.any(down & (height > self.receding.lift_resolve)):
+                self._solve_window(context, discrete)
 
         def _solve_window(self, context, discrete):
             x = np.asarray(self._state_in.Eval(context), dtype=float)
