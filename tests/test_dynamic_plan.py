@@ -142,6 +142,28 @@ def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
 
 
 @pytest.mark.slow
+def test_a_lifted_stance_foot_brings_the_next_window_forward():
+    # receding.lift_resolve (off in the scenario files): a window is solved at every knot where a foot the schedule
+    # puts down is more than 2 mm up, besides every third knot; 1.2 s of the trot, with the swing joints at 12 Hz
+    from drake_gait.report import compute_metrics
+    from drake_gait.run import simulate
+    from drake_gait.scenario import load_scenario
+
+    loaded = load_scenario("diagrams/trot_receding_stack.yaml",
+                           {"duration": 1.2, "meshcat.record": False, "controller.receding.lift_resolve": 0.002,
+                            "controller.receding.swing_frequency": 12.0})
+    run = simulate(loaded)
+    m = compute_metrics(run)
+    solves, failed = run.extras["mpc_solves"], run.extras["mpc_failures"]
+    periodic = int(round(1.2 / 0.06)) + 1
+    print(f"lift_resolve 2 mm, 1.2 s trot: fall {m['fall_time']}, windows {solves} ({failed} not solved; every third "
+          f"knot alone: {periodic}), agreement {m['contact_agreement']['per_foot']}")
+    assert m["fall_time"] is None
+    assert solves >= periodic  # when a window comes early, the regular ones count on from it
+    assert failed <= 0.05 * solves
+
+
+@pytest.mark.slow
 def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(trot):
     # a receding window (drake_gait/control/receding.py) starts from the simulation's state: here the
     # plan's at a knot where a foot lands next, with the trunk 8 mm higher (its stance feet off the ground)

@@ -1,11 +1,11 @@
-"""The receding window (drake_gait/control/receding.py): its config's errors. The trot through it is in
-tests/test_dynamic_plan.py (one run for the plan's tests and the window's)."""
+"""The receding window (drake_gait/control/receding.py): its config's errors and when a window is solved. The trot
+through it is in tests/test_dynamic_plan.py (one run for the plan's tests and the window's)."""
 
 from __future__ import annotations
 
 import pytest
 
-from drake_gait.control.receding import RecedingConfig
+from drake_gait.control.receding import RecedingConfig, window_due
 
 
 def test_config_errors_are_one_line_and_name_the_key():
@@ -27,3 +27,13 @@ def test_config_errors_are_one_line_and_name_the_key():
                                             r"receding window re-solves the dynamic plan, so it needs "
                                             r"controller.dynamic_plan.enabled: true"):
         load_scenario("diagrams/trot_stack.yaml", {"controller.receding.enabled": True})
+
+
+def test_a_window_is_due_every_few_knots_and_when_a_stance_foot_is_up():
+    down, up = [True, False, False, True], [0.0, 0.05, 0.0, 0.003]  # RH down by the schedule, 3 mm up
+    assert window_due(3, 3, down, [0.0] * 4, 0.0)  # the regular solve
+    assert not window_due(1, 3, down, up, 0.0)  # lift_resolve off
+    assert window_due(1, 3, down, up, 0.002)  # RH is 3 mm up
+    assert not window_due(1, 3, down, up, 0.004)  # ... under 4 mm
+    assert not window_due(1, 3, [True, False, False, False], up, 0.002)  # only the swing foot (LH) is up
+    assert not window_due(0, 3, down, up, 0.002)  # the knot of the last solve

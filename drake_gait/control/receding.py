@@ -2,7 +2,9 @@
 re-solved from the measured state as the run goes, a whole-body nonlinear MPC in place of the stack's single-body
 force plan and its joint PDs about the retargeted references.
 
-**Contract.** Every ``every`` knots (at the plan's knot times, from t = 0) the window problem of ``knots`` knot
+**Contract.** Every ``every`` knots (at the plan's knot times, from t = 0; with ``lift_resolve`` > 0 also at any knot
+where a foot the schedule puts down is more than ``lift_resolve`` above the ground, the regular solves then counting
+on from it: :func:`window_due`) the window problem of ``knots`` knot
 intervals (:class:`~drake_gait.control.dynamic_plan.WindowProblem`: the same dynamics, costs and bounds as the
 plan's) is solved from the plant's state then (``measured``: knot 0's foot and limit rows dropped, a landing at
 knot 1 allowed to cover the foot's measured gap), on the plan's schedule, the generator's joints and the command,
@@ -66,6 +68,16 @@ class RecedingConfig:
         if self.every > self.knots:
             raise ValueError(f"{where}.every = {self.every!r} is invalid: must be at most knots = {self.knots!r} "
                              "(RecedingConfig)")
+
+
+def window_due(since: int, every: int, down, height, lift_resolve: float) -> bool:
+    """Whether a knot ``since`` knots after the last window's solves a new one (RecedingConfig.lift_resolve): every
+    ``every`` knots, and at a knot in between when a foot the schedule puts down there (``down``, 4 bools) is more than
+    ``lift_resolve`` m above the ground (``height``, the feet's heights over it, m)."""
+    if since >= every:
+        return True
+    return bool(since >= 1 and lift_resolve > 0.0
+                and np.any(np.asarray(down, bool) & (np.asarray(height, dtype=float) > lift_resolve)))
 
 
 def window_guess(dyn, a: int, n: int, x0: np.ndarray, previous):
@@ -140,16 +152,11 @@ def _make_system():
             schedule puts down is above the ground by more than ``lift_resolve``; otherwise nothing changes."""
             a = int(round(context.get_time() / self._h))
             start = context.get_discrete_state(self.groups["window_start"]).value()
-            since = a - int(start[0])
-            if start[1] < 0.5 or since >= self.receding.every:
-                self._solve_window(context, discrete)
-                return
-            if since < 1:
-                return
             x = np.asarray(self._state_in.Eval(context), dtype=float)
             height = np.asarray(self._pm.feet(x[:self._pm.nq])).reshape(2, 4)[1] - self._radius
             down = self.dyn.stance[min(a, len(self.dyn.stance) - 1)]
-            if np.any(down & (height > self.receding.lift_resolve)):
+            if start[1] < 0.5 or window_due(a - int(start[0]), self.receding.every, down, height,
+                                            self.receding.lift_resolve):
                 self._solve_window(context, discrete)
 
         def _solve_window(self, context, discrete):
@@ -217,4 +224,4 @@ def receding_controller(*args, **kwargs):
     return _SYSTEM(*args, **kwargs)
 
 
-__all__ = ["RecedingConfig", "receding_controller", "window_guess"]
+__all__ = ["RecedingConfig", "receding_controller", "window_due", "window_guess"]
