@@ -275,7 +275,7 @@ class WindowProblem:
         else:
             speed_cost = cfg.speed_weight * ca.sumsqr(v[bq, :] - self.v_cmd)
             speed_res = math.sqrt(cfg.speed_weight) * (v[bq, :] - self.v_cmd)
-        # the cost as a sum of squares, |residuals|^2 (a Gauss-Newton step's model: :class:`RealTimeIteration`)
+        # the cost as a sum of squares, |residuals|^2: a Gauss-Newton model of it (experiments/stack/real_time.py)
         self.cost_residuals = ca.vertcat(ca.vec(q[jq, :] - self.q_gen), ca.vec(speed_res),
                                          math.sqrt(cfg.force_weight) * ca.vec(f),
                                          math.sqrt(1e-6 / h) * ca.vec(v[:, 1:] - v[:, :-1]),
