@@ -142,9 +142,10 @@ def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
 
 
 @pytest.mark.slow
-def test_a_lifted_stance_foot_brings_the_next_window_forward():
-    # receding.lift_resolve (off in the scenario files): a window is solved at every knot where a foot the schedule
-    # puts down is more than 2 mm up, besides every third knot; 1.2 s of the trot, with the swing joints at 12 Hz
+def test_a_trot_with_lift_resolve_stays_up_and_solves_its_windows():
+    # receding.lift_resolve (off in the scenario files) through the closed loop: 1.2 s of the trot with windows also
+    # at knots where a foot the schedule puts down is more than 2 mm up, the swing joints at 12 Hz (when a window is
+    # due is tests/test_receding.py's; measured here 22 windows, one early)
     from drake_gait.report import compute_metrics
     from drake_gait.run import simulate
     from drake_gait.scenario import load_scenario

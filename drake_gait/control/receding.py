@@ -147,13 +147,17 @@ def _make_system():
             w = np.asarray(flat).reshape(n + 1, 2 * nq + 20)
             return w[:, :nq], w[:, nq:2 * nq], w[:, 2 * nq:2 * nq + 12], w[:, 2 * nq + 12:]
 
+        def _foot_heights(self, x):
+            """The four feet's heights over the ground at the plant state ``x`` (sphere bottoms), m."""
+            return np.asarray(self._pm.feet(x[:self._pm.nq])).reshape(2, 4)[1] - self._radius
+
         def _knot_update(self, context, discrete):
             """At every knot: the window's solve when ``every`` knots have passed since the last, or when a foot the
             schedule puts down is above the ground by more than ``lift_resolve``; otherwise nothing changes."""
             a = int(round(context.get_time() / self._h))
             start = context.get_discrete_state(self.groups["window_start"]).value()
             x = np.asarray(self._state_in.Eval(context), dtype=float)
-            height = np.asarray(self._pm.feet(x[:self._pm.nq])).reshape(2, 4)[1] - self._radius
+            height = self._foot_heights(x)
             down = self.dyn.stance[min(a, len(self.dyn.stance) - 1)]
             if start[1] < 0.5 or window_due(a - int(start[0]), self.receding.every, down, height,
                                             self.receding.lift_resolve):
@@ -194,7 +198,7 @@ def _make_system():
             q_ref = (1 - s) * q[j - 1, jq] + s * q[j, jq]
             v_ref = (1 - s) * v[j - 1, jq] + s * v[j, jq]
             if self.receding.swing_frequency > 0.0:
-                height = np.asarray(self._pm.feet(x[:nq])).reshape(2, 4)[1] - self._radius
+                height = self._foot_heights(x)
                 off = ~self.dyn.stance[min(int(a) + j, len(self.dyn.stance) - 1)] | (height > 0.0)
                 kp = np.where(np.repeat(off, 3), self._kp_swing, self._kp)
                 kd = np.where(np.repeat(off, 3), self._kd_swing, self._kd)
