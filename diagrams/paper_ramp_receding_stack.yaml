@@ -12,6 +12,9 @@
 # command (dynamic_plan.speed_reference; experiments/stack/README.md, "The walk's speed": the walk band 0.62 -> 0.83
 # of it), and its ground is the plant's compliant one, each foot down at its load's deflection (compliant_ground; the
 # stiffness is the plant's, closed_loop.ground_stiffness; "The plan on the compliant ground": joints 0.160 -> 0.144).
+# The window's three values beyond its defaults: a window every 2nd knot (40 ms), and also at any knot where a foot
+# the schedule puts down is more than 2 mm up (a landing that bounced), the swing joints' PD at 12 Hz
+# (experiments/stack/README.md, "A window when a stance foot is up": the canter's left front foot 0.79 -> 0.86).
 description: "paper ramp through the locomotion stack on the receding dynamic plan (whole-body MPC), planar base"
 profile: paper-ramp
 duration: null          # the ramp's own length, 20 s
@@ -22,6 +25,6 @@ plant:
   base: planar
 controller: !Stack
   dynamic_plan: {enabled: true, speed_reference: 2.0, compliant_ground: true}
-  receding: {enabled: true}
+  receding: {enabled: true, lift_resolve: 0.002, swing_frequency: 12.0, every: 2}
 meshcat:
   record: true
