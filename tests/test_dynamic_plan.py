@@ -121,8 +121,10 @@ def test_a_trot_plan_keeps_its_constraints_near_the_generators_joints(trot):
 
 @pytest.mark.slow
 def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
-    # trot_receding_stack.yaml (stance_stride 0.28 m, min_load 0.1, compliant_ground): measured 0.89 0.98 0.89 0.98
-    # at 0.93 of the command, joints 0.133 rad, 51 windows all solved; on a rigid ground in the plan 0.88 0.97 0.87
+    # trot_receding_stack.yaml (stance_stride 0.28 m, min_load 0.1, compliant_ground, a window every 2 knots and
+    # when a stance foot is 2 mm up, the swing legs' PD at 12 Hz): measured 0.92 0.95 0.88 0.96 at 0.92 of the
+    # command, joints 0.134 rad, 80 windows all solved; every 3 knots alone and one PD (session 18): 0.89 0.98 0.89
+    # 0.98 at 0.93, joints 0.133, 51 windows; on a rigid ground in the plan 0.88 0.97 0.87
     # 0.97 at 0.90, joints 0.160. At stance_stride 0.48 without min_load (session 14): 0.86
     # 0.97 0.86 0.96 at 0.79, joints 0.167. The stack on the same dynamic plan without the window (the 3 s trot of
     # commit 6af2f2f): 0.89 0.92 0.91 0.91 at 0.76; on the kinematic plan (4 s): 0.75 0.73 0.68 0.72 at 0.33
@@ -142,26 +144,31 @@ def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
 
 
 @pytest.mark.slow
-def test_a_trot_with_lift_resolve_stays_up_and_solves_its_windows():
-    # receding.lift_resolve (off in the scenario files) through the closed loop: 1.2 s of the trot with windows also
-    # at knots where a foot the schedule puts down is more than 2 mm up, the swing joints at 12 Hz (when a window is
-    # due is tests/test_receding.py's; measured here 22 windows, one early)
+def test_a_trot_through_the_window_table_stays_up_on_its_feet():
+    # receding.policy table (drake_gait/control/window_table.py): the windows solved before the run from the plan's
+    # states, the loop evaluating their affine models (gain 0.25); 1.2 s of the trot (the 3 s trot measured 0.93
+    # 0.97 0.88 0.96 at 1.02 of the command, joints 0.131 rad)
     from drake_gait.report import compute_metrics
     from drake_gait.run import simulate
     from drake_gait.scenario import load_scenario
 
     loaded = load_scenario("diagrams/trot_receding_stack.yaml",
-                           {"duration": 1.2, "meshcat.record": False, "controller.receding.lift_resolve": 0.002,
-                            "controller.receding.swing_frequency": 12.0})
+                           {"duration": 1.2, "meshcat.record": False, "controller.receding.policy": "table",
+                            "controller.receding.lift_resolve": 0.0})
     run = simulate(loaded)
     m = compute_metrics(run)
-    solves, failed = run.extras["mpc_solves"], run.extras["mpc_failures"]
-    periodic = int(round(1.2 / 0.06)) + 1
-    print(f"lift_resolve 2 mm, 1.2 s trot: fall {m['fall_time']}, windows {solves} ({failed} not solved; every third "
-          f"knot alone: {periodic}), agreement {m['contact_agreement']['per_foot']}")
+    table = run.diagram.GetSubsystemByName("stack")._table
+    x = run.column("x")
+    speed = (x[-1] - x[0]) / (run.t[-1] - run.t[0]) / float(run.command.mean())
+    agreement = list(m["contact_agreement"]["per_foot"].values())
+    print(f"window table, 1.2 s trot: fall {m['fall_time']}, {len(table.starts)} windows in {table.seconds:.0f} s "
+          f"before the run ({table.not_solved} not solved), agreement {np.round(agreement, 2).tolist()}, speed "
+          f"{speed:.2f}, joints {m['joint_rms_error_rad']['overall']:.3f} rad, real time {run.realtime_factor:.2f}x")
     assert m["fall_time"] is None
-    assert solves >= periodic  # when a window comes early, the regular ones count on from it
-    assert failed <= 0.05 * solves
+    assert table.not_solved == 0 and run.extras["mpc_solves"] >= int(1.2 / 0.04)
+    assert min(agreement) >= 0.85
+    assert speed >= 0.85
+    assert m["joint_rms_error_rad"]["overall"] < 0.2
 
 
 @pytest.mark.slow
@@ -204,6 +211,49 @@ def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(t
     _, _, _, status = prob.solve(dyn.q_generator[sl], np.full(n + 1, 2.69), stance, floor, (q0, v0),
                                  (dyn.q[sl], dyn.v[sl], dyn.forces[sl]), (0.0, 0.0, 0.0))
     assert status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+
+
+@pytest.mark.slow
+def test_a_window_tables_affine_model_is_the_windows_first_order_response(trot):
+    # drake_gait/control/window_table.py: the window solved at the plan's state and its derivatives in the start
+    # (the KKT system with its active rows held) predict the window re-solved from a nearby measured state; the
+    # model's error is second order (it shrinks 5x faster than the step)
+    from drake_gait.control.dynamic_plan import WindowProblem, swing_floor
+    from drake_gait.control.receding import window_guess
+    from drake_gait.control.window_table import window_table
+
+    loaded, run, _ = trot
+    spec = table3()
+    plant, model = _plant()
+    pm = build(plant, model, spec)
+    cfg = loaded.scenario.controller.dynamic_plan
+    dyn = run.diagram.GetSubsystemByName("stack").plan.dynamic
+    prob = WindowProblem(pm, spec, cfg, 10, ground_stiffness(loaded.scenario.plant))
+    floor = swing_floor(dyn.stance, cfg.clearance, cfg.landing_steps)
+    table = window_table(prob, dyn, floor, 2, last=4)
+    assert list(table.starts) == [0, 2, 4] and table.not_solved == 0
+    assert table.w.shape == (3, 3, 2 * pm.nq + 20) and table.dw.shape == (3, 3, 2 * pm.nq + 20, 2 * pm.nq)
+    a, nq = 4, pm.nq
+    x0 = np.concatenate([dyn.q[a], dyn.v[a]])
+    np.testing.assert_allclose(table.window(a, x0, 1.0), table.w[2])  # at the plan's state: the solution
+    np.testing.assert_allclose(table.window(5, x0, 0.3), table.w[2])  # a knot between: the window before it
+    step = np.zeros(2 * nq)
+    step[nq] = 0.02  # the trunk 2 cm/s faster
+    step[nq + 5] = 0.1  # a joint 0.1 rad/s faster
+    errors = []
+    for scale in (1.0, 0.2):
+        x = x0 + scale * step
+        sl, guess = window_guess(dyn, a, 10, x, None)
+        q, v, f, status = prob.solve(dyn.q_generator[sl], dyn.command[sl], dyn.stance[sl], floor[sl], (x[:nq], x[nq:]),
+                                     guess, (0.0, 0.0, 0.0), measured=True)
+        assert status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        true = np.hstack([q[1], v[1], f[1]])
+        model = table.window(a, x, 1.0)[1]
+        model = np.hstack([model[:2 * nq], model[2 * nq + 12:]])
+        change = np.abs(true - np.hstack([table.w[2, 1, :2 * nq], table.w[2, 1, 2 * nq + 12:]])).max()
+        errors.append(np.abs(true - model).max())
+        assert errors[-1] < 0.25 * change
+    assert errors[1] < errors[0] / 10.0
 
 
 def test_a_foot_at_rest_sits_its_load_over_the_ground_stiffness_deep():

@@ -21,6 +21,12 @@ def test_config_errors_are_one_line_and_name_the_key():
         RecedingConfig(swing_frequency=-1.0).validate()
     with pytest.raises(ValueError, match=r"^receding.lift_resolve = 0.1 is invalid: must be in \[0, 0.05\] m \(0: off\)"):
         RecedingConfig(lift_resolve=0.1).validate()
+    with pytest.raises(ValueError, match=r"^receding.policy = 'tables' is invalid: must be 'solve' or 'table'"):
+        RecedingConfig(policy="tables").validate()
+    with pytest.raises(ValueError, match=r"^receding.table_gain = 1.5 is invalid: must be in \[0, 1\]"):
+        RecedingConfig(table_gain=1.5).validate()
+    with pytest.raises(ValueError, match=r"^receding.lift_resolve = 0.002 is invalid: must be 0 under policy 'table'"):
+        RecedingConfig(policy="table", lift_resolve=0.002).validate()
     from drake_gait.scenario import ScenarioError, load_scenario
 
     with pytest.raises(ScenarioError, match=r"controller.receding.enabled' \(from override\) = True is invalid: the "

@@ -221,6 +221,7 @@ class WindowProblem:
         self.v_start = opti.parameter(nq)
         self.v_base0 = opti.parameter(3)
         jq, bq = pm.joint_starts, pm.base_start
+        self.joint_rows = list(jq)  # the joints' rows of q, v and of the inverse dynamics
         effort = np.concatenate([np.asarray(leg.effort, dtype=float) for leg in spec.legs])
         lower = np.concatenate([np.asarray(leg.lower, dtype=float) for leg in spec.legs])
         upper = np.concatenate([np.asarray(leg.upper, dtype=float) for leg in spec.legs])

@@ -22,6 +22,11 @@ forces go to the stack's ``mpc_forces`` port. A window IPOPT does not solve is u
 (:meth:`solve_counts`). Cost: one window of 30 knots takes 1-5 s (IPOPT, exact Hessians): a simulation, not a
 real-time controller.
 
+With ``policy: table`` the windows are solved before the run instead, each from the dynamic plan's state at its
+start knot (:mod:`drake_gait.control.window_table`), and at a window's knot the loop takes its affine model in the
+measured state, the correction scaled by ``table_gain``; the rest is as above. The loop then costs about what the
+stack's joint PDs cost; the table takes 1-3 s a window before the run.
+
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads :class:`RecedingConfig`'s field types.)
 """
 
@@ -52,6 +57,13 @@ class RecedingConfig:
     #: re-solve at a knot between the ``every`` ones when a foot the schedule puts down there is above the ground
     #: by more than this, m (a landing that bounced: the window then plans from it); 0: only every ``every`` knots
     lift_resolve: float = 0.0
+    #: how the loop gets a window: ``solve`` (IPOPT from the measured state, 1-5 s a window) or ``table`` (every
+    #: window solved once before the run from the dynamic plan's state, the loop evaluating its affine model in the
+    #: measured state: :mod:`drake_gait.control.window_table`; needs ``lift_resolve`` 0)
+    policy: str = "solve"
+    #: under ``policy: table``, the share of the affine model's correction the loop applies (1: the window's
+    #: first-order response; experiments/stack/README.md, "The window as a table")
+    table_gain: float = 0.25
 
     def validate(self, where: str = "receding") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
@@ -63,8 +75,14 @@ class RecedingConfig:
             "joint_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
             "swing_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: joint_frequency)"),
             "lift_resolve": (lambda v: 0.0 <= v <= 0.05, "must be in [0, 0.05] m (0: off)"),
+            "table_gain": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
         }
+        if self.policy not in ("solve", "table"):
+            raise ValueError(f"{where}.policy = {self.policy!r} is invalid: must be 'solve' or 'table' (RecedingConfig)")
         check_numbers(self, rules, where)
+        if self.policy == "table" and self.lift_resolve > 0.0:
+            raise ValueError(f"{where}.lift_resolve = {self.lift_resolve!r} is invalid: must be 0 under policy "
+                             "'table' (its windows start every `every` knots) (RecedingConfig)")
         if self.every > self.knots:
             raise ValueError(f"{where}.every = {self.every!r} is invalid: must be at most knots = {self.knots!r} "
                              "(RecedingConfig)")
@@ -104,6 +122,7 @@ def _make_system():
     from .dynamic_plan import WindowProblem, swing_floor
     from .planar_dynamics import build
     from .stack import StackController, joint_gains
+    from .window_table import window_table
 
     class RecedingStackController(StackController):
         """The stack with the receding window of the module docstring in place of its force plan and joint PDs
@@ -133,6 +152,8 @@ def _make_system():
             self.groups["window_start"] = self.DeclareDiscreteState(np.zeros(2))
             self.groups["window"] = self.DeclareDiscreteState(np.zeros((n + 1) * (2 * nq + 12 + 8)))
             self.groups["window_solves"] = self.DeclareDiscreteState(np.zeros(2))
+            self._table = (window_table(self._problem, self.dyn, self._floor, receding.every)
+                           if receding.policy == "table" else None)
             if receding.lift_resolve > 0.0:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._knot_update)
             else:
@@ -171,6 +192,9 @@ def _make_system():
             if start[1] > 0.5:
                 q, v, _, f = self._unpack(context.get_discrete_state(self.groups["window"]).value())
                 previous = (int(start[0]), q, v, f)
+            if self._table is not None:
+                self._table_window(a, x, context, discrete)
+                return
             sl, guess = window_guess(self.dyn, a, self._n, x, previous)
             nq = self._pm.nq
             q, v, f, status = self._problem.solve(self.dyn.q_generator[sl], self.dyn.command[sl], self.dyn.stance[sl],
@@ -184,6 +208,20 @@ def _make_system():
             discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(f[1])
             counts = context.get_discrete_state(self.groups["window_solves"]).value()
             failed = status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+            discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
+                                                                                     counts[1] + failed])
+
+        def _table_window(self, a, x, context, discrete):
+            """The window at knot ``a`` from the table's affine model in the measured state ``x`` (policy table)."""
+            w = self._table.window(a, x, self.receding.table_gain)
+            full = np.vstack([w, np.repeat(w[-1:], self._n + 1 - len(w), axis=0)])
+            nq = self._pm.nq
+            discrete.get_mutable_vector(self.groups["window"]).SetFromVector(full.ravel())
+            discrete.get_mutable_vector(self.groups["window_start"]).SetFromVector([a, 1.0])
+            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(w[1, 2 * nq + 12:])
+            i = int(np.clip(np.searchsorted(self._table.starts, a, side="right") - 1, 0, len(self._table.starts) - 1))
+            failed = self._table.status[i] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+            counts = context.get_discrete_state(self.groups["window_solves"]).value()
             discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
                                                                                      counts[1] + failed])
 
