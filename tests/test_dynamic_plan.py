@@ -165,7 +165,7 @@ def test_a_trot_through_the_window_table_stays_up_on_its_feet():
           f"before the run ({table.not_solved} not solved), agreement {np.round(agreement, 2).tolist()}, speed "
           f"{speed:.2f}, joints {m['joint_rms_error_rad']['overall']:.3f} rad, real time {run.realtime_factor:.2f}x")
     assert m["fall_time"] is None
-    assert table.not_solved == 0 and run.extras["mpc_solves"] >= int(1.2 / 0.04)
+    assert table.not_solved == 0 and run.extras["mpc_solves"] >= int(1.2 / 0.04) and run.extras["mpc_failures"] == 0
     assert min(agreement) >= 0.85
     assert speed >= 0.85
     assert m["joint_rms_error_rad"]["overall"] < 0.2

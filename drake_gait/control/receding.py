@@ -152,8 +152,9 @@ def _make_system():
             self.groups["window_start"] = self.DeclareDiscreteState(np.zeros(2))
             self.groups["window"] = self.DeclareDiscreteState(np.zeros((n + 1) * (2 * nq + 12 + 8)))
             self.groups["window_solves"] = self.DeclareDiscreteState(np.zeros(2))
-            self._table = (window_table(self._problem, self.dyn, self._floor, receding.every)
-                           if receding.policy == "table" else None)
+            # (the windows that reach past the plan's end are left out: the plan runs a second past the run's)
+            self._table = (window_table(self._problem, self.dyn, self._floor, receding.every,
+                                        last=len(self.dyn.t) - 1 - n) if receding.policy == "table" else None)
             if receding.lift_resolve > 0.0:
                 self.DeclarePeriodicDiscreteUpdateEvent(self._h, 0.0, self._knot_update)
             else:

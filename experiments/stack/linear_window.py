@@ -107,22 +107,22 @@ def run(path, duration, overrides):
     built_at = {}
 
     def solve_window(self, context, discrete):
-        if not hasattr(self, "_table"):
+        if not hasattr(self, "_lw_table"):
             import os
             import pickle
             cache = os.environ.get("LW_TABLE")
             t0 = time.perf_counter()
             if cache and os.path.exists(cache):
-                self._table = pickle.load(open(cache, "rb"))
+                self._lw_table = pickle.load(open(cache, "rb"))
             else:
-                self._table = sensitivity_table(self, int(self.receding.every), loaded.duration)
+                self._lw_table = sensitivity_table(self, int(self.receding.every), loaded.duration)
                 if cache:
-                    pickle.dump(self._table, open(cache, "wb"))
+                    pickle.dump(self._lw_table, open(cache, "wb"))
             built_at["s"] = time.perf_counter() - t0
             self._log = []
         x = np.asarray(self._state_in.Eval(context), dtype=float)
         a = int(round(context.get_time() / self._h))
-        x0, rows, status, _ = self._table[a]
+        x0, rows, status, _ = self._lw_table[a]
         dx = (x - x0) * _SCALE
         n, nq = self._n, self._pm.nq
         w = np.zeros((n + 1, 2 * nq + 20))
@@ -155,6 +155,10 @@ def run(path, duration, overrides):
                       "realtime_factor": round(result.realtime_factor, 3), "fall": m["fall_time"],
                       "agreement": m["contact_agreement"]["per_foot"], "speed": round(speed, 3),
                       "joints": round(m["joint_rms_error_rad"]["overall"], 4)}, indent=1))
+    import os
+    if os.environ.get("OUT"):
+        os.makedirs(os.environ["OUT"], exist_ok=True)
+        json.dump(m, open(os.path.join(os.environ["OUT"], "metrics.json"), "w"), default=float)
     ctrl = next(s for s in result.diagram.GetSystems() if hasattr(s, "_log"))
     dq = np.array([r[2] for r in ctrl._log])
     dt = np.array([r[3] for r in ctrl._log])
