@@ -1,9 +1,10 @@
 """The stack's closed loop beside the paper-faithful one (issue 12, "Speed"): the paper ramp through the sagittal
 locomotion stack with its receding window (diagrams/paper_ramp_receding_stack.yaml: the configuration that meets
-the issue's fidelity targets), through the stack on its kinematic plan (diagrams/paper_ramp_stack.yaml) and
-through the paper's closed loop (diagrams/paper_ramp.yaml, eq 27's PD in the plant), each simulated over the same
-span of the ramp through drake_gait.run.simulate (no Meshcat), alternately in this one process, so all see the
-same machine load.
+the issue's fidelity targets), the same with its windows solved before the run (``receding.policy: table``: the
+loop evaluates each window's first-order model), through the stack on its kinematic plan
+(diagrams/paper_ramp_stack.yaml) and through the paper's closed loop (diagrams/paper_ramp.yaml, eq 27's PD in the
+plant), each simulated over the same span of the ramp through drake_gait.run.simulate (no Meshcat), alternately in
+this one process, so all see the same machine load.
 
 Prints each run's simulated time, wall time in AdvanceTo, real-time factor and the time spent outside AdvanceTo
 (building the diagram and posing the robot; for the stack that is mostly its offline retargeting and reference
@@ -38,7 +39,11 @@ sys.path.insert(0, str(ROOT))
 
 from benchmarks.side_by_side import alternate, arguments  # noqa: E402
 
-STACKS = (("stack, receding window", ROOT / "diagrams" / "paper_ramp_receding_stack.yaml"),
+RECEDING = ROOT / "diagrams" / "paper_ramp_receding_stack.yaml"
+#: the receding file with its windows solved before the run (``receding.policy: table``, which has no knot update)
+TABLE = {"controller.receding.policy": "table", "controller.receding.lift_resolve": 0.0}
+STACKS = (("stack, receding window", RECEDING),
+          ("stack, window table", RECEDING, TABLE),
           ("stack, kinematic plan", ROOT / "diagrams" / "paper_ramp_stack.yaml"))
 PAPER = ("paper-faithful loop", ROOT / "diagrams" / "paper_ramp.yaml")
 RUNS = (*STACKS, PAPER)
@@ -52,7 +57,7 @@ def main(argv=None) -> int:
     npf = PAPER[0]
     wp, bp = loop[npf], outside[npf]
     print(f"over the first {args.duration:g} s of the paper ramp: {npf} {args.duration / wp:.2f}x real time (AdvanceTo)")
-    for ns, _ in STACKS:
+    for ns, *_ in STACKS:
         ws, bs = loop[ns], outside[ns]
         ratio, ratio_total = ws / wp, (ws + bs) / (wp + bp)
         print(f"{ns}: {args.duration / ws:.2f}x real time; closed loop (AdvanceTo) wall time / paper-faithful = "

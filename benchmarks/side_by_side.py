@@ -29,14 +29,15 @@ def arguments(description: str, default_duration: float, argv=None) -> argparse.
 
 
 def alternate(runs, duration: float, repeat: int) -> tuple[dict[str, float], dict[str, float]]:
-    """Simulate each ``(name, scenario path)`` of ``runs`` over ``duration`` s, in turn, ``repeat`` times; print a
-    line per run. Returns the medians per name of the AdvanceTo wall time over the span (s; a fall's scaled) and
+    """Simulate each ``(name, scenario path)`` or ``(name, scenario path, overrides)`` of ``runs`` (overrides: dotted
+    scenario keys, as ``drake-gait run --set``) over ``duration`` s, in turn, ``repeat`` times; print a line per run.
+    Returns the medians per name of the AdvanceTo wall time over the span (s; a fall's scaled) and
     of the time outside AdvanceTo (building the diagram, the stack's plan, posing the robot; s)."""
-    loop: dict[str, list[float]] = {name: [] for name, _ in runs}
-    outside: dict[str, list[float]] = {name: [] for name, _ in runs}
+    loop: dict[str, list[float]] = {run[0]: [] for run in runs}
+    outside: dict[str, list[float]] = {run[0]: [] for run in runs}
     for k in range(repeat):
-        for name, path in runs:
-            loaded = dataclasses.replace(load_scenario(path), duration=duration)
+        for name, path, *rest in runs:
+            loaded = dataclasses.replace(load_scenario(path, rest[0] if rest else None), duration=duration)
             start = time.perf_counter()
             run = simulate(loaded, record=False)
             total = time.perf_counter() - start

@@ -1,0 +1,85 @@
+"""A scenario through the product's ``receding.policy: table`` with the window table cached in a pickle, so that
+variants of the loop (``table_gain``, a trust region on the correction) rerun in minutes instead of rebuilding the
+table (525 windows, 15-35 minutes for the 20 s ramp). The cache is keyed by nothing: pass a new path when the plan,
+the window problem or ``every`` change.
+
+    OPENBLAS_NUM_THREADS=1 .venv/bin/python experiments/stack/table_run.py SCENARIO DURATION CACHE.pkl OUT_DIR \
+        [key=value ...]
+
+(``key=value``: scenario keys as ``drake-gait run --set``, values read as JSON; ``controller.receding.policy`` is
+set to ``table`` and ``lift_resolve`` to 0.) Writes OUT_DIR/metrics.json and prints the run's summary, per band
+the joints, agreement and speed, and the corrections' sizes.
+"""
+
+import dataclasses
+import json
+import os
+import pickle
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))
+
+
+def cached_table(cache: str):
+    """Patch :func:`drake_gait.control.window_table.window_table` to load from / save to ``cache``."""
+    from drake_gait.control import window_table as wt
+
+    build = wt.window_table
+
+    def load_or_build(*args, **kwargs):
+        if os.path.exists(cache):
+            with open(cache, "rb") as fh:
+                return pickle.load(fh)
+        table = build(*args, **kwargs)
+        with open(cache, "wb") as fh:
+            pickle.dump(table, fh)
+        return table
+
+    wt.window_table = load_or_build
+
+
+def summary(m: dict) -> dict:
+    bands = m["joint_rms_error_rad"].get("per_band", {})
+    agree = m["contact_agreement"].get("per_band", {})
+    return {"fall": m["fall_time"], "distance": m.get("distance_m"),
+            "joints": m["joint_rms_error_rad"]["overall"],
+            "joints_per_band": {b: round(v, 3) if isinstance(v, float) else v for b, v in bands.items()},
+            "agreement": m["contact_agreement"]["per_foot"],
+            "lowest_foot_per_band": {b: round(min(v["per_foot"].values()), 3) for b, v in agree.items()},
+            "speed_ratio": {b: round(v["ratio"], 3) for b, v in m["mean_speed_mps"].items()
+                            if isinstance(v, dict) and v.get("ratio") is not None}}
+
+
+def main(argv):
+    path, duration, cache, out, *sets = argv
+    cached_table(cache)
+    from drake_gait.report import compute_metrics
+    from drake_gait.run import simulate
+    from drake_gait.scenario import load_scenario
+
+    ov = {"meshcat.record": False, "controller.receding.policy": "table", "controller.receding.lift_resolve": 0.0}
+    for kv in sets:
+        k, v = kv.split("=", 1)
+        ov[k] = json.loads(v)
+    loaded = dataclasses.replace(load_scenario(path, ov, "table_run"), duration=float(duration))
+    t0 = time.perf_counter()
+    result = simulate(loaded, record=False)
+    total = time.perf_counter() - t0
+    m = compute_metrics(result)
+    os.makedirs(out, exist_ok=True)
+    with open(os.path.join(out, "metrics.json"), "w") as fh:
+        json.dump(m, fh, default=float, indent=1)
+    s = summary(m)
+    s.update(advance_wall_s=round(result.wall_time, 1), outside_s=round(total - result.wall_time, 1),
+             realtime_factor=round(result.realtime_factor, 3), sets=sets)
+    print(json.dumps(s, indent=1, default=float))
+    return result, m
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 5:
+        sys.exit(__doc__)
+    main(sys.argv[1:])
