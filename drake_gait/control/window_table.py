@@ -60,10 +60,12 @@ class WindowTable:
 
 
 def window_table(problem, dyn, floor: np.ndarray, every: int, last: int | None = None, active_tol: float = 1e-7,
-                 regularisation: float = 1e-8) -> WindowTable:
+                 regularisation: float = 1e-8, start_states: dict | None = None) -> WindowTable:
     """The table of the module docstring for ``problem`` (a :class:`~drake_gait.control.dynamic_plan.WindowProblem`)
     on the dynamic plan ``dyn`` and its swing floor ``floor`` (the plan's knots, 4), windows every ``every`` knots
-    from knot 0 to ``last`` (default: the plan's last knot)."""
+    from knot 0 to ``last`` (default: the plan's last knot). ``start_states`` (start knot -> state (2 nq)) replaces
+    the plan's state as a window's start and linearisation point where it has the knot (e.g. the states a closed
+    loop visited)."""
     import casadi as ca
 
     from .receding import window_guess
@@ -92,6 +94,8 @@ def window_table(problem, dyn, floor: np.ndarray, every: int, last: int | None =
     previous = None
     for a in starts:
         x0 = np.concatenate([dyn.q[a], dyn.v[a]])
+        if start_states is not None and int(a) in start_states:
+            x0 = np.asarray(start_states[int(a)], dtype=float).copy()
         sl, guess = window_guess(dyn, int(a), n, x0, previous)
         q, v, f, st = problem.solve(dyn.q_generator[sl], dyn.command[sl], dyn.stance[sl], floor[sl],
                                     (x0[:nq], x0[nq:]), guess, (0.0, 0.0, 0.0), measured=True)

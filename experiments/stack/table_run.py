@@ -19,6 +19,8 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
+
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
@@ -41,6 +43,44 @@ def cached_table(cache: str):
     wt.window_table = load_or_build
 
 
+LOG = []
+
+
+def log_corrections():
+    """Record, at every table window, the knot, the state's distance from the plan's (x - x0) and the correction."""
+    from drake_gait.control import window_table as wt
+
+    evaluate = wt.WindowTable.window
+
+    def window(self, knot, x, gain):
+        w = evaluate(self, knot, x, gain)
+        i = int(np.clip(np.searchsorted(self.starts, knot, side="right") - 1, 0, len(self.starts) - 1))
+        LOG.append((knot, np.asarray(x, dtype=float) - self.x0[i], w[1] - self.w[i][1]))
+        return w
+
+    wt.WindowTable.window = window
+
+
+def print_log(h: float, nq: int = 15) -> None:
+    """Per simulated second: the largest base x, z, pitch offsets from the plan's state, the joints' RMS offset,
+    and the largest joint and torque corrections of the step."""
+    if not LOG:
+        return
+    knots = np.array([k for k, _, _ in LOG])
+    dx = np.array([d for _, d, _ in LOG])
+    dw = np.array([c for _, _, c in LOG])
+    for sec in range(int(knots.max() * h) + 1):
+        sel = (knots * h >= sec) & (knots * h < sec + 1)
+        if not sel.any():
+            continue
+        d, c = dx[sel], dw[sel]
+        print(f"{sec:2d}-{sec + 1:2d} s: base x {np.abs(d[:, 0]).max():6.3f} z {np.abs(d[:, 1]).max():6.3f} pitch "
+              f"{np.abs(d[:, 2]).max():6.3f}  joints RMS {np.sqrt((d[:, 3:nq] ** 2).mean(axis=1)).max():6.3f}  vx "
+              f"{np.abs(d[:, nq]).max():5.2f} vz {np.abs(d[:, nq + 1]).max():5.2f} pitch rate {np.abs(d[:, nq + 2]).max():5.2f}"
+              f"  | correction: joints {np.abs(c[:, 3:nq]).max():6.3f} rad, torques {np.abs(c[:, 2 * nq:2 * nq + 12]).max():7.1f}"
+              f" N m, forces {np.abs(c[:, 2 * nq + 12:]).max():7.1f} N")
+
+
 def summary(m: dict) -> dict:
     bands = m["joint_rms_error_rad"].get("per_band", {})
     agree = m["contact_agreement"].get("per_band", {})
@@ -48,14 +88,17 @@ def summary(m: dict) -> dict:
             "joints": m["joint_rms_error_rad"]["overall"],
             "joints_per_band": {b: round(v, 3) if isinstance(v, float) else v for b, v in bands.items()},
             "agreement": m["contact_agreement"]["per_foot"],
-            "lowest_foot_per_band": {b: round(min(v["per_foot"].values()), 3) for b, v in agree.items()},
+            "lowest_foot_per_band": {b: round(min(v["per_foot"].values()), 3) for b, v in agree.items() if v},
             "speed_ratio": {b: round(v["ratio"], 3) for b, v in m["mean_speed_mps"].items()
                             if isinstance(v, dict) and v.get("ratio") is not None}}
 
 
-def main(argv):
+def main(argv, patch: bool = True):
     path, duration, cache, out, *sets = argv
-    cached_table(cache)
+    if patch:
+        cached_table(cache)
+    if os.environ.get("TABLE_LOG"):
+        log_corrections()
     from drake_gait.report import compute_metrics
     from drake_gait.run import simulate
     from drake_gait.scenario import load_scenario
@@ -76,6 +119,7 @@ def main(argv):
     s.update(advance_wall_s=round(result.wall_time, 1), outside_s=round(total - result.wall_time, 1),
              realtime_factor=round(result.realtime_factor, 3), sets=sets)
     print(json.dumps(s, indent=1, default=float))
+    print_log(0.02)
     return result, m
 
 
