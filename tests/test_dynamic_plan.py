@@ -254,6 +254,12 @@ def test_a_window_tables_affine_model_is_the_windows_first_order_response(trot):
         errors.append(np.abs(true - model).max())
         assert errors[-1] < 0.25 * change
     assert errors[1] < errors[0] / 10.0
+    # start_states: a window solved and linearised about a given state instead of the plan's
+    moved = x0 + 0.2 * step
+    other = window_table(prob, dyn, floor, 2, last=4, start_states={4: moved})
+    np.testing.assert_allclose(other.x0[2], moved)
+    np.testing.assert_allclose(other.w[2, 0, :2 * nq], moved, atol=1e-6)
+    np.testing.assert_allclose(other.x0[:2], table.x0[:2])
 
 
 def test_a_foot_at_rest_sits_its_load_over_the_ground_stiffness_deep():

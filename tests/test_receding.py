@@ -25,6 +25,8 @@ def test_config_errors_are_one_line_and_name_the_key():
         RecedingConfig(policy="tables").validate()
     with pytest.raises(ValueError, match=r"^receding.table_gain = 1.5 is invalid: must be in \[0, 1\]"):
         RecedingConfig(table_gain=1.5).validate()
+    with pytest.raises(ValueError, match=r"^receding.table_trust = -0.1 is invalid: must be in \[0, 10\] rad"):
+        RecedingConfig(table_trust=-0.1).validate()
     with pytest.raises(ValueError, match=r"^receding.lift_resolve = 0.002 is invalid: must be 0 under policy 'table'"):
         RecedingConfig(policy="table", lift_resolve=0.002).validate()
     from drake_gait.scenario import ScenarioError, load_scenario

@@ -25,7 +25,9 @@ real-time controller.
 With ``policy: table`` the windows are solved before the run instead, each from the dynamic plan's state at its
 start knot (:mod:`drake_gait.control.window_table`), and at a window's knot the loop takes its affine model in the
 measured state, the correction scaled by ``table_gain``; the rest is as above. The loop then costs about what the
-stack's joint PDs cost; the table takes 1-3 s a window before the run.
+stack's joint PDs cost; the table takes 1-3 s a window before the run. With ``table_trust`` > 0 a window whose
+model moves a joint's next knot further than that from the table's solution is solved as under ``solve``
+(counted with the others in :meth:`solve_counts`).
 
 (No ``from __future__ import annotations``: ``yaml_load_typed`` reads :class:`RecedingConfig`'s field types.)
 """
@@ -64,6 +66,10 @@ class RecedingConfig:
     #: under ``policy: table``, the share of the affine model's correction the loop applies (1: the window's
     #: first-order response; experiments/stack/README.md, "The window as a table")
     table_gain: float = 0.25
+    #: under ``policy: table``, solve the window (IPOPT, as ``solve``) instead where the affine model moves a joint's
+    #: next knot more than this from the table's solution, rad (the state is then too far from the plan's for a
+    #: first-order model); 0: never
+    table_trust: float = 0.0
 
     def validate(self, where: str = "receding") -> None:
         """Raise ValueError (one line: the field, its value, the rule) for the first value out of range."""
@@ -76,6 +82,7 @@ class RecedingConfig:
             "swing_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: joint_frequency)"),
             "lift_resolve": (lambda v: 0.0 <= v <= 0.05, "must be in [0, 0.05] m (0: off)"),
             "table_gain": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
+            "table_trust": (lambda v: 0.0 <= v <= 10.0, "must be in [0, 10] rad (0: never solve)"),
         }
         if self.policy not in ("solve", "table"):
             raise ValueError(f"{where}.policy = {self.policy!r} is invalid: must be 'solve' or 'table' (RecedingConfig)")
@@ -193,9 +200,10 @@ def _make_system():
             if start[1] > 0.5:
                 q, v, _, f = self._unpack(context.get_discrete_state(self.groups["window"]).value())
                 previous = (int(start[0]), q, v, f)
-            if self._table is not None:
-                self._table_window(a, x, context, discrete)
+            if self._table is not None and self._table_window(a, x, context, discrete):
                 return
+            if self._table is not None:
+                previous = None  # a table window holds only its first knots: the plan is the guess
             sl, guess = window_guess(self.dyn, a, self._n, x, previous)
             nq = self._pm.nq
             q, v, f, status = self._problem.solve(self.dyn.q_generator[sl], self.dyn.command[sl], self.dyn.stance[sl],
@@ -212,19 +220,24 @@ def _make_system():
             discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
                                                                                      counts[1] + failed])
 
-        def _table_window(self, a, x, context, discrete):
-            """The window at knot ``a`` from the table's affine model in the measured state ``x`` (policy table)."""
+        def _table_window(self, a, x, context, discrete) -> bool:
+            """The window at knot ``a`` from the table's affine model in the measured state ``x`` (policy table);
+            False, with nothing set, where the model moves a joint further than ``table_trust`` (to be solved)."""
             w = self._table.window(a, x, self.receding.table_gain)
+            i = int(np.clip(np.searchsorted(self._table.starts, a, side="right") - 1, 0, len(self._table.starts) - 1))
+            jq, nq = np.asarray(self._pm.joint_starts), self._pm.nq
+            trust = self.receding.table_trust
+            if trust > 0.0 and np.abs(w[1, jq] - self._table.w[i][1, jq]).max() > trust:
+                return False
             full = np.vstack([w, np.repeat(w[-1:], self._n + 1 - len(w), axis=0)])
-            nq = self._pm.nq
             discrete.get_mutable_vector(self.groups["window"]).SetFromVector(full.ravel())
             discrete.get_mutable_vector(self.groups["window_start"]).SetFromVector([a, 1.0])
             discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(w[1, 2 * nq + 12:])
-            i = int(np.clip(np.searchsorted(self._table.starts, a, side="right") - 1, 0, len(self._table.starts) - 1))
             failed = self._table.status[i] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
             counts = context.get_discrete_state(self.groups["window_solves"]).value()
             discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
                                                                                      counts[1] + failed])
+            return True
 
         def _calc_actuation(self, context, output: BasicVector) -> None:
             x = np.asarray(self._state_in.Eval(context), dtype=float)

@@ -69,6 +69,10 @@ def print_log(h: float, nq: int = 15) -> None:
     knots = np.array([k for k, _, _ in LOG])
     dx = np.array([d for _, d, _ in LOG])
     dw = np.array([c for _, _, c in LOG])
+    big = np.abs(dw[:, 3:nq]).max(axis=1)
+    print(f"{len(LOG)} table windows; the joints' correction above 0.1 / 0.2 / 0.3 / 0.5 rad in "
+          f"{(big > 0.1).sum()} / {(big > 0.2).sum()} / {(big > 0.3).sum()} / {(big > 0.5).sum()} of them (with "
+          f"table_trust, those above it are solved instead)")
     for sec in range(int(knots.max() * h) + 1):
         sel = (knots * h >= sec) & (knots * h < sec + 1)
         if not sel.any():
