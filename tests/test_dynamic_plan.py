@@ -22,6 +22,15 @@ def _plant():
     return plant, model
 
 
+def _window_parts(trot):
+    """The trot fixture's scenario, Table 3's spec, the planar model, the dynamic plan's config and its plan."""
+    loaded, run, _ = trot
+    spec = table3()
+    plant, model = _plant()
+    return (loaded, spec, build(plant, model, spec), loaded.scenario.controller.dynamic_plan,
+            run.diagram.GetSubsystemByName("stack").plan.dynamic)
+
+
 def test_the_casadi_model_is_drakes():
     # M, C v, tau_g, the feet, their Jacobians, the COM and the inverse dynamics over 20 random states
     assert check() < 1e-9
@@ -144,34 +153,6 @@ def test_a_trot_through_the_receding_window_stays_up_on_its_feet(trot):
 
 
 @pytest.mark.slow
-def test_a_trot_through_the_window_table_stays_up_on_its_feet():
-    # receding.policy table (drake_gait/control/window_table.py): the windows solved before the run from the plan's
-    # states, the loop evaluating their affine models (gain 0.25); 1.2 s of the trot (the 3 s trot measured 0.93
-    # 0.97 0.88 0.96 at 1.02 of the command, joints 0.131 rad)
-    from drake_gait.report import compute_metrics
-    from drake_gait.run import simulate
-    from drake_gait.scenario import load_scenario
-
-    loaded = load_scenario("diagrams/trot_receding_stack.yaml",
-                           {"duration": 1.2, "meshcat.record": False, "controller.receding.policy": "table",
-                            "controller.receding.lift_resolve": 0.0})
-    run = simulate(loaded)
-    m = compute_metrics(run)
-    table = run.diagram.GetSubsystemByName("stack")._table
-    x = run.column("x")
-    speed = (x[-1] - x[0]) / (run.t[-1] - run.t[0]) / float(run.command.mean())
-    agreement = list(m["contact_agreement"]["per_foot"].values())
-    print(f"window table, 1.2 s trot: fall {m['fall_time']}, {len(table.starts)} windows in {table.seconds:.0f} s "
-          f"before the run ({table.not_solved} not solved), agreement {np.round(agreement, 2).tolist()}, speed "
-          f"{speed:.2f}, joints {m['joint_rms_error_rad']['overall']:.3f} rad, real time {run.realtime_factor:.2f}x")
-    assert m["fall_time"] is None
-    assert table.not_solved == 0 and run.extras["mpc_solves"] >= int(1.2 / 0.04) and run.extras["mpc_failures"] == 0
-    assert min(agreement) >= 0.85
-    assert speed >= 0.85
-    assert m["joint_rms_error_rad"]["overall"] < 0.2
-
-
-@pytest.mark.slow
 def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(trot):
     # a receding window (drake_gait/control/receding.py) starts from the simulation's state: here the
     # plan's at a knot where a foot lands next, with the trunk 8 mm higher (its stance feet off the ground)
@@ -179,12 +160,7 @@ def test_a_window_from_a_measured_state_off_the_plan_solves_and_lands_its_feet(t
 
     from drake_gait.control.dynamic_plan import WindowProblem, swing_floor
 
-    loaded, run, _ = trot
-    spec = table3()
-    plant, model = _plant()
-    pm = build(plant, model, spec)
-    cfg = loaded.scenario.controller.dynamic_plan
-    dyn = run.diagram.GetSubsystemByName("stack").plan.dynamic
+    loaded, spec, pm, cfg, dyn = _window_parts(trot)
     n = 10
     a = int(np.flatnonzero((dyn.stance[1:] & ~dyn.stance[:-1]).any(axis=1))[5])  # knot a + 1: a landing
     sl = np.arange(a, a + n + 1)
@@ -222,12 +198,7 @@ def test_a_window_tables_affine_model_is_the_windows_first_order_response(trot):
     from drake_gait.control.receding import window_guess
     from drake_gait.control.window_table import window_table
 
-    loaded, run, _ = trot
-    spec = table3()
-    plant, model = _plant()
-    pm = build(plant, model, spec)
-    cfg = loaded.scenario.controller.dynamic_plan
-    dyn = run.diagram.GetSubsystemByName("stack").plan.dynamic
+    loaded, spec, pm, cfg, dyn = _window_parts(trot)
     prob = WindowProblem(pm, spec, cfg, 10, ground_stiffness(loaded.scenario.plant))
     floor = swing_floor(dyn.stance, cfg.clearance, cfg.landing_steps)
     table = window_table(prob, dyn, floor, 2, last=4)

@@ -224,7 +224,7 @@ def _make_system():
             """The window at knot ``a`` from the table's affine model in the measured state ``x`` (policy table);
             False, with nothing set, where the model moves a joint further than ``table_trust`` (to be solved)."""
             w = self._table.window(a, x, self.receding.table_gain)
-            i = int(np.clip(np.searchsorted(self._table.starts, a, side="right") - 1, 0, len(self._table.starts) - 1))
+            i = self._table.entry(a)
             jq, nq = np.asarray(self._pm.joint_starts), self._pm.nq
             trust = self.receding.table_trust
             if trust > 0.0 and np.abs(w[1, jq] - self._table.w[i][1, jq]).max() > trust:

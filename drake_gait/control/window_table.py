@@ -51,10 +51,14 @@ class WindowTable:
         """The windows IPOPT did not solve (their affine model is that of the point it stopped at)."""
         return sum(s not in ("Solve_Succeeded", "Solved_To_Acceptable_Level") for s in self.status)
 
+    def entry(self, knot: int) -> int:
+        """The index of the window that serves ``knot``: the last that starts at or before it."""
+        return int(np.clip(np.searchsorted(self.starts, knot, side="right") - 1, 0, len(self.starts) - 1))
+
     def window(self, knot: int, x: np.ndarray, gain: float) -> np.ndarray:
         """The window starting at ``knot`` (the last entry at or before it) from the measured state ``x`` (2 nq):
         ``w + gain dw (x - x0)``, (every + 1, 2 nq + 20)."""
-        i = int(np.clip(np.searchsorted(self.starts, knot, side="right") - 1, 0, len(self.starts) - 1))
+        i = self.entry(knot)
         dx = np.asarray(x, dtype=float) - self.x0[i]
         return self.w[i] + gain * (self.dw[i] @ dx)
 

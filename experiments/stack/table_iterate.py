@@ -74,7 +74,7 @@ def main(argv):
         last = max(k for k, _, _ in table_run.LOG)
         cut = (far - int(round(back / 0.02))) if far is not None else last + 1
         for k, dx, _ in table_run.LOG:
-            i = int(np.clip(np.searchsorted(table.starts, k, side="right") - 1, 0, len(table.starts) - 1))
+            i = table.entry(k)
             if k < cut and table.starts[i] == k:
                 states[int(k)] = table.x0[i] + dx
         print(f"round {r}: first window far from its nominal state at knot {far}; {len(states)} states taken "

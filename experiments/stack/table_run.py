@@ -54,7 +54,7 @@ def log_corrections():
 
     def window(self, knot, x, gain):
         w = evaluate(self, knot, x, gain)
-        i = int(np.clip(np.searchsorted(self.starts, knot, side="right") - 1, 0, len(self.starts) - 1))
+        i = self.entry(knot)
         LOG.append((knot, np.asarray(x, dtype=float) - self.x0[i], w[1] - self.w[i][1]))
         return w
 
