@@ -10,8 +10,9 @@ back, a jump to 3 m/s, three seeded random profiles, friction 0.6, trunk mass +-
 and mid-gallop): no fall (metrics.json's ``fall_criterion``: |pitch| > 0.7 rad, the trunk below 0.22 m, or a body
 other than a foot on the ground).
 
-A target the stack does not reach is a strict xfail with the number measured; it fails only on an
-AssertionError, so a run that is missing or raised fails outright."""
+A target the stack does not reach is a strict xfail with the number measured (``pytest.mark.xfail(strict=True,
+raises=AssertionError)``, so a run that is missing or raised fails outright); at the files' configuration there is
+none."""
 
 from __future__ import annotations
 
@@ -57,10 +58,6 @@ def ramp(acceptance_out) -> dict:
     return matches[0].metrics
 
 
-def _xfail(reason: str):
-    return pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)
-
-
 def test_ramp_no_fall(ramp):
     assert not ramp["fell"], f"fell at {ramp['fall_time']} s: {ramp['fall_reason']}"
 
@@ -89,13 +86,9 @@ def test_ramp_contact_agreement_at_least_0_90_per_foot(ramp):
     assert min(per_foot.values()) >= 0.90, per_foot
 
 
-_AGREEMENT_MISS = {"canter": "measured (session 17, compliant_ground): the left front foot 0.79 in the canter (it "
-                             "lands, bounces and hovers 1-3 mm up through most of its 0.09 s stance)"}
-
-
-@pytest.mark.parametrize("band", [pytest.param(b, marks=_xfail(_AGREEMENT_MISS[b])) if b in _AGREEMENT_MISS else b
-                                  for b in BANDS])
+@pytest.mark.parametrize("band", BANDS)
 def test_ramp_contact_agreement_at_least_0_85_per_foot_in_every_band(ramp, band):
+    # (the canter's left front foot: 0.79 before the files' lift_resolve / swing_frequency / every 2, 0.855 at them)
     per_foot = ramp["contact_agreement"]["per_band"][band]["per_foot"]
     assert min(per_foot.values()) >= 0.85, per_foot
 
