@@ -43,7 +43,7 @@ test: setup
 test-fast: setup
 	$(NUMERICS) $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
 
-# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 2.5 hours on 2 cores; each
+# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 3 hours on 2 cores; each
 # campaign resumes what out/acceptance/<campaign>/ holds), then their targets (acceptance/, not part of `make test`)
 ACCEPTANCE := receding_robustness_plant receding_robustness receding_robustness_push receding_robustness_mass
 acceptance: setup
