@@ -8,7 +8,6 @@ active); the closed loop then evaluates ``window(x) ~ window(x_plan) + S (x - x_
 Prints the table's build time, the run's AdvanceTo wall time, fall, agreement, speed and joints.
 """
 
-import dataclasses
 import json
 import sys
 import time
@@ -98,9 +97,6 @@ def sensitivity_table(ctrl, every: int, last: float, tol: float = 1e-7, reg: flo
 
 def run(path, duration, overrides):
     from drake_gait.control import receding
-    from drake_gait.report import compute_metrics
-    from drake_gait.run import simulate
-    from drake_gait.scenario import load_scenario
 
     cls = receding._make_system()
     receding._SYSTEM = cls
@@ -115,7 +111,7 @@ def run(path, duration, overrides):
             if cache and os.path.exists(cache):
                 self._lw_table = pickle.load(open(cache, "rb"))
             else:
-                self._lw_table = sensitivity_table(self, int(self.receding.every), loaded.duration)
+                self._lw_table = sensitivity_table(self, int(self.receding.every), float(duration))
                 if cache:
                     pickle.dump(self._lw_table, open(cache, "wb"))
             built_at["s"] = time.perf_counter() - t0
@@ -139,15 +135,10 @@ def run(path, duration, overrides):
         discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1, counts[1]])
 
     cls._solve_window = solve_window
-    ov = {"meshcat.record": False, "controller.receding.lift_resolve": 0.0}
-    for kv in overrides:
-        k, v = kv.split("=", 1)
-        ov[k] = json.loads(v)
-    loaded = dataclasses.replace(load_scenario(path, ov, "linear_window"), duration=float(duration))
-    t0 = time.perf_counter()
-    result = simulate(loaded, record=False)
-    total = time.perf_counter() - t0
-    m = compute_metrics(result)
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from table_run import simulate_with
+
+    result, m, total = simulate_with(path, duration, {}, overrides, "linear_window")
     x = result.column("x")
     speed = (x[-1] - x[0]) / (result.t[-1] - result.t[0]) / float(result.command.mean())
     print(json.dumps({"table_s": round(built_at.get("s", 0.0), 1), "advance_wall_s": round(result.wall_time, 1)

@@ -97,25 +97,30 @@ def summary(m: dict) -> dict:
                             if isinstance(v, dict) and v.get("ratio") is not None}}
 
 
+def simulate_with(path, duration, overrides: dict, sets, source: str):
+    """Simulate ``path`` for ``duration`` s without Meshcat and ``lift_resolve`` 0, with ``overrides`` and the
+    ``key=value`` strings ``sets`` (values as JSON): (the run, its metrics, the wall time of the whole run, s)."""
+    from drake_gait.report import compute_metrics
+    from drake_gait.run import simulate
+    from drake_gait.scenario import load_scenario
+
+    ov = {"meshcat.record": False, "controller.receding.lift_resolve": 0.0, **overrides}
+    for kv in sets:
+        k, v = kv.split("=", 1)
+        ov[k] = json.loads(v)
+    loaded = dataclasses.replace(load_scenario(path, ov, source), duration=float(duration))
+    t0 = time.perf_counter()
+    result = simulate(loaded, record=False)
+    return result, compute_metrics(result), time.perf_counter() - t0
+
+
 def main(argv, patch: bool = True):
     path, duration, cache, out, *sets = argv
     if patch:
         cached_table(cache)
     if os.environ.get("TABLE_LOG"):
         log_corrections()
-    from drake_gait.report import compute_metrics
-    from drake_gait.run import simulate
-    from drake_gait.scenario import load_scenario
-
-    ov = {"meshcat.record": False, "controller.receding.policy": "table", "controller.receding.lift_resolve": 0.0}
-    for kv in sets:
-        k, v = kv.split("=", 1)
-        ov[k] = json.loads(v)
-    loaded = dataclasses.replace(load_scenario(path, ov, "table_run"), duration=float(duration))
-    t0 = time.perf_counter()
-    result = simulate(loaded, record=False)
-    total = time.perf_counter() - t0
-    m = compute_metrics(result)
+    result, m, total = simulate_with(path, duration, {"controller.receding.policy": "table"}, sets, "table_run")
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, "metrics.json"), "w") as fh:
         json.dump(m, fh, default=float, indent=1)
