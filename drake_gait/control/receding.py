@@ -195,15 +195,14 @@ def _make_system():
         def _solve_window(self, context, discrete):
             x = np.asarray(self._state_in.Eval(context), dtype=float)
             a = int(round(context.get_time() / self._h))
-            start = context.get_discrete_state(self.groups["window_start"]).value()
-            previous = None
-            if start[1] > 0.5:
-                q, v, _, f = self._unpack(context.get_discrete_state(self.groups["window"]).value())
-                previous = (int(start[0]), q, v, f)
             if self._table is not None and self._table_window(a, x, context, discrete):
                 return
-            if self._table is not None:
-                previous = None  # a table window holds only its first knots: the plan is the guess
+            start = context.get_discrete_state(self.groups["window_start"]).value()
+            previous = None
+            # (a table window holds only its first knots: after one, the plan is the guess)
+            if start[1] > 0.5 and self._table is None:
+                q, v, _, f = self._unpack(context.get_discrete_state(self.groups["window"]).value())
+                previous = (int(start[0]), q, v, f)
             sl, guess = window_guess(self.dyn, a, self._n, x, previous)
             nq = self._pm.nq
             q, v, f, status = self._problem.solve(self.dyn.q_generator[sl], self.dyn.command[sl], self.dyn.stance[sl],
@@ -212,32 +211,32 @@ def _make_system():
             tau = np.zeros((self._n + 1, 12))
             for k in range(1, self._n + 1):
                 tau[k] = np.asarray(self._problem.residual(q[k], v[k], v[k - 1], f[k])).ravel()[self._pm.joint_starts]
-            discrete.get_mutable_vector(self.groups["window"]).SetFromVector(np.hstack([q, v, tau, f]).ravel())
-            discrete.get_mutable_vector(self.groups["window_start"]).SetFromVector([a, 1.0])
-            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(f[1])
-            counts = context.get_discrete_state(self.groups["window_solves"]).value()
-            failed = status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-            discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
-                                                                                     counts[1] + failed])
+            self._store_window(a, np.hstack([q, v, tau, f]), status, context, discrete)
 
         def _table_window(self, a, x, context, discrete) -> bool:
             """The window at knot ``a`` from the table's affine model in the measured state ``x`` (policy table);
             False, with nothing set, where the model moves a joint further than ``table_trust`` (to be solved)."""
             w = self._table.window(a, x, self.receding.table_gain)
             i = self._table.entry(a)
-            jq, nq = np.asarray(self._pm.joint_starts), self._pm.nq
+            jq = np.asarray(self._pm.joint_starts)
             trust = self.receding.table_trust
             if trust > 0.0 and np.abs(w[1, jq] - self._table.w[i][1, jq]).max() > trust:
                 return False
             full = np.vstack([w, np.repeat(w[-1:], self._n + 1 - len(w), axis=0)])
-            discrete.get_mutable_vector(self.groups["window"]).SetFromVector(full.ravel())
+            self._store_window(a, full, self._table.status[i], context, discrete)
+            return True
+
+        def _store_window(self, a, window, status, context, discrete):
+            """Window ``window`` ((n + 1, 2 nq + 20): q, v, torques, forces per knot) from knot ``a`` into the state,
+            its knot-1 forces to the force port, and the count of windows (and of those IPOPT did not solve)."""
+            nq = self._pm.nq
+            discrete.get_mutable_vector(self.groups["window"]).SetFromVector(np.asarray(window).ravel())
             discrete.get_mutable_vector(self.groups["window_start"]).SetFromVector([a, 1.0])
-            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(w[1, 2 * nq + 12:])
-            failed = self._table.status[i] not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+            discrete.get_mutable_vector(self.groups["forces"]).SetFromVector(window[1, 2 * nq + 12:])
             counts = context.get_discrete_state(self.groups["window_solves"]).value()
+            failed = status not in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
             discrete.get_mutable_vector(self.groups["window_solves"]).SetFromVector([counts[0] + 1,
                                                                                      counts[1] + failed])
-            return True
 
         def _calc_actuation(self, context, output: BasicVector) -> None:
             x = np.asarray(self._state_in.Eval(context), dtype=float)
