@@ -25,6 +25,7 @@ from .control.config3d import Stack3dGains
 from .control.dynamic_plan import DynamicPlanConfig
 from .control.receding import RecedingConfig
 from .control.retarget import RetargetConfig
+from .control.sagittal3d import FrontalGains
 from .control.stack import StackGains
 from .whole_body import WholeBodyBand, WholeBodyGains
 
@@ -143,9 +144,17 @@ class Stack3d:
     ``plant.base: free``; the scenario's ``yaw_rate`` and ``lateral_speed`` feed its command inputs)."""
 
     gains: Stack3dGains = field(default_factory=Stack3dGains)
+    #: the planar stack on the 3-D robot instead (:mod:`drake_gait.control.sagittal3d`): the sagittal stack (its
+    #: dynamic plan and receding window) on the 3-D state projected onto the sagittal plane drives the 12 sagittal
+    #: joints, ``frontal`` the ab/adduction joints; ``gains`` is then not used. None: the centroidal stack above
+    sagittal: Stack | None = None
+    frontal: FrontalGains = field(default_factory=FrontalGains)
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")
+        if self.sagittal is not None:
+            self.sagittal.validate(f"{where}.sagittal")
+        self.frontal.validate(f"{where}.frontal")
 
 
 #: the controller choices (the scenario's ``controller`` tags); the first is the default

@@ -127,16 +127,30 @@ def build3d(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=No
         a.set_effort_limit(float(limit) * config.effort_scale)
     plant.Finalize()
 
-    stack = builder.AddSystem(Stack3dController(spec, plant, model, loaded.gait_params, QUADRUPED_JOINT_MAP,
-                                                controller.gains))
-    stack.set_name("stack3d")
-    for name in ("q_desired", "qdot_desired", "leg_phases", "stance"):
-        builder.Connect(generator.GetOutputPort(name), stack.GetInputPort(name))
-    builder.Connect(source.get_output_port(), stack.GetInputPort("speed"))
-    builder.Connect(yaw.get_output_port(), stack.GetInputPort("yaw_rate"))
-    builder.Connect(lat.get_output_port(), stack.GetInputPort("lateral_speed"))
-    builder.Connect(plant.get_state_output_port(), stack.GetInputPort("plant_state"))
-    _connect_through_effort_limits(builder, plant, model, actuators, stack.GetOutputPort("actuation"))
+    if controller.sagittal is not None:
+        from .sagittal3d import add_sagittal_stack
+
+        # the planar stack plans over the whole run's command (as closed_loop's !Stack)
+        _, speeds = loaded.profile.sample(loaded.gait_params.sample_period, loaded.duration + 1.0)
+        ctx0 = plant.CreateDefaultContext()
+        set_leg_positions(plant, ctx0, model, QUADRUPED_JOINT_MAP.to_model(
+            TrajectoryGenerator(loaded.gait_params).peek(float(speeds[0])).q))
+        torques, stack, _, side = add_sagittal_stack(
+            builder, plant, model, spec, controller.sagittal, controller.frontal, config, loaded.gait_params, speeds,
+            generator, lat.get_output_port(), standing_height(plant, ctx0, model))
+        stack.keep_alive = side  # the planar model the window plans with lives in that builder
+    else:
+        stack = builder.AddSystem(Stack3dController(spec, plant, model, loaded.gait_params, QUADRUPED_JOINT_MAP,
+                                                    controller.gains))
+        stack.set_name("stack3d")
+        for name in ("q_desired", "qdot_desired", "leg_phases", "stance"):
+            builder.Connect(generator.GetOutputPort(name), stack.GetInputPort(name))
+        builder.Connect(source.get_output_port(), stack.GetInputPort("speed"))
+        builder.Connect(yaw.get_output_port(), stack.GetInputPort("yaw_rate"))
+        builder.Connect(lat.get_output_port(), stack.GetInputPort("lateral_speed"))
+        builder.Connect(plant.get_state_output_port(), stack.GetInputPort("plant_state"))
+        torques = stack.GetOutputPort("actuation")
+    _connect_through_effort_limits(builder, plant, model, actuators, torques)
 
     feet = builder.AddSystem(FootContactSensor(plant, model, config.contact_force_threshold, robot=spec))
     feet.set_name("foot_contact_sensor")
@@ -194,6 +208,9 @@ def posed_simulator3d(loaded: LoadedScenario, built: Built3d) -> Simulator:
     u0 = float(built.command[0])
     first = TrajectoryGenerator(loaded.gait_params).peek(u0)
     q, qd = QUADRUPED_JOINT_MAP.to_model(first.q, first.qdot)
+    if getattr(built.stack, "plan", None) is not None:
+        # the planar stack's references start at its retargeted first sample (as closed_loop.initialize)
+        q, qd = QUADRUPED_JOINT_MAP.to_model(built.stack.plan.q[0], built.stack.plan.qdot[0])
     set_leg_positions(plant, pctx, model, q)
     for name, rate in zip(JOINT_NAMES, qd, strict=True):
         plant.GetJointByName(name, model).set_angular_rate(pctx, float(rate))

@@ -1,0 +1,242 @@
+"""The planar stack on the free-floating 3-D robot (issue 13; beyond the paper): the sagittal locomotion stack of the
+planar base (:mod:`drake_gait.control.stack` with its dynamic plan and receding window) drives the 12 sagittal
+joints from the 3-D state projected onto the sagittal plane, and a frontal balance drives the four ab/adduction
+joints. The planar base is then the special case of a robot whose roll, yaw and lateral motion are held.
+
+**Contract.**
+
+- :class:`SagittalProjection`: the 3-D plant's state in (quaternion floating base, 16 joints), the planar model's
+  state out (its ``planar_base`` (x, z, nose-up pitch) and 12 joints, then their rates), all in the heading frame:
+  x the trunk's world x (the window's costs and rows do not depend on it), z its height, pitch the nose-up angle of
+  the trunk's x axis over the horizontal (``asin R_20``), vx the trunk origin's speed along the heading, vz its
+  vertical speed, the pitch rate the angular velocity about the heading frame's -y.
+- :class:`FrontalBalance`: the 3-D state, the generator's ``stance`` (4) and the ``lateral_speed`` command in; the
+  four ab/adduction torques out (LEGS order), before the effort limits:
+
+    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate) / n_stance - d_s qd_i,
+    swing legs:                    tau_i = kp_i (-roll + asin(dy / L) - q_i) + kd_i (-roll_rate - qd_i),
+                                   dy = clip(k_y (v_y - v_y,cmd), +-max_step),
+
+  ``roll`` the trunk's roll (ZYX), ``v_y`` the trunk's speed across the heading, ``L`` the standing trunk height.
+  The stance legs together hold the trunk's roll as a second-order response at ``roll_frequency`` of the whole
+  robot's roll inertia about the trunk origin (``K_r = I w^2``, ``D_r = 2 zeta I w``); a swing leg's hip roll puts
+  its leg upright in the world, its foot stepped across by Raibert's lateral term (Raibert 1986), at
+  ``swing_frequency`` of the joint's own inertia (the plant's mass-matrix diagonal, as the stack's
+  :func:`~drake_gait.control.stack.joint_gains`).
+"""
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from .dynamic_plan import check_numbers
+
+
+@dataclass
+class FrontalGains:
+    """The frontal balance's values (module docstring). (No ``from __future__ import annotations``:
+    ``yaml_load_typed`` reads the field types.)"""
+
+    #: the stance legs' hold on the trunk's roll: natural frequency (Hz) of the whole robot's roll inertia
+    roll_frequency: float = 3.0
+    #: the swing legs' hip-roll PD: natural frequency (Hz) of the joint's own inertia
+    swing_frequency: float = 8.0
+    #: damping ratio of both
+    damping_ratio: float = 1.0
+    #: a stance leg's own hip-roll damping, N m s/rad
+    stance_damping: float = 5.0
+    #: Raibert's lateral step per m/s of lateral-speed error, s, and its bound, m
+    lateral_gain: float = 0.1
+    max_step: float = 0.1
+
+    def validate(self, where: str = "frontal") -> None:
+        rules = {
+            "roll_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
+            "swing_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
+            "damping_ratio": (lambda v: 0.0 < v <= 5.0, "must be in (0, 5]"),
+            "stance_damping": (lambda v: 0.0 <= v <= 1000.0, "must be in [0, 1000] N m s/rad"),
+            "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
+            "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
+        }
+        check_numbers(self, rules, where)
+
+
+def heading_frame_state(q_wxyz, p, w_world, v_world):
+    """(roll, nose-up pitch, yaw), the angular velocity (roll rate, nose-up pitch rate, yaw rate) and the
+    translational velocity (along, across, up) in the heading frame of a free body at orientation ``q_wxyz``."""
+    w, x, y, z = (float(a) for a in q_wxyz)
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / n, x / n, y / n, z / n
+    r20 = 2.0 * (x * z - w * y)
+    r21 = 2.0 * (y * z + w * x)
+    r22 = 1.0 - 2.0 * (x * x + y * y)
+    r00 = 1.0 - 2.0 * (y * y + z * z)
+    r10 = 2.0 * (x * y + w * z)
+    yaw = math.atan2(r10, r00)
+    roll = math.atan2(r21, r22)
+    pitch_up = math.asin(max(-1.0, min(1.0, r20)))
+    c, s = math.cos(yaw), math.sin(yaw)
+    wx, wy, wz = (float(a) for a in w_world)
+    vx, vy, vz = (float(a) for a in v_world)
+    return ((roll, pitch_up, yaw), (c * wx + s * wy, -(-s * wx + c * wy), wz), (c * vx + s * vy, -s * vx + c * vy, vz))
+
+
+def _make_systems():
+    from pydrake.systems.framework import BasicVector, LeafSystem
+
+    class SagittalProjection(LeafSystem):
+        """The 3-D state -> the planar model's state (module docstring)."""
+
+        def __init__(self, plant3d, model3d, plant2d, model2d, joint_names):
+            super().__init__()
+            nq3, nq2 = plant3d.num_positions(), plant2d.num_positions()
+            base = plant3d.GetBodyByName("trunk", model3d)
+            if not base.is_floating_base_body():
+                raise ValueError("SagittalProjection: the 3-D model's trunk must be a free body (plant.base: free)")
+            self._q_base = base.floating_positions_start()
+            self._v_base = nq3 + base.floating_velocities_start_in_v()
+            planar = plant2d.GetJointByName("planar_base", model2d)
+            self._q2_base, self._v2_base = planar.position_start(), nq2 + planar.velocity_start()
+            self._src_q = [plant3d.GetJointByName(j, model3d).position_start() for j in joint_names]
+            self._src_v = [nq3 + plant3d.GetJointByName(j, model3d).velocity_start() for j in joint_names]
+            self._dst_q = [plant2d.GetJointByName(j, model2d).position_start() for j in joint_names]
+            self._dst_v = [nq2 + plant2d.GetJointByName(j, model2d).velocity_start() for j in joint_names]
+            self._n_out = plant2d.num_multibody_states()
+            self._in = self.DeclareVectorInputPort("plant_state", plant3d.num_multibody_states())
+            self.DeclareVectorOutputPort("planar_state", self._n_out, self._calc)
+
+        def project(self, x3) -> np.ndarray:
+            x3 = np.asarray(x3, dtype=float)
+            qb, vb = self._q_base, self._v_base
+            (_, pitch, _), (_, pitch_rate, _), (v_along, _, v_up) = heading_frame_state(
+                x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3], x3[vb + 3:vb + 6])
+            out = np.zeros(self._n_out)
+            out[self._q2_base:self._q2_base + 3] = (x3[qb + 4], x3[qb + 6], pitch)
+            out[self._v2_base:self._v2_base + 3] = (v_along, v_up, pitch_rate)
+            out[self._dst_q] = x3[self._src_q]
+            out[self._dst_v] = x3[self._src_v]
+            return out
+
+        def _calc(self, context, output: BasicVector) -> None:
+            output.SetFromVector(self.project(self._in.Eval(context)))
+
+    class FrontalBalance(LeafSystem):
+        """The ab/adduction torques of the module docstring."""
+
+        def __init__(self, plant3d, model3d, abduction_joints, gains: FrontalGains, standing_height: float):
+            super().__init__()
+            gains.validate("controller.frontal")
+            self.gains = gains
+            nq3 = plant3d.num_positions()
+            base = plant3d.GetBodyByName("trunk", model3d)
+            self._q_base = base.floating_positions_start()
+            self._v_base = nq3 + base.floating_velocities_start_in_v()
+            joints = [plant3d.GetJointByName(j, model3d) for j in abduction_joints]
+            self._jq = [j.position_start() for j in joints]
+            self._jv = [nq3 + j.velocity_start() for j in joints]
+            ctx = plant3d.CreateDefaultContext()
+            m = plant3d.CalcMassMatrix(ctx)
+            inertia = np.array([m[j.velocity_start(), j.velocity_start()] for j in joints])
+            w_sw = 2.0 * math.pi * gains.swing_frequency
+            self._kp = (inertia * w_sw * w_sw).tolist()
+            self._kd = (2.0 * gains.damping_ratio * inertia * w_sw).tolist()
+            bodies = [plant3d.get_body(b) for b in plant3d.GetBodyIndices(model3d)]
+            spatial = plant3d.CalcSpatialInertia(ctx, base.body_frame(), [b.index() for b in bodies])
+            self.roll_inertia = float(spatial.CalcRotationalInertia().get_moments()[0])
+            w_r = 2.0 * math.pi * gains.roll_frequency
+            self._k_roll = self.roll_inertia * w_r * w_r
+            self._d_roll = 2.0 * gains.damping_ratio * self.roll_inertia * w_r
+            self._height = float(standing_height)
+            self._state_in = self.DeclareVectorInputPort("plant_state", plant3d.num_multibody_states())
+            self._stance_in = self.DeclareVectorInputPort("stance", 4)
+            self._lateral_in = self.DeclareVectorInputPort("lateral_speed", 1)
+            self.DeclareVectorOutputPort("abduction_torque", 4, self._calc)
+
+        def torques(self, x3, stance, lateral_speed: float) -> np.ndarray:
+            x3 = np.asarray(x3, dtype=float)
+            qb, vb, g = self._q_base, self._v_base, self.gains
+            (roll, _, _), (roll_rate, _, _), (_, v_across, _) = heading_frame_state(
+                x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3], x3[vb + 3:vb + 6])
+            down = [bool(s > 0.5) for s in stance]
+            n_down = sum(down)
+            hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
+            dy = max(-g.max_step, min(g.max_step, g.lateral_gain * (v_across - lateral_speed)))
+            step = math.asin(max(-1.0, min(1.0, dy / self._height)))
+            tau = np.zeros(4)
+            for i in range(4):
+                q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
+                if down[i]:
+                    tau[i] = hold - g.stance_damping * qd
+                else:
+                    tau[i] = self._kp[i] * (-roll + step - q) + self._kd[i] * (-roll_rate - qd)
+            return tau
+
+        def _calc(self, context, output: BasicVector) -> None:
+            output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
+                                              float(self._lateral_in.Eval(context)[0])))
+
+    return SagittalProjection, FrontalBalance
+
+
+SagittalProjection, FrontalBalance = _make_systems()
+
+
+def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: FrontalGains, plant_config, params,
+                       speeds, generator, lateral_port, standing_height: float):
+    """Add to ``builder`` the planar stack ``sagittal`` (a :class:`~drake_gait.controllers.Stack` with its dynamic
+    plan and receding window) on the 3-D plant through :class:`SagittalProjection`, and :class:`FrontalBalance`,
+    their torques muxed in the 3-D actuators' order (the 12 sagittal joints, then the 4 ab/adduction joints). The
+    planar model the window plans with is built beside it (``plant_config``'s time step and contact), not
+    simulated. Returns (the 16 torques' output port, the stack system, the planar plant and its builder)."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+    from pydrake.systems.framework import DiagramBuilder
+    from pydrake.systems.primitives import Multiplexer
+
+    from ..closed_loop import _add_ground, ground_stiffness
+    from ..core.generator import generate
+    from ..model import QUADRUPED_JOINT_MAP, add_quadruped
+    from ..robots import ROBOTS
+    from .receding import receding_controller
+    from .stack import StackController, reference_plan
+
+    spec2d = ROBOTS["table3"]()
+    side = DiagramBuilder()
+    plant2d, _ = AddMultibodyPlant(MultibodyPlantConfig(time_step=plant_config.time_step,
+                                                        discrete_contact_approximation="sap", contact_model="point"),
+                                   side)
+    model2d = add_quadruped(plant2d, "planar", plant_config.contact_params())
+    _add_ground(plant2d, plant_config)
+    plant2d.Finalize()
+    k_ground = ground_stiffness(plant_config)
+    speeds = np.asarray(speeds, dtype=float)
+    initial_speed = float(speeds[0]) if plant_config.initial_speed_from_command else 0.0
+    plan = reference_plan(generate(speeds, params), spec2d, plant2d, model2d, sagittal.retarget,
+                          smoothing=sagittal.gains.reference_smoothing, dynamic=sagittal.dynamic_plan,
+                          initial_speed=initial_speed, ground_stiffness=k_ground)
+    if sagittal.receding.enabled:
+        system = receding_controller(plant2d, model2d, spec2d, plan, QUADRUPED_JOINT_MAP, sagittal.gains,
+                                     sagittal.receding, sagittal.dynamic_plan, ground_stiffness=k_ground)
+    else:
+        system = StackController(plant2d, model2d, spec2d, plan, QUADRUPED_JOINT_MAP, sagittal.gains)
+    stack = builder.AddSystem(system)
+    stack.set_name("stack")
+    project = builder.AddSystem(SagittalProjection(plant3d, model3d, plant2d, model2d, spec2d.joint_names))
+    project.set_name("sagittal_projection")
+    builder.Connect(plant3d.get_state_output_port(), project.get_input_port())
+    builder.Connect(project.get_output_port(), stack.GetInputPort("plant_state"))
+    builder.Connect(generator.GetOutputPort("stance"), stack.GetInputPort("stance"))
+    balance = builder.AddSystem(FrontalBalance(plant3d, model3d, [leg.abduction.joint for leg in spec3d.legs], frontal,
+                                               standing_height))
+    balance.set_name("frontal_balance")
+    builder.Connect(plant3d.get_state_output_port(), balance.GetInputPort("plant_state"))
+    builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
+    builder.Connect(lateral_port, balance.GetInputPort("lateral_speed"))
+    mux = builder.AddSystem(Multiplexer([12, 4]))
+    mux.set_name("sagittal_frontal_torques")
+    builder.Connect(stack.GetOutputPort("actuation"), mux.get_input_port(0))
+    builder.Connect(balance.get_output_port(), mux.get_input_port(1))
+    return mux.get_output_port(), stack, plant2d, side
+
+
+__all__ = ["FrontalBalance", "FrontalGains", "SagittalProjection", "add_sagittal_stack", "heading_frame_state"]
