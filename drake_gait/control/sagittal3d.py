@@ -10,19 +10,30 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   x the trunk's world x (the window's costs and rows do not depend on it), z its height, pitch the nose-up angle of
   the trunk's x axis over the horizontal (``asin R_20``), vx the trunk origin's speed along the heading, vz its
   vertical speed, the pitch rate the angular velocity about the heading frame's -y.
-- :class:`FrontalBalance`: the 3-D state, the generator's ``stance`` (4) and the ``lateral_speed`` command in; the
-  four ab/adduction torques out (LEGS order), before the effort limits:
+- :class:`FrontalBalance`: the 3-D state, the generator's ``stance`` (4), the ``lateral_speed`` (m/s) and
+  ``yaw_rate`` (rad/s) commands in; the four ab/adduction torques out (LEGS order), before the effort limits:
 
-    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate) / n_stance - d_s qd_i,
-    swing legs:                    tau_i = kp_i (-roll + asin(dy / L) - q_i) + kd_i (-roll_rate - qd_i),
-                                   dy = clip(k_y (v_y - v_y,cmd), +-max_step),
+    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate) / n_stance - L x_i M_z / sum_stance x_j^2
+                                           - L F_y / n_stance - d_s qd_i,
+                                   M_z = K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate),
+                                   F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
+                                   y_s = mean_stance (y_i + L sin(q_i + roll)),
+    swing legs:                    tau_i = kp_i (-roll + asin(dy_i / L) - q_i) + kd_i (-roll_rate - qd_i),
+                                   dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_w x_i yaw_rate_cmd, +-max_step),
 
-  ``roll`` the trunk's roll (ZYX), ``v_y`` the trunk's speed across the heading, ``L`` the standing trunk height.
-  The stance legs together hold the trunk's roll as a second-order response at ``roll_frequency`` of the whole
-  robot's roll inertia about the trunk origin (``K_r = I w^2``, ``D_r = 2 zeta I w``); a swing leg's hip roll puts
-  its leg upright in the world, its foot stepped across by Raibert's lateral term (Raibert 1986), at
-  ``swing_frequency`` of the joint's own inertia (the plant's mass-matrix diagonal, as the stack's
-  :func:`~drake_gait.control.stack.joint_gains`).
+  ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
+  ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
+  ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
+  ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``), ``m`` the robot's
+  mass. ``F_y`` moves the trunk over its stance feet at ``lateral_frequency`` (``w_l``), bounded by ``lateral_force``
+  (``f_lat``) of the weight: without it four legs down keep the trunk level but let it slide sideways on them (the
+  legs tilting together, roll unchanged). The stance legs together hold the trunk's roll as a second-order response at ``roll_frequency`` of
+  the whole robot's roll inertia about the trunk origin (``K_r = I w^2``, ``D_r = 2 zeta I w``), and its heading
+  at ``yaw_frequency`` of its yaw inertia, by lateral foot forces ``M_z x_i / sum x_j^2`` (a stance leg's hip-roll
+  torque ``tau`` pushes its foot sideways with ``-tau / L``); a swing leg's hip roll puts its leg upright in the
+  world, its foot stepped across by Raibert's lateral term (Raibert 1986) and, turning, ahead of the turn by
+  ``k_w x_i`` per rad/s (``yaw_step``), at ``swing_frequency`` of the joint's own inertia (the plant's
+  mass-matrix diagonal, as the stack's :func:`~drake_gait.control.stack.joint_gains`).
 """
 
 import math
@@ -46,9 +57,20 @@ class FrontalGains:
     damping_ratio: float = 1.0
     #: a stance leg's own hip-roll damping, N m s/rad
     stance_damping: float = 5.0
+    #: the stance legs' hold on the heading: natural frequency (Hz) of the whole robot's yaw inertia (0: off)
+    yaw_frequency: float = 1.5
+    #: the stance legs' hold on the trunk's place over its stance feet: natural frequency, Hz, and the lateral force's
+    #: bound, a share of the weight
+    lateral_frequency: float = 1.0
+    lateral_force: float = 0.3
     #: Raibert's lateral step per m/s of lateral-speed error, s, and its bound, m
     lateral_gain: float = 0.1
     max_step: float = 0.1
+    #: the share of the hip's lateral offset a swing foot steps in toward the mid-line (0: under the hip; 1: on the
+    #: mid-line, where a pair of feet down on one side still carries the trunk)
+    narrow: float = 0.0
+    #: a swing foot's step across per m ahead of the trunk and rad/s of commanded yaw rate, s (half a stance)
+    yaw_step: float = 0.12
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
@@ -56,7 +78,12 @@ class FrontalGains:
             "swing_frequency": (lambda v: 0.0 < v <= 50.0, "must be in (0, 50] Hz"),
             "damping_ratio": (lambda v: 0.0 < v <= 5.0, "must be in (0, 5]"),
             "stance_damping": (lambda v: 0.0 <= v <= 1000.0, "must be in [0, 1000] N m s/rad"),
+            "yaw_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
+            "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
+            "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
+            "lateral_frequency": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] Hz"),
+            "lateral_force": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the weight"),
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
         }
         check_numbers(self, rules, where)
@@ -143,38 +170,73 @@ def _make_systems():
             self._kd = (2.0 * gains.damping_ratio * inertia * w_sw).tolist()
             bodies = [plant3d.get_body(b) for b in plant3d.GetBodyIndices(model3d)]
             spatial = plant3d.CalcSpatialInertia(ctx, base.body_frame(), [b.index() for b in bodies])
-            self.roll_inertia = float(spatial.CalcRotationalInertia().get_moments()[0])
+            moments = spatial.CalcRotationalInertia().get_moments()
+            self.roll_inertia, self.yaw_inertia = float(moments[0]), float(moments[2])
             w_r = 2.0 * math.pi * gains.roll_frequency
             self._k_roll = self.roll_inertia * w_r * w_r
             self._d_roll = 2.0 * gains.damping_ratio * self.roll_inertia * w_r
+            w_y = 2.0 * math.pi * gains.yaw_frequency
+            self._k_yaw = self.yaw_inertia * w_y * w_y
+            self._d_yaw = 2.0 * gains.damping_ratio * self.yaw_inertia * w_y
+            trunk_pose = plant3d.EvalBodyPoseInWorld(ctx, base)
+            hips = [trunk_pose.inverse().multiply(plant3d.EvalBodyPoseInWorld(ctx, j.child_body()).translation())
+                    for j in joints]
+            self._x, self._y = [float(h[0]) for h in hips], [float(h[1]) for h in hips]
             self._height = float(standing_height)
+            self.mass = float(spatial.get_mass())
+            w_l = 2.0 * math.pi * gains.lateral_frequency
+            self._k_lat, self._d_lat = self.mass * w_l * w_l, 2.0 * gains.damping_ratio * self.mass * w_l
+            self._f_lat = gains.lateral_force * self.mass * 9.81
             self._state_in = self.DeclareVectorInputPort("plant_state", plant3d.num_multibody_states())
             self._stance_in = self.DeclareVectorInputPort("stance", 4)
             self._lateral_in = self.DeclareVectorInputPort("lateral_speed", 1)
+            self._yaw_rate_in = self.DeclareVectorInputPort("yaw_rate", 1)
+            # the commanded heading: the yaw-rate command integrated
+            self._heading = self.DeclareDiscreteState(np.zeros(1))
+            self._period = 0.01
+            self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
             self.DeclareVectorOutputPort("abduction_torque", 4, self._calc)
 
-        def torques(self, x3, stance, lateral_speed: float) -> np.ndarray:
+        def _integrate(self, context, discrete):
+            psi = context.get_discrete_state(self._heading).value()[0]
+            rate = float(self._yaw_rate_in.Eval(context)[0])
+            discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
+
+        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0) -> np.ndarray:
+            """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
+            commands (lateral speed m/s, yaw rate rad/s, heading rad)."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
-            (roll, _, _), (roll_rate, _, _), (_, v_across, _) = heading_frame_state(
+            (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
                 x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3], x3[vb + 3:vb + 6])
             down = [bool(s > 0.5) for s in stance]
             n_down = sum(down)
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
-            dy = max(-g.max_step, min(g.max_step, g.lateral_gain * (v_across - lateral_speed)))
-            step = math.asin(max(-1.0, min(1.0, dy / self._height)))
+            yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
+            m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
+            xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
+            dy0 = g.lateral_gain * (v_across - lateral_speed)
+            f_y, L = 0.0, self._height
+            if n_down:
+                y_s = sum(self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll) for i in range(4) if down[i]) / n_down
+                f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
+                f_y = max(-self._f_lat, min(self._f_lat, f_y))
             tau = np.zeros(4)
             for i in range(4):
                 q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
                 if down[i]:
-                    tau[i] = hold - g.stance_damping * qd
+                    tau[i] = hold - L * (self._x[i] * m_z / xx + f_y / n_down) - g.stance_damping * qd
                 else:
+                    dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
+                    step = math.asin(max(-1.0, min(1.0, dy / self._height)))
                     tau[i] = self._kp[i] * (-roll + step - q) + self._kd[i] * (-roll_rate - qd)
             return tau
 
         def _calc(self, context, output: BasicVector) -> None:
             output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
-                                              float(self._lateral_in.Eval(context)[0])))
+                                              float(self._lateral_in.Eval(context)[0]),
+                                              float(self._yaw_rate_in.Eval(context)[0]),
+                                              float(context.get_discrete_state(self._heading).value()[0])))
 
     return SagittalProjection, FrontalBalance
 
@@ -183,7 +245,7 @@ SagittalProjection, FrontalBalance = _make_systems()
 
 
 def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: FrontalGains, plant_config, params,
-                       speeds, generator, lateral_port, standing_height: float):
+                       speeds, generator, lateral_port, yaw_rate_port, standing_height: float):
     """Add to ``builder`` the planar stack ``sagittal`` (a :class:`~drake_gait.controllers.Stack` with its dynamic
     plan and receding window) on the 3-D plant through :class:`SagittalProjection`, and :class:`FrontalBalance`,
     their torques muxed in the 3-D actuators' order (the 12 sagittal joints, then the 4 ab/adduction joints). The
@@ -232,6 +294,7 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     builder.Connect(plant3d.get_state_output_port(), balance.GetInputPort("plant_state"))
     builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
     builder.Connect(lateral_port, balance.GetInputPort("lateral_speed"))
+    builder.Connect(yaw_rate_port, balance.GetInputPort("yaw_rate"))
     mux = builder.AddSystem(Multiplexer([12, 4]))
     mux.set_name("sagittal_frontal_torques")
     builder.Connect(stack.GetOutputPort("actuation"), mux.get_input_port(0))
