@@ -15,24 +15,28 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
 
     stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate) / n_stance - L x_i M_z / sum_stance x_j^2
                                            - L F_y / n_stance - d_s qd_i,
-                                   M_z = K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate),
+                                   M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h),
                                    F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
-                                   y_s = mean_stance (y_i + L sin(q_i + roll)),
+                                   y_s = mean_stance (s y_i + L sin(q_i + roll)),
     swing legs:                    tau_i = kp_i (-roll + asin(dy_i / L) - q_i) + kd_i (-roll_rate - qd_i),
                                    dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_w x_i yaw_rate_cmd, +-max_step),
 
   ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
-  ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``), ``m`` the robot's
-  mass. ``F_y`` moves the trunk over its stance feet at ``lateral_frequency`` (``w_l``), bounded by ``lateral_force``
+  ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
+  ``support_share`` < 1 only that share of the hips' offsets: at 0 the legs' lean alone, so that a pair of feet down
+  on one side does not pull the trunk over them), ``m`` the robot's mass.
+
+  ``F_y`` moves the trunk over its stance feet at ``lateral_frequency`` (``w_l``), bounded by ``lateral_force``
   (``f_lat``) of the weight: without it four legs down keep the trunk level but let it slide sideways on them (the
-  legs tilting together, roll unchanged). The stance legs together hold the trunk's roll as a second-order response at ``roll_frequency`` of
-  the whole robot's roll inertia about the trunk origin (``K_r = I w^2``, ``D_r = 2 zeta I w``), and its heading
-  at ``yaw_frequency`` of its yaw inertia, by lateral foot forces ``M_z x_i / sum x_j^2`` (a stance leg's hip-roll
-  torque ``tau`` pushes its foot sideways with ``-tau / L``); a swing leg's hip roll puts its leg upright in the
-  world, its foot stepped across by Raibert's lateral term (Raibert 1986) and, turning, ahead of the turn by
-  ``k_w x_i`` per rad/s (``yaw_step``), at ``swing_frequency`` of the joint's own inertia (the plant's
+  legs tilting together, roll unchanged); ``M_z`` is bounded as that force at the hips' distance ``x_h`` ahead of
+  the trunk origin would turn it. The stance legs together hold the trunk's roll as a second-order response at
+  ``roll_frequency`` of the whole robot's roll inertia about the trunk origin (``K_r = I w^2``, ``D_r = 2 zeta I
+  w``), and its heading at ``yaw_frequency`` of its yaw inertia, by lateral foot forces ``M_z x_i / sum x_j^2`` (a
+  stance leg's hip-roll torque ``tau`` pushes its foot sideways with ``-tau / L``); a swing leg's hip roll puts its
+  leg upright in the world, its foot stepped across by Raibert's lateral term (Raibert 1986) and, turning, ahead of
+  the turn by ``k_w x_i`` per rad/s (``yaw_step``), at ``swing_frequency`` of the joint's own inertia (the plant's
   mass-matrix diagonal, as the stack's :func:`~drake_gait.control.stack.joint_gains`).
 """
 
@@ -63,6 +67,9 @@ class FrontalGains:
     #: bound, a share of the weight
     lateral_frequency: float = 1.0
     lateral_force: float = 0.3
+    #: the share of the stance hips' lateral offsets in the stance feet's centre the trunk is held over (0: the
+    #: legs' lean alone; 1: the feet's centre, the trunk swaying over each support)
+    support_share: float = 0.5
     #: Raibert's lateral step per m/s of lateral-speed error, s, and its bound, m
     lateral_gain: float = 0.1
     max_step: float = 0.1
@@ -84,6 +91,7 @@ class FrontalGains:
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "lateral_frequency": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] Hz"),
             "lateral_force": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the weight"),
+            "support_share": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
         }
         check_numbers(self, rules, where)
@@ -187,6 +195,7 @@ def _make_systems():
             w_l = 2.0 * math.pi * gains.lateral_frequency
             self._k_lat, self._d_lat = self.mass * w_l * w_l, 2.0 * gains.damping_ratio * self.mass * w_l
             self._f_lat = gains.lateral_force * self.mass * 9.81
+            self._m_yaw = self._f_lat * max(abs(x) for x in self._x)
             self._state_in = self.DeclareVectorInputPort("plant_state", plant3d.num_multibody_states())
             self._stance_in = self.DeclareVectorInputPort("stance", 4)
             self._lateral_in = self.DeclareVectorInputPort("lateral_speed", 1)
@@ -214,11 +223,13 @@ def _make_systems():
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
+            m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
             dy0 = g.lateral_gain * (v_across - lateral_speed)
             f_y, L = 0.0, self._height
             if n_down:
-                y_s = sum(self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll) for i in range(4) if down[i]) / n_down
+                y_s = sum(g.support_share * self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)
+                          for i in range(4) if down[i]) / n_down
                 f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
                 f_y = max(-self._f_lat, min(self._f_lat, f_y))
             tau = np.zeros(4)

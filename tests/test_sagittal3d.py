@@ -1,0 +1,127 @@
+"""The planar stack on the free-floating 3-D robot (drake_gait.control.sagittal3d; issue 13): the heading frame, the
+projection of the 3-D state onto the planar model's, the frontal balance's torques and their signs, its config's
+errors, and a short closed loop."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform, RollPitchYaw
+from pydrake.multibody.math import SpatialVelocity
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_gait.control.sagittal3d import FrontalBalance, FrontalGains, SagittalProjection, heading_frame_state
+from drake_gait.core.params import JOINT_NAMES
+from drake_gait.model import ABDUCTION_JOINT_NAMES, add_quadruped, foot_positions, set_leg_positions
+from drake_gait.scenario import ScenarioError, parse_scenario
+
+
+def _plants():
+    p3 = MultibodyPlant(0.001)
+    m3 = add_quadruped(p3, "free", abduction=True)
+    p3.Finalize()
+    p2 = MultibodyPlant(0.001)
+    m2 = add_quadruped(p2, "planar")
+    p2.Finalize()
+    return p3, m3, p2, m2
+
+
+def _quat(rpy):
+    return RollPitchYaw(*rpy).ToQuaternion().wxyz()
+
+
+def test_heading_frame_of_a_level_trunk_and_of_a_nose_up_yawed_one():
+    (r, p, y), w, v = heading_frame_state([1, 0, 0, 0], [0, 0, 0.5], [0, 0, 0], [1.0, 0.0, 0.0])
+    assert (r, p, y) == (0.0, 0.0, 0.0) and v == (1.0, 0.0, 0.0)
+    # nose up by 0.2 rad is a rotation of -0.2 about +y; yawed 0.5 rad, moving along the heading
+    (r, p, y), w, v = heading_frame_state(_quat([0.0, -0.2, 0.5]), [0, 0, 0.5], [0, 0, 0.3],
+                                          [2.0 * math.cos(0.5), 2.0 * math.sin(0.5), 0.1])
+    assert r == pytest.approx(0.0, abs=1e-12) and p == pytest.approx(0.2) and y == pytest.approx(0.5)
+    assert v == pytest.approx((2.0, 0.0, 0.1)) and w[2] == pytest.approx(0.3)
+    # a pitch rate about the heading's -y (nose coming up)
+    _, w, _ = heading_frame_state(_quat([0.0, 0.0, 0.5]), [0, 0, 0.5], [math.sin(0.5), -math.cos(0.5), 0.0], [0, 0, 0])
+    assert w == pytest.approx((0.0, 1.0, 0.0))
+
+
+def test_the_projection_is_the_planar_models_state_with_the_same_feet():
+    p3, m3, p2, m2 = _plants()
+    c3, c2 = p3.CreateDefaultContext(), p2.CreateDefaultContext()
+    rng = np.random.default_rng(3)
+    q = rng.uniform(-0.4, 0.4, 12)
+    qd = rng.uniform(-2, 2, 12)
+    for plant, ctx, model in ((p3, c3, m3), (p2, c2, m2)):
+        set_leg_positions(plant, ctx, model, q)
+        for name, rate in zip(JOINT_NAMES, qd):
+            plant.GetJointByName(name, model).set_angular_rate(ctx, float(rate))
+    p3.SetFreeBodyPose(c3, p3.GetBodyByName("trunk", m3), RigidTransform(RollPitchYaw(0.0, -0.15, 0.0), [1.2, 0.0, 0.45]))
+    p3.SetFreeBodySpatialVelocity(c3, p3.GetBodyByName("trunk", m3),
+                                  SpatialVelocity(np.array([0.0, -0.7, 0.0]), np.array([1.5, 0.0, -0.2])))
+    base = p2.GetJointByName("planar_base", m2)
+    base.set_translation(c2, [1.2, 0.45])
+    base.set_rotation(c2, 0.15)
+    base.set_translational_velocity(c2, [1.5, -0.2])
+    base.set_angular_velocity(c2, 0.7)
+    proj = SagittalProjection(p3, m3, p2, m2, JOINT_NAMES)
+    x2 = proj.project(p3.GetPositionsAndVelocities(c3))
+    np.testing.assert_allclose(x2, p2.GetPositionsAndVelocities(c2), atol=1e-12)
+    f3, f2 = foot_positions(p3, c3, m3), foot_positions(p2, c2, m2)
+    np.testing.assert_allclose(f3[:, [0, 2]], f2[:, [0, 2]], atol=1e-12)
+
+
+def _balance(gains=None):
+    p3, m3, _, _ = _plants()
+    return p3, m3, FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains or FrontalGains(), 0.47)
+
+
+def _state(p3, m3, rpy=(0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0), ab=(0.0, 0.0, 0.0, 0.0)):
+    ctx = p3.CreateDefaultContext()
+    p3.SetFreeBodyPose(ctx, p3.GetBodyByName("trunk", m3), RigidTransform(RollPitchYaw(*rpy), [0.0, 0.0, 0.47]))
+    p3.SetFreeBodySpatialVelocity(ctx, p3.GetBodyByName("trunk", m3), SpatialVelocity(np.array(w), np.array(v)))
+    for name, a in zip(ABDUCTION_JOINT_NAMES, ab):
+        p3.GetJointByName(name, m3).set_angle(ctx, a)
+    return p3.GetPositionsAndVelocities(ctx)
+
+
+def test_frontal_balance_rights_a_rolled_trunk_and_holds_the_heading():
+    p3, m3, fb = _balance()
+    down = [1, 1, 1, 1]
+    assert np.allclose(fb.torques(_state(p3, m3), down, 0.0), 0.0)
+    # rolled left side up, legs upright in the world (q = -roll): the stance legs turn the trunk back (their
+    # torques' reaction on it is -sum tau), the lateral hold adds nothing
+    tau = fb.torques(_state(p3, m3, rpy=(0.1, 0.0, 0.0), ab=(-0.1,) * 4), down, 0.0)
+    assert tau.sum() == pytest.approx(fb._k_roll * 0.1, rel=1e-9)
+    # yawed right of the command (yaw -0.1): the front feet push left, the hind right (tau = -L f_y), a turn left
+    tau = fb.torques(_state(p3, m3, rpy=(0.0, 0.0, -0.1)), down, 0.0)
+    front, hind = tau[[0, 2]], tau[[1, 3]]
+    assert np.all(front < 0) and np.all(hind > 0) and tau.sum() == pytest.approx(0.0, abs=1e-9)
+    # the trunk slid right of its feet (legs tilted left under it): the feet push it back left (tau < 0)
+    tau = fb.torques(_state(p3, m3, ab=(0.1,) * 4), down, 0.0)
+    assert np.all(tau < 0)
+    # a swing leg puts its foot upright in the world and steps across toward a sideways motion
+    lf_swing = [0, 1, 1, 1]
+    tau = fb.torques(_state(p3, m3, v=(0.0, -0.5, 0.0)), lf_swing, 0.0)
+    assert tau[0] < 0  # to the right, with the motion
+    assert fb.roll_inertia > 0 and fb.yaw_inertia > 0 and fb.mass == pytest.approx(21.4, rel=1e-6)
+
+
+@pytest.mark.parametrize("key, value, needle", [
+    ("roll_frequency", 0.0, "controller.frontal.roll_frequency = 0.0 is invalid: must be in (0, 50] Hz"),
+    ("narrow", 1.5, "controller.frontal.narrow = 1.5 is invalid: must be in [0, 1]"),
+    ("lateral_force", float("nan"), "controller.frontal.lateral_force = nan"),
+])
+def test_frontal_gains_out_of_range_are_one_line_errors(key, value, needle):
+    with pytest.raises(ValueError) as err:
+        FrontalGains(**{key: value}).validate("controller.frontal")
+    assert needle in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_3d_scenario_selects_the_planar_stack_and_its_errors_name_the_key():
+    text = ("profile: constant:2.69\nduration: 1.0\nrobot: table3_3d\nplant:\n  base: free\ncontroller: !Stack3d\n"
+            "  sagittal:\n    dynamic_plan: {enabled: true}\n    receding: {enabled: true}\n")
+    loaded = parse_scenario(text, "s.yaml")
+    c = loaded.scenario.controller
+    assert c.sagittal.receding.enabled and c.frontal == FrontalGains()
+    with pytest.raises(ScenarioError, match="frontal.narrow"):
+        parse_scenario(text + "  frontal: {narrow: 2.0}\n", "s.yaml")
+    with pytest.raises(ScenarioError, match="receding"):
+        parse_scenario(text.replace("dynamic_plan: {enabled: true}", "dynamic_plan: {enabled: false}"), "s.yaml")
