@@ -125,3 +125,41 @@ def test_a_3d_scenario_selects_the_planar_stack_and_its_errors_name_the_key():
         parse_scenario(text + "  frontal: {narrow: 2.0}\n", "s.yaml")
     with pytest.raises(ScenarioError, match="receding"):
         parse_scenario(text.replace("dynamic_plan: {enabled: true}", "dynamic_plan: {enabled: false}"), "s.yaml")
+
+
+TROT_3D = """description: a short trot, 3-D robot, the planar receding stack (test)
+profile: constant:2.69
+duration: 0.8
+generator: python
+params:
+  stance_stride: 0.28
+robot: table3_3d
+plant:
+  base: free
+controller: !Stack3d
+  sagittal:
+    dynamic_plan: {enabled: true, speed_reference: 2.0, compliant_ground: true}
+    receding: {enabled: true, lift_resolve: 0.002, swing_frequency: 12.0, every: 2}
+meshcat:
+  record: false
+"""
+
+
+def test_the_planar_stack_trots_the_free_3d_robot():
+    from drake_gait.report import compute_metrics
+    from drake_gait.run import simulate
+
+    run = simulate(parse_scenario(TROT_3D, "trot_receding_3d.yaml"), record=False)
+    m = compute_metrics(run)
+    print(f"0.8 s trot, 3-D: fall {m['fall_time']}, distance {m['distance_m']:.2f} m, agreement "
+          f"{m['contact_agreement']['per_foot']}, joints {m['joint_rms_error_rad']['overall']:.3f}, attitude "
+          f"{ {k: round(v['max_abs'], 3) for k, v in m['three_d']['attitude_rad'].items()} }")
+    assert not m["fell"] and run.sim_time == pytest.approx(0.8)
+    att = m["three_d"]["attitude_rad"]
+    assert att["roll"]["max_abs"] < 0.2 and att["yaw"]["max_abs"] < 0.1
+    assert m["joint_rms_error_rad"]["overall"] < 0.2
+    assert m["mean_speed_mps"]["overall"]["ratio"] > 0.8
+    assert abs(m["three_d"]["lateral_drift"]["lateral_m"]) < 0.1
+    # the window's solves are counted, the ab/adduction torques logged
+    assert m["three_d"]["mpc"]["solves"] >= 20
+    assert run.extras["abduction_torque"].shape[1] == 4 and np.abs(run.extras["abduction_torque"]).max() > 0.0
