@@ -46,6 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamic_plan import check_numbers
+from .leg3d import stance_torques
+from .stack3d import _rotation_rows, quat_to_rotation
 
 
 @dataclass
@@ -104,18 +106,13 @@ class FrontalGains:
 
 def heading_frame_state(q_wxyz, p, w_world, v_world):
     """(roll, nose-up pitch, yaw), the angular velocity (roll rate, nose-up pitch rate, yaw rate) and the
-    translational velocity (along, across, up) in the heading frame of a free body at orientation ``q_wxyz``."""
-    w, x, y, z = (float(a) for a in q_wxyz)
-    n = math.sqrt(w * w + x * x + y * y + z * z)
-    w, x, y, z = w / n, x / n, y / n, z / n
-    r20 = 2.0 * (x * z - w * y)
-    r21 = 2.0 * (y * z + w * x)
-    r22 = 1.0 - 2.0 * (x * x + y * y)
-    r00 = 1.0 - 2.0 * (y * y + z * z)
-    r10 = 2.0 * (x * y + w * z)
-    yaw = math.atan2(r10, r00)
-    roll = math.atan2(r21, r22)
-    pitch_up = math.asin(max(-1.0, min(1.0, r20)))
+    translational velocity (along, across, up) in the heading frame of a free body at orientation ``q_wxyz``
+    (the rotation as :func:`~drake_gait.control.stack3d.quat_to_rotation`, the angles as its ``rpy_from_rotation``,
+    the pitch's sign turned nose-up as the planar base's)."""
+    r = _rotation_rows(*(float(a) for a in q_wxyz))
+    yaw = math.atan2(r[1][0], r[0][0])
+    roll = math.atan2(r[2][1], r[2][2])
+    pitch_up = math.asin(max(-1.0, min(1.0, r[2][0])))
     c, s = math.cos(yaw), math.sin(yaw)
     wx, wy, wz = (float(a) for a in w_world)
     vx, vy, vz = (float(a) for a in v_world)
@@ -266,18 +263,13 @@ def _make_systems():
             """(4, 4): per leg the (abduction, 3 sagittal) torques of the roll hold by the stance feet's vertical
             loads (``load_frequency``): the roll moment ``-(K_v roll + D_v roll_rate)`` as loads ``y_i M / sum y_j^2``
             on the stance feet, each through ``-J^T f`` (zero with it off or no foot down)."""
-            from .leg3d import stance_torques
-
             out = np.zeros((4, 4))
             yy = sum(self._y[i] ** 2 for i in range(4) if down[i])
             if self._k_load <= 0.0 or yy <= 0.0:
                 return out
             m_x = -(self._k_load * roll + self._d_load * roll_rate)
             qb = self._q_base
-            w, x, y, z = (float(a) for a in x3[qb:qb + 4])
-            from .stack3d import quat_to_rotation
-
-            rot = quat_to_rotation([w, x, y, z])
+            rot = quat_to_rotation(x3[qb:qb + 4])
             for i in range(4):
                 if down[i]:
                     f = np.array([0.0, 0.0, self._y[i] * m_x / yy])
