@@ -104,6 +104,36 @@ def test_frontal_balance_rights_a_rolled_trunk_and_holds_the_heading():
     assert fb.roll_inertia > 0 and fb.yaw_inertia > 0 and fb.mass == pytest.approx(21.4, rel=1e-6)
 
 
+def test_the_load_feedforward_cancels_a_diagonal_pairs_roll_moment():
+    p3, m3, fb = _balance(FrontalGains(load_feedforward=1.0))
+    trot = [1, 0, 0, 1]  # LF and RH down
+    x = _state(p3, m3)
+    forces = np.zeros(8)
+    forces[[1, 7]] = (150.0, 50.0)  # the front foot (left) carries more: a pitch-down and a left-up roll moment
+    plain = fb.torques(x, trot, 0.0)
+    tau = fb.torques(x, trot, 0.0, forces=forces)
+    m_x = fb._y[0] * 150.0 + fb._y[3] * 50.0
+    assert m_x > 0
+    # the hip-roll torques' reaction on the trunk (-sum tau) cancels the loads' moment, shared by the stance legs
+    assert (tau - plain).sum() == pytest.approx(m_x, rel=1e-9)
+    assert tau[1] == plain[1] and tau[2] == plain[2]
+    # off by default
+    p3, m3, fb0 = _balance()
+    np.testing.assert_array_equal(fb0.torques(x, trot, 0.0, forces=forces), plain)
+
+
+def test_a_swing_leg_held_to_the_trunk_does_not_turn_against_its_roll():
+    # all four feet up (a flight), the trunk rolled left side up, the legs at the trunk's angle (q = 0)
+    flight = [0, 0, 0, 0]
+    p3, m3, upright = _balance()
+    x = _state(p3, m3, rpy=(0.1, 0.0, 0.0))
+    # upright in the world: every leg turns to -roll, and their reaction drives the trunk's roll on (-sum tau > 0)
+    tau = upright.torques(x, flight, 0.0)
+    assert np.all(tau < 0)
+    p3, m3, held = _balance(FrontalGains(swing_upright=0.0))
+    np.testing.assert_allclose(held.torques(x, flight, 0.0), 0.0, atol=1e-9)
+
+
 @pytest.mark.parametrize("key, value, needle", [
     ("roll_frequency", 0.0, "controller.frontal.roll_frequency = 0.0 is invalid: must be in (0, 50] Hz"),
     ("narrow", 1.5, "controller.frontal.narrow = 1.5 is invalid: must be in [0, 1]"),

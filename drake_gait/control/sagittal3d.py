@@ -18,10 +18,10 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
                                    M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h),
                                    F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
                                    y_s = mean_stance (s y_i + L sin(q_i + roll)),
-    swing legs:                    tau_i = kp_i (-roll + asin(dy_i / L) - q_i) + kd_i (-roll_rate - qd_i),
+    swing legs:                    tau_i = kp_i (-u roll + asin(dy_i / L) - q_i) + kd_i (-u roll_rate - qd_i),
                                    dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_w x_i yaw_rate_cmd, +-max_step),
 
-  ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
+  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
   ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
@@ -67,6 +67,10 @@ class FrontalGains:
     #: of the whole robot's roll inertia, the loads moved between the left and right stance feet and made by their
     #: sagittal joints (``-J^T f``); 0: off
     load_frequency: float = 0.0
+    #: the share of the roll moment the planned stance loads make (the window's vertical forces at the feet's lateral
+    #: places: a diagonal pair's front-hind load difference pitches and rolls the 3-D trunk alike) that the stance
+    #: legs' hip roll cancels ahead of the roll it would make (0: off)
+    load_feedforward: float = 0.0
     #: the stance legs' hold on the heading: natural frequency (Hz) of the whole robot's yaw inertia (0: off)
     yaw_frequency: float = 1.5
     #: the stance legs' hold on the trunk's place over its stance feet: natural frequency, Hz, and the lateral force's
@@ -79,6 +83,9 @@ class FrontalGains:
     #: Raibert's lateral step per m/s of lateral-speed error, s, and its bound, m
     lateral_gain: float = 0.1
     max_step: float = 0.1
+    #: the share of the trunk's roll a swing leg's hip roll takes out (1: the leg upright in the world; 0: held to
+    #: the trunk, so that in a flight the legs do not turn against the trunk's roll and drive it on)
+    swing_upright: float = 1.0
     #: the share of the hip's lateral offset a swing foot steps in toward the mid-line (0: under the hip; 1: on the
     #: mid-line, where a pair of feet down on one side still carries the trunk)
     narrow: float = 0.0
@@ -93,9 +100,11 @@ class FrontalGains:
             "stance_damping": (lambda v: 0.0 <= v <= 1000.0, "must be in [0, 1000] N m s/rad"),
             "yaw_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
+            "load_feedforward": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
+            "swing_upright": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "lateral_frequency": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] Hz"),
             "lateral_force": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the weight"),
             "support_share": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
@@ -213,6 +222,8 @@ def _make_systems():
             self._stance_in = self.DeclareVectorInputPort("stance", 4)
             self._lateral_in = self.DeclareVectorInputPort("lateral_speed", 1)
             self._yaw_rate_in = self.DeclareVectorInputPort("yaw_rate", 1)
+            # the planned stance forces, per leg (fx, fz), N (the planar stack's mpc_forces)
+            self._forces_in = self.DeclareVectorInputPort("stance_forces", 8)
             # the commanded heading: the yaw-rate command integrated
             self._heading = self.DeclareDiscreteState(np.zeros(1))
             self._period = 0.01
@@ -225,9 +236,11 @@ def _make_systems():
             rate = float(self._yaw_rate_in.Eval(context)[0])
             discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
 
-        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0) -> np.ndarray:
-            """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
-            commands (lateral speed m/s, yaw rate rad/s, heading rad)."""
+        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0,
+                    forces=None) -> np.ndarray:
+            """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance``, the commands
+            (lateral speed m/s, yaw rate rad/s, heading rad) and the planned stance ``forces`` (8: per leg (fx, fz),
+            N; None: no load feedforward)."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
@@ -246,6 +259,11 @@ def _make_systems():
                           for i in range(4) if down[i]) / n_down
                 f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
                 f_y = max(-self._f_lat, min(self._f_lat, f_y))
+            if n_down and forces is not None and g.load_feedforward > 0.0:
+                # the loads' roll moment about the trunk origin; the hip-roll torques' own is -sum tau
+                m_x = sum((self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)) * float(forces[2 * i + 1])
+                          for i in range(4) if down[i])
+                hold += g.load_feedforward * m_x / n_down
             tau = np.zeros(4)
             for i in range(4):
                 q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
@@ -254,7 +272,8 @@ def _make_systems():
                 else:
                     dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
-                    tau[i] = self._kp[i] * (-roll + step - q) + self._kd[i] * (-roll_rate - qd)
+                    u = g.swing_upright
+                    tau[i] = self._kp[i] * (-u * roll + step - q) + self._kd[i] * (-u * roll_rate - qd)
             if self._k_load > 0.0 and n_down:
                 tau = tau + self.load_torques(x3, down, roll, roll_rate)[:, 0]
             return tau
@@ -291,7 +310,8 @@ def _make_systems():
             output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
                                               float(self._lateral_in.Eval(context)[0]),
                                               float(self._yaw_rate_in.Eval(context)[0]),
-                                              float(context.get_discrete_state(self._heading).value()[0])))
+                                              float(context.get_discrete_state(self._heading).value()[0]),
+                                              self._forces_in.Eval(context)))
 
     return SagittalProjection, FrontalBalance
 
@@ -350,6 +370,7 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
     builder.Connect(lateral_port, balance.GetInputPort("lateral_speed"))
     builder.Connect(yaw_rate_port, balance.GetInputPort("yaw_rate"))
+    builder.Connect(stack.GetOutputPort("mpc_forces"), balance.GetInputPort("stance_forces"))
     add = builder.AddSystem(Adder(2, 12))
     add.set_name("sagittal_with_roll_loads")
     builder.Connect(stack.GetOutputPort("actuation"), add.get_input_port(0))
