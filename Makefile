@@ -43,9 +43,11 @@ test: setup
 test-fast: setup
 	$(NUMERICS) $(PY) -m pytest -q -n 2 --dist loadfile -m "not slow"
 
-# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 3 hours on 2 cores; each
-# campaign resumes what out/acceptance/<campaign>/ holds), then their targets (acceptance/, not part of `make test`)
-ACCEPTANCE := receding_robustness_plant receding_robustness receding_robustness_push receding_robustness_mass
+# issue 12's acceptance runs (the four receding_robustness campaigns, 19 runs, about 3 hours on 2 cores) and issue
+# 13's (the four receding_3d campaigns, 9 runs on the free-floating 3-D robot, about 1.5 hours); each campaign
+# resumes what out/acceptance/<campaign>/ holds; then their targets (acceptance/, not part of `make test`)
+ACCEPTANCE := receding_robustness_plant receding_robustness receding_robustness_push receding_robustness_mass \
+  receding_3d receding_3d_turn receding_3d_push receding_3d_profiles
 acceptance: setup
 	for c in $(ACCEPTANCE); do \
 	  $(NUMERICS) $(VENV)/bin/drake-gait campaign campaigns/$$c.yaml --out out/acceptance/$$c --workers 2 \

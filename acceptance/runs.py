@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -15,6 +16,12 @@ CAMPAIGNS = ("receding_robustness_plant", "receding_robustness", "receding_robus
 
 #: the paper ramp (20 s, friction 1.0: the scenario's own values) in receding_robustness_plant's grid
 RAMP = ("receding_robustness_plant", {"duration": 20.0, "plant.friction": 1.0})
+
+#: issue 13's list on the free-floating 3-D robot (campaigns/<name>.yaml); the first holds the 3-D paper ramp
+CAMPAIGNS_3D = ("receding_3d", "receding_3d_profiles", "receding_3d_turn", "receding_3d_push")
+
+#: the 3-D paper ramp (20 s: the scenario's own length) in receding_3d's grid
+RAMP_3D = ("receding_3d", {"duration": 20.0})
 
 
 @dataclass(frozen=True)
@@ -59,5 +66,11 @@ def summary_row(name: str, run: Run) -> str:
     m = run.metrics
     fell = f"at {m['fall_time']:.2f} s" if m["fell"] else "no"
     feet = " ".join(f"{m['contact_agreement']['per_foot'][leg]:.2f}" for leg in ("lf", "lh", "rf", "rh"))
-    return (f"{head} {fell:<14} {m['distance_m']:6.1f} {m['mean_speed_mps']['overall']['ratio']:5.2f} "
-            f"{feet:<22} {m['joint_rms_error_rad']['overall']:6.3f}")
+    row = (f"{head} {fell:<14} {m['distance_m']:6.1f} {m['mean_speed_mps']['overall']['ratio']:5.2f} "
+           f"{feet:<22} {m['joint_rms_error_rad']['overall']:6.3f}")
+    d3 = m.get("three_d")
+    if d3:  # the free base's: lateral drift over the distance, heading change, yaw rate after 2 s
+        drift, rate = d3["lateral_drift"]["ratio"], d3["yaw_rate_radps"]["measured"]
+        row += (f"  drift {100 * drift:.1f} %  heading {math.degrees(d3['heading_change_rad']):+.1f} deg"
+                + (f"  yaw rate {rate:+.3f} rad/s" if rate is not None else ""))
+    return row

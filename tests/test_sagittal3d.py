@@ -134,6 +134,19 @@ def test_a_swing_leg_held_to_the_trunk_does_not_turn_against_its_roll():
     np.testing.assert_allclose(held.torques(x, flight, 0.0), 0.0, atol=1e-9)
 
 
+def test_a_stance_legs_hip_roll_is_bounded_by_its_planned_loads_friction():
+    p3, m3, fb = _balance(FrontalGains(stance_friction=0.5))
+    one = [0, 0, 0, 1]  # RH alone down, the trunk rolled: every leg's share of the hold on that one leg
+    x = _state(p3, m3, rpy=(0.2, 0.0, 0.0), ab=(-0.2,) * 4)
+    forces = np.zeros(8)
+    forces[7] = 100.0
+    free = fb.torques(x, one, 0.0)
+    bounded = fb.torques(x, one, 0.0, forces=forces)
+    assert abs(free[3]) > 0.5 * 100.0 * 0.47
+    assert bounded[3] == pytest.approx(np.sign(free[3]) * 0.5 * 100.0 * 0.47, rel=1e-12)
+    np.testing.assert_array_equal(bounded[:3], free[:3])  # the swing legs' are not
+
+
 @pytest.mark.parametrize("key, value, needle", [
     ("roll_frequency", 0.0, "controller.frontal.roll_frequency = 0.0 is invalid: must be in (0, 50] Hz"),
     ("narrow", 1.5, "controller.frontal.narrow = 1.5 is invalid: must be in [0, 1]"),

@@ -13,15 +13,20 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
 - :class:`FrontalBalance`: the 3-D state, the generator's ``stance`` (4), the ``lateral_speed`` (m/s) and
   ``yaw_rate`` (rad/s) commands in; the four ab/adduction torques out (LEGS order), before the effort limits:
 
-    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate) / n_stance - L x_i M_z / sum_stance x_j^2
-                                           - L F_y / n_stance - d_s qd_i,
+    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate + k_f M_f) / n_stance
+                                           - L x_i M_z / sum_stance x_j^2 - L F_y / n_stance - d_s qd_i,
+                                           then clipped to +-c fz_i L (with c > 0),
+                                   M_f = sum_stance (y_i + L sin(q_i + roll)) fz_i,
                                    M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h),
                                    F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
                                    y_s = mean_stance (s y_i + L sin(q_i + roll)),
     swing legs:                    tau_i = kp_i (-u roll + asin(dy_i / L) - q_i) + kd_i (-u roll_rate - qd_i),
                                    dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_w x_i yaw_rate_cmd, +-max_step),
 
-  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
+  ``fz_i`` the window's planned vertical force on foot i (the stack's ``mpc_forces``), ``k_f`` = ``load_feedforward``
+  (``M_f`` the planned loads' roll moment: in 3-D a diagonal pair's front-hind load difference rolls the trunk as it
+  pitches it), ``c`` = ``stance_friction``, ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX),
+  ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
   ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
@@ -71,6 +76,10 @@ class FrontalGains:
     #: places: a diagonal pair's front-hind load difference pitches and rolls the 3-D trunk alike) that the stance
     #: legs' hip roll cancels ahead of the roll it would make (0: off)
     load_feedforward: float = 0.0
+    #: a stance leg's hip-roll torque bounded by this share of its planned load's lateral friction: |tau_i| <= c fz_i
+    #: L (the window's vertical force fz_i; a foot pushed sideways harder than the ground holds it slides, and one foot
+    #: alone down takes every leg's share of the holds); 0: off
+    stance_friction: float = 0.0
     #: the stance legs' hold on the heading: natural frequency (Hz) of the whole robot's yaw inertia (0: off)
     yaw_frequency: float = 1.5
     #: the stance legs' hold on the trunk's place over its stance feet: natural frequency, Hz, and the lateral force's
@@ -101,6 +110,7 @@ class FrontalGains:
             "yaw_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "load_feedforward": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
+            "stance_friction": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
@@ -269,6 +279,9 @@ def _make_systems():
                 q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
                 if down[i]:
                     tau[i] = hold - L * (self._x[i] * m_z / xx + f_y / n_down) - g.stance_damping * qd
+                    if g.stance_friction > 0.0 and forces is not None:
+                        bound = g.stance_friction * max(float(forces[2 * i + 1]), 0.0) * L
+                        tau[i] = max(-bound, min(bound, tau[i]))
                 else:
                     dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
