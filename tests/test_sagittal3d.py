@@ -147,6 +147,21 @@ def test_a_stance_legs_hip_roll_is_bounded_by_its_planned_loads_friction():
     np.testing.assert_array_equal(bounded[:3], free[:3])  # the swing legs' are not
 
 
+def test_the_yaw_feedforward_cancels_the_forward_forces_turn():
+    p3, m3, fb = _balance(FrontalGains(yaw_feedforward=1.0))
+    x = _state(p3, m3)
+    down = [1, 0, 0, 1]  # LF (left) and RH (right) down
+    forces = np.zeros(8)
+    forces[[0, 6]] = (60.0, 20.0)  # the left foot pushes forward harder: a turn to the right (-z), M = -sum y fx
+    plain = fb.torques(x, down, 0.0)
+    tau = fb.torques(x, down, 0.0, forces=forces)
+    m_fx = -(fb._y[0] * 60.0 + fb._y[3] * 20.0)
+    assert m_fx < 0
+    # the lateral foot forces (f_y = -tau / L) turn the trunk back by as much: sum x_i f_y,i = -m_fx
+    f_y = -(tau - plain) / 0.47
+    assert sum(fb._x[i] * f_y[i] for i in range(4)) == pytest.approx(-m_fx, rel=1e-9)
+
+
 @pytest.mark.parametrize("key, value, needle", [
     ("roll_frequency", 0.0, "controller.frontal.roll_frequency = 0.0 is invalid: must be in (0, 50] Hz"),
     ("narrow", 1.5, "controller.frontal.narrow = 1.5 is invalid: must be in [0, 1]"),

@@ -17,7 +17,8 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
                                            - L x_i M_z / sum_stance x_j^2 - L F_y / n_stance - d_s qd_i,
                                            then clipped to +-c fz_i L (with c > 0),
                                    M_f = sum_stance (y_i + L sin(q_i + roll)) fz_i,
-                                   M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h),
+                                   M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h)
+                                         + k_z sum_stance (y_i + L sin(q_i + roll)) fx_i,
                                    F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
                                    y_s = mean_stance (s y_i + L sin(q_i + roll)),
     swing legs:                    tau_i = kp_i (-u roll + asin(dy_i / L) - q_i) + kd_i (-u roll_rate - qd_i),
@@ -25,7 +26,8 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
 
   ``fz_i`` the window's planned vertical force on foot i (the stack's ``mpc_forces``), ``k_f`` = ``load_feedforward``
   (``M_f`` the planned loads' roll moment: in 3-D a diagonal pair's front-hind load difference rolls the trunk as it
-  pitches it), ``c`` = ``stance_friction``, ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX),
+  pitches it), ``fx_i`` its planned forward force, ``k_z`` = ``yaw_feedforward``, ``c`` = ``stance_friction``,
+  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX),
   ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
@@ -76,6 +78,10 @@ class FrontalGains:
     #: places: a diagonal pair's front-hind load difference pitches and rolls the 3-D trunk alike) that the stance
     #: legs' hip roll cancels ahead of the roll it would make (0: off)
     load_feedforward: float = 0.0
+    #: the share of the yaw moment the planned stance loads make (the window's forward forces at the feet's lateral
+    #: places: a canter's or a gallop's lead pushes one side harder) that the stance feet's lateral forces cancel, on
+    #: top of the heading hold (0: off)
+    yaw_feedforward: float = 0.0
     #: a stance leg's hip-roll torque bounded by this share of its planned load's lateral friction: |tau_i| <= c fz_i
     #: L (the window's vertical force fz_i; a foot pushed sideways harder than the ground holds it slides, and one foot
     #: alone down takes every leg's share of the holds); 0: off
@@ -111,6 +117,7 @@ class FrontalGains:
             "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "load_feedforward": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
             "stance_friction": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
+            "yaw_feedforward": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
@@ -261,6 +268,10 @@ def _make_systems():
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
             m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
+            if forces is not None and g.yaw_feedforward > 0.0:
+                # the forward forces' yaw moment about the trunk origin is -sum y_i fx_i; the lateral ones' is m_z
+                m_z += g.yaw_feedforward * sum((self._y[i] + self._height * math.sin(float(x3[self._jq[i]]) + roll))
+                                               * float(forces[2 * i]) for i in range(4) if down[i])
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
             dy0 = g.lateral_gain * (v_across - lateral_speed)
             f_y, L = 0.0, self._height
