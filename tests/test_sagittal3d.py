@@ -97,7 +97,7 @@ def test_frontal_balance_rights_a_rolled_trunk_and_holds_the_heading():
     # the trunk slid right of its feet (legs tilted left under it): the feet push it back left (tau < 0)
     tau = fb.torques(_state(p3, m3, ab=(0.1,) * 4), down, 0.0)
     assert np.all(tau < 0)
-    # a swing leg puts its foot upright in the world and steps across toward a sideways motion
+    # a swing leg steps across toward a sideways motion
     lf_swing = [0, 1, 1, 1]
     tau = fb.torques(_state(p3, m3, v=(0.0, -0.5, 0.0)), lf_swing, 0.0)
     assert tau[0] < 0  # to the right, with the motion
@@ -125,12 +125,12 @@ def test_the_load_feedforward_cancels_a_diagonal_pairs_roll_moment():
 def test_a_swing_leg_held_to_the_trunk_does_not_turn_against_its_roll():
     # all four feet up (a flight), the trunk rolled left side up, the legs at the trunk's angle (q = 0)
     flight = [0, 0, 0, 0]
-    p3, m3, upright = _balance()
+    p3, m3, upright = _balance(FrontalGains(swing_upright=1.0))
     x = _state(p3, m3, rpy=(0.1, 0.0, 0.0))
     # upright in the world: every leg turns to -roll, and their reaction drives the trunk's roll on (-sum tau > 0)
     tau = upright.torques(x, flight, 0.0)
     assert np.all(tau < 0)
-    p3, m3, held = _balance(FrontalGains(swing_upright=0.0))
+    p3, m3, held = _balance()  # (the default)
     np.testing.assert_allclose(held.torques(x, flight, 0.0), 0.0, atol=1e-9)
 
 
@@ -214,7 +214,8 @@ def test_the_planar_stack_trots_the_free_3d_robot():
           f"{ {k: round(v['max_abs'], 3) for k, v in m['three_d']['attitude_rad'].items()} }")
     assert not m["fell"] and run.sim_time == pytest.approx(0.8)
     att = m["three_d"]["attitude_rad"]
-    assert att["roll"]["max_abs"] < 0.2 and att["yaw"]["max_abs"] < 0.1
+    # (roll 0.042 with the swing legs held to the trunk; 0.098 with them upright in the world)
+    assert att["roll"]["max_abs"] < 0.1 and att["yaw"]["max_abs"] < 0.1
     assert m["joint_rms_error_rad"]["overall"] < 0.2
     assert m["mean_speed_mps"]["overall"]["ratio"] > 0.8
     assert abs(m["three_d"]["lateral_drift"]["lateral_m"]) < 0.1

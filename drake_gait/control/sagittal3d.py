@@ -99,8 +99,9 @@ class FrontalGains:
     lateral_gain: float = 0.1
     max_step: float = 0.1
     #: the share of the trunk's roll a swing leg's hip roll takes out (1: the leg upright in the world; 0: held to
-    #: the trunk, so that in a flight the legs do not turn against the trunk's roll and drive it on)
-    swing_upright: float = 1.0
+    #: the trunk, so that a leg lifting from a rolled touchdown does not kick the trunk and in a flight the legs do
+    #: not turn against the trunk's roll and drive it on: the legs are 13 of the robot's 21.4 kg)
+    swing_upright: float = 0.0
     #: the share of the hip's lateral offset a swing foot steps in toward the mid-line (0: under the hip; 1: on the
     #: mid-line, where a pair of feet down on one side still carries the trunk)
     narrow: float = 0.0
