@@ -162,6 +162,29 @@ def test_the_yaw_feedforward_cancels_the_forward_forces_turn():
     assert sum(fb._x[i] * f_y[i] for i in range(4)) == pytest.approx(-m_fx, rel=1e-9)
 
 
+def test_one_foot_down_chooses_its_lateral_force_by_least_squares():
+    p3, m3, fb = _balance(FrontalGains(single_foot_least_squares=True, stance_damping=0.0))
+    x = _state(p3, m3, rpy=(0.1, 0.0, -0.05), ab=(-0.1,) * 4)
+    one = [0, 1, 0, 0]  # LH alone
+    tau = fb.torques(x, one, 0.0)[1]
+    # the sum of the three holds' torques turns the trunk, through the hind foot's lever; least squares asks less
+    plain = _balance(FrontalGains(stance_damping=0.0))[2].torques(x, one, 0.0)[1]
+    assert abs(tau) < abs(plain)
+    # and it is the minimiser: a nudge either way leaves more of the three holds unmet
+    L, i = 0.47, 1
+    hold = fb._k_roll * 0.1
+    m_z = max(-fb._m_yaw, min(fb._m_yaw, fb._k_yaw * 0.05))
+
+    def unmet(t):
+        f_y = (plain - hold + L * m_z / fb._x[i]) / -L  # the lateral hold's force, from the summed torque
+        return (((-t + hold) / fb.roll_inertia) ** 2 + ((-fb._x[i] * t / L - m_z) / fb.yaw_inertia) ** 2
+                + ((-t - L * f_y) / (fb.mass * L * L)) ** 2)
+    assert unmet(tau) < unmet(tau + 1.0) and unmet(tau) < unmet(tau - 1.0)
+    # two feet down: unchanged
+    two = [1, 1, 0, 0]
+    np.testing.assert_array_equal(fb.torques(x, two, 0.0), _balance(FrontalGains(stance_damping=0.0))[2].torques(x, two, 0.0))
+
+
 @pytest.mark.parametrize("key, value, needle", [
     ("roll_frequency", 0.0, "controller.frontal.roll_frequency = 0.0 is invalid: must be in (0, 50] Hz"),
     ("narrow", 1.5, "controller.frontal.narrow = 1.5 is invalid: must be in [0, 1]"),

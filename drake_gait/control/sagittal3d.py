@@ -82,6 +82,10 @@ class FrontalGains:
     #: places: a canter's or a gallop's lead pushes one side harder) that the stance feet's lateral forces cancel, on
     #: top of the heading hold (0: off)
     yaw_feedforward: float = 0.0
+    #: with one foot down its one lateral force rolls, turns and moves the trunk at once: true chooses it by least
+    #: squares over the three holds, each as the angular acceleration it leaves unmet (the roll inertia, the yaw
+    #: inertia and m L^2 for the lateral place), instead of their sum
+    single_foot_least_squares: bool = False
     #: a stance leg's hip-roll torque bounded by this share of its planned load's lateral friction: |tau_i| <= c fz_i
     #: L (the window's vertical force fz_i; a foot pushed sideways harder than the ground holds it slides, and one foot
     #: alone down takes every leg's share of the holds); 0: off
@@ -289,7 +293,15 @@ def _make_systems():
             tau = np.zeros(4)
             for i in range(4):
                 q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
-                if down[i]:
+                if down[i] and n_down == 1 and g.single_foot_least_squares:
+                    # a hip-roll torque tau rolls the trunk by -tau, turns it by -x_i tau / L and pushes it by
+                    # -tau / L (a moment -tau at the lever L); each hold asks its own
+                    a = (-1.0, -self._x[i] / L, -1.0)
+                    b = (-hold, m_z, L * f_y)
+                    w = (1.0 / self.roll_inertia ** 2, 1.0 / self.yaw_inertia ** 2, 1.0 / (self.mass * L * L) ** 2)
+                    tau[i] = (sum(a[k] * b[k] * w[k] for k in range(3)) / sum(a[k] * a[k] * w[k] for k in range(3))
+                              - g.stance_damping * qd)
+                elif down[i]:
                     tau[i] = hold - L * (self._x[i] * m_z / xx + f_y / n_down) - g.stance_damping * qd
                     if g.stance_friction > 0.0 and forces is not None:
                         bound = g.stance_friction * max(float(forces[2 * i + 1]), 0.0) * L
