@@ -74,3 +74,30 @@ def summary_row(name: str, run: Run) -> str:
         row += (f"  drift {100 * drift:.1f} %  heading {math.degrees(d3['heading_change_rad']):+.1f} deg"
                 + (f"  yaw rate {rate:+.3f} rad/s" if rate is not None else ""))
     return row
+
+
+def require(name: str, run: Run, out: Path) -> Run:
+    """``run`` of campaign ``name``, failing the test (naming the command that makes it) if it is not recorded in
+    ``out`` or raised."""
+    import pytest
+
+    if run.record is None:
+        pytest.fail(f"{name}: run {run.label} ({run.id}) is not recorded in {out / name}: {command(name, out)}")
+    if run.metrics is None:
+        pytest.fail(f"{name}: run {run.label} ({run.id}) raised: {run.record['row'].get('error')}")
+    return run
+
+
+def find(name: str, vid: str, out: Path) -> Run:
+    """Campaign ``name``'s run ``vid`` as ``out`` holds it (see :func:`require`)."""
+    return require(name, next(r for r in campaign_runs(name, out) if r.id == vid), out)
+
+
+def cases(names, out: Path = ROOT / "out" / "acceptance"):
+    """(campaign, run id) of every variant of the campaigns ``names``, as their specs define them (the folder only
+    decides where their random profiles are written), for ``pytest.mark.parametrize``."""
+    import pytest
+
+    for name in names:
+        for run in campaign_runs(name, out):
+            yield pytest.param(name, run.id, id=f"{name}:{run.label}")

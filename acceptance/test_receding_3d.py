@@ -17,40 +17,20 @@ from __future__ import annotations
 import math
 
 import pytest
-from runs import CAMPAIGNS_3D, RAMP_3D, ROOT, campaign_runs, command
+from runs import CAMPAIGNS_3D, RAMP_3D, campaign_runs, cases, find, require
 
 BANDS = ("walk", "trot", "canter", "transverse_gallop", "rotary_gallop")
-_DEFAULT_OUT = ROOT / "out" / "acceptance"
 
 
-def _missing(name: str, run, out) -> None:
-    if run.record is None:
-        pytest.fail(f"{name}: run {run.label} ({run.id}) is not recorded in {out / name}: {command(name, out)}")
-    if run.metrics is None:
-        pytest.fail(f"{name}: run {run.label} ({run.id}) raised: {run.record['row'].get('error')}")
-
-
-def _cases():
-    for name in CAMPAIGNS_3D:
-        for run in campaign_runs(name, _DEFAULT_OUT):
-            yield pytest.param(name, run.id, id=f"{name}:{run.label}")
-
-
-def _find(name: str, vid: str, out):
-    run = next(r for r in campaign_runs(name, out) if r.id == vid)
-    _missing(name, run, out)
-    return run
-
-
-@pytest.mark.parametrize(("name", "vid"), list(_cases()))
+@pytest.mark.parametrize(("name", "vid"), list(cases(CAMPAIGNS_3D)))
 def test_every_3d_run_stays_up(name, vid, acceptance_out):
-    m = _find(name, vid, acceptance_out).metrics
+    m = find(name, vid, acceptance_out).metrics
     assert not m["fell"], f"fell at {m['fall_time']} s: {m['fall_reason']}"
 
 
-@pytest.mark.parametrize("vid", [r.id for r in campaign_runs("receding_3d_turn", _DEFAULT_OUT)])
-def test_the_circle_turns_within_15_percent_of_the_command(vid, acceptance_out):
-    rate = _find("receding_3d_turn", vid, acceptance_out).metrics["three_d"]["yaw_rate_radps"]
+@pytest.mark.parametrize(("name", "vid"), list(cases(["receding_3d_turn"])))
+def test_the_circle_turns_within_15_percent_of_the_command(name, vid, acceptance_out):
+    rate = find(name, vid, acceptance_out).metrics["three_d"]["yaw_rate_radps"]
     assert abs(rate["measured"] - rate["commanded"]) <= 0.15 * abs(rate["commanded"]), rate
 
 
@@ -59,7 +39,7 @@ def ramp(acceptance_out) -> dict:
     name, values = RAMP_3D
     matches = [r for r in campaign_runs(name, acceptance_out) if r.values == values]
     assert len(matches) == 1, f"{name} has no single variant {values}"
-    _missing(name, matches[0], acceptance_out)
+    require(name, matches[0], acceptance_out)
     return matches[0].metrics
 
 

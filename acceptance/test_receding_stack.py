@@ -17,35 +17,14 @@ none."""
 from __future__ import annotations
 
 import pytest
-from runs import CAMPAIGNS, RAMP, ROOT, campaign_runs, command
+from runs import CAMPAIGNS, RAMP, campaign_runs, cases, find, require
 
 BANDS = ("walk", "trot", "canter", "transverse_gallop", "rotary_gallop")
-_DEFAULT_OUT = ROOT / "out" / "acceptance"
 
 
-def _missing(name: str, run, out) -> None:
-    if run.record is None:
-        pytest.fail(f"{name}: run {run.label} ({run.id}) is not recorded in {out / name}: {command(name, out)}")
-    if run.metrics is None:
-        pytest.fail(f"{name}: run {run.label} ({run.id}) raised: {run.record['row'].get('error')}")
-
-
-def _cases():
-    # the variants as the specs define them (the folder only decides where their random profiles are written)
-    for name in CAMPAIGNS:
-        for run in campaign_runs(name, _DEFAULT_OUT):
-            yield pytest.param(name, run.id, id=f"{name}:{run.label}")
-
-
-def _find(name: str, vid: str, out):
-    run = next(r for r in campaign_runs(name, out) if r.id == vid)
-    _missing(name, run, out)
-    return run
-
-
-@pytest.mark.parametrize(("name", "vid"), list(_cases()))
+@pytest.mark.parametrize(("name", "vid"), list(cases(CAMPAIGNS)))
 def test_every_run_stays_up(name, vid, acceptance_out):
-    m = _find(name, vid, acceptance_out).metrics
+    m = find(name, vid, acceptance_out).metrics
     assert not m["fell"], f"fell at {m['fall_time']} s: {m['fall_reason']}"
 
 
@@ -54,7 +33,7 @@ def ramp(acceptance_out) -> dict:
     name, values = RAMP
     matches = [r for r in campaign_runs(name, acceptance_out) if r.values == values]
     assert len(matches) == 1, f"{name} has no single variant {values}"
-    _missing(name, matches[0], acceptance_out)
+    require(name, matches[0], acceptance_out)
     return matches[0].metrics
 
 

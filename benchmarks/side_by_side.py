@@ -16,9 +16,12 @@ from drake_gait.run import simulate
 from drake_gait.scenario import load_scenario
 
 
-def arguments(description: str, default_duration: float, argv=None) -> argparse.Namespace:
-    """``--duration`` (s, in (0, 20]) and ``--repeat`` (>= 1), checked."""
+def arguments(description: str, default_duration: float, argv=None, switches=()) -> argparse.Namespace:
+    """``--duration`` (s, in (0, 20]) and ``--repeat`` (>= 1), checked; each ``(flag, help)`` of ``switches`` an
+    on/off flag."""
     ap = argparse.ArgumentParser(description=description)
+    for flag, text in switches:
+        ap.add_argument(flag, action="store_true", help=text)
     ap.add_argument("--duration", type=float, default=default_duration,
                     help="simulated span of the 20 s ramp, s (its first part)")
     ap.add_argument("--repeat", type=int, default=1, help="alternate the pair this many times (the median is printed)")
