@@ -101,3 +101,10 @@ def cases(names, out: Path = ROOT / "out" / "acceptance"):
     for name in names:
         for run in campaign_runs(name, out):
             yield pytest.param(name, run.id, id=f"{name}:{run.label}")
+
+
+def variant_metrics(name: str, values: dict, out: Path) -> dict:
+    """metrics.json of campaign ``name``'s one variant with ``values`` (see :func:`require`)."""
+    matches = [r for r in campaign_runs(name, out) if r.values == values]
+    assert len(matches) == 1, f"{name} has no single variant {values}"
+    return require(name, matches[0], out).metrics

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 
 import pytest
-from runs import CAMPAIGNS_3D, RAMP_3D, campaign_runs, cases, find, require
+from runs import CAMPAIGNS_3D, RAMP_3D, cases, find, variant_metrics
 
 BANDS = ("walk", "trot", "canter", "transverse_gallop", "rotary_gallop")
 
@@ -36,11 +36,7 @@ def test_the_circle_turns_within_15_percent_of_the_command(name, vid, acceptance
 
 @pytest.fixture(scope="module")
 def ramp(acceptance_out) -> dict:
-    name, values = RAMP_3D
-    matches = [r for r in campaign_runs(name, acceptance_out) if r.values == values]
-    assert len(matches) == 1, f"{name} has no single variant {values}"
-    require(name, matches[0], acceptance_out)
-    return matches[0].metrics
+    return variant_metrics(*RAMP_3D, acceptance_out)
 
 
 def test_ramp_3d_no_fall(ramp):

@@ -17,7 +17,7 @@ none."""
 from __future__ import annotations
 
 import pytest
-from runs import CAMPAIGNS, RAMP, campaign_runs, cases, find, require
+from runs import CAMPAIGNS, RAMP, cases, find, variant_metrics
 
 BANDS = ("walk", "trot", "canter", "transverse_gallop", "rotary_gallop")
 
@@ -30,11 +30,7 @@ def test_every_run_stays_up(name, vid, acceptance_out):
 
 @pytest.fixture(scope="module")
 def ramp(acceptance_out) -> dict:
-    name, values = RAMP
-    matches = [r for r in campaign_runs(name, acceptance_out) if r.values == values]
-    assert len(matches) == 1, f"{name} has no single variant {values}"
-    require(name, matches[0], acceptance_out)
-    return matches[0].metrics
+    return variant_metrics(*RAMP, acceptance_out)
 
 
 def test_ramp_no_fall(ramp):
