@@ -27,7 +27,9 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   ``fz_i`` the window's planned vertical force on foot i (the stack's ``mpc_forces``), ``k_f`` = ``load_feedforward``
   (``M_f`` the planned loads' roll moment: in 3-D a diagonal pair's front-hind load difference rolls the trunk as it
   pitches it), ``fx_i`` its planned forward force, ``k_z`` = ``yaw_feedforward``, ``c`` = ``stance_friction``,
-  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX),
+  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX); with ``single_foot_least_squares`` and one foot
+  down its torque instead best meets the three holds by least squares (each as the angular acceleration it leaves
+  unmet),
   ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
@@ -246,6 +248,7 @@ def _make_systems():
             self._yaw_rate_in = self.DeclareVectorInputPort("yaw_rate", 1)
             # the planned stance forces, per leg (fx, fz), N (the planar stack's mpc_forces)
             self._forces_in = self.DeclareVectorInputPort("stance_forces", 8)
+            self._uses_forces = gains.load_feedforward > 0.0 or gains.yaw_feedforward > 0.0 or gains.stance_friction > 0.0
             # the commanded heading: the yaw-rate command integrated
             self._heading = self.DeclareDiscreteState(np.zeros(1))
             self._period = 0.01
@@ -273,22 +276,22 @@ def _make_systems():
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
             m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
+            # a foot's place beside the trunk origin (the leg a straight rod of length L)
+            lean = [self._height * math.sin(float(x3[self._jq[i]]) + roll) for i in range(4)]
+            foot_y = [self._y[i] + lean[i] for i in range(4)]
             if forces is not None and g.yaw_feedforward > 0.0:
                 # the forward forces' yaw moment about the trunk origin is -sum y_i fx_i; the lateral ones' is m_z
-                m_z += g.yaw_feedforward * sum((self._y[i] + self._height * math.sin(float(x3[self._jq[i]]) + roll))
-                                               * float(forces[2 * i]) for i in range(4) if down[i])
+                m_z += g.yaw_feedforward * sum(foot_y[i] * float(forces[2 * i]) for i in range(4) if down[i])
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
             dy0 = g.lateral_gain * (v_across - lateral_speed)
             f_y, L = 0.0, self._height
             if n_down:
-                y_s = sum(g.support_share * self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)
-                          for i in range(4) if down[i]) / n_down
+                y_s = sum(g.support_share * self._y[i] + lean[i] for i in range(4) if down[i]) / n_down
                 f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
                 f_y = max(-self._f_lat, min(self._f_lat, f_y))
             if n_down and forces is not None and g.load_feedforward > 0.0:
                 # the loads' roll moment about the trunk origin; the hip-roll torques' own is -sum tau
-                m_x = sum((self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)) * float(forces[2 * i + 1])
-                          for i in range(4) if down[i])
+                m_x = sum(foot_y[i] * float(forces[2 * i + 1]) for i in range(4) if down[i])
                 hold += g.load_feedforward * m_x / n_down
             tau = np.zeros(4)
             for i in range(4):
@@ -348,7 +351,7 @@ def _make_systems():
                                               float(self._lateral_in.Eval(context)[0]),
                                               float(self._yaw_rate_in.Eval(context)[0]),
                                               float(context.get_discrete_state(self._heading).value()[0]),
-                                              self._forces_in.Eval(context)))
+                                              self._forces_in.Eval(context) if self._uses_forces else None))
 
     return SagittalProjection, FrontalBalance
 
