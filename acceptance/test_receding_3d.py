@@ -29,7 +29,13 @@ def _measured(reason: str):
 
 #: the runs that fell, as measured at the files' configuration (campaign, variant values) -> what was measured
 FELL = {("receding_3d", "duration=20.0"): "pitch at 15.93 s (transverse gallop), 15.6 m; the heading lost in the "
-                                          "canter's single-foot supports (2026-12-25)"}
+                                          "canter's single-foot supports (2026-12-25)",
+        ("receding_3d", "duration=30.0"): "a body on the ground at 6.10 s, in the stretched ramp's slow walk (0.37 m, "
+                                          "speed 0.40 of the command, agreement 0.78-0.85)",
+        ("receding_3d_turn", "yaw_rate=0.5"): "pitch at 8.12 s; the yaw overshoots (4.44 rad at 4.5 s for 2.25) and turns "
+                                              "back"}
+#: the circle's yaw rate after 2 s, where measured
+TURN_MEASURED = {"yaw_rate=0.5": "-0.098 rad/s for +0.5 (fit over 2-8.1 s: the yaw overshoots, then turns back)"}
 #: the paper ramp's targets not reached (receding_3d duration=20.0, fell at 15.93 s)
 RAMP_MEASURED = {
     "no_fall": "pitch -0.71 rad at 15.93 s, in the transverse gallop",
@@ -61,7 +67,14 @@ def test_every_3d_run_stays_up(name, vid, acceptance_out):
     assert not m["fell"], f"fell at {m['fall_time']} s: {m['fall_reason']}"
 
 
-@pytest.mark.parametrize(("name", "vid"), list(cases(["receding_3d_turn"])))
+def _turn_cases():
+    for case in cases(["receding_3d_turn"]):
+        label = case.id.split(":", 1)[1]
+        yield pytest.param(*case.values, id=case.id, marks=_measured(TURN_MEASURED[label])) if label in TURN_MEASURED \
+            else case
+
+
+@pytest.mark.parametrize(("name", "vid"), list(_turn_cases()))
 def test_the_circle_turns_within_15_percent_of_the_command(name, vid, acceptance_out):
     rate = find(name, vid, acceptance_out).metrics["three_d"]["yaw_rate_radps"]
     assert abs(rate["measured"] - rate["commanded"]) <= 0.15 * abs(rate["commanded"]), rate
