@@ -104,24 +104,6 @@ def test_frontal_balance_rights_a_rolled_trunk_and_holds_the_heading():
     assert fb.roll_inertia > 0 and fb.yaw_inertia > 0 and fb.mass == pytest.approx(21.4, rel=1e-6)
 
 
-def test_the_load_feedforward_cancels_a_diagonal_pairs_roll_moment():
-    p3, m3, fb = _balance(FrontalGains(load_feedforward=1.0))
-    trot = [1, 0, 0, 1]  # LF and RH down
-    x = _state(p3, m3)
-    forces = np.zeros(8)
-    forces[[1, 7]] = (150.0, 50.0)  # the front foot (left) carries more: a pitch-down and a left-up roll moment
-    plain = fb.torques(x, trot, 0.0)
-    tau = fb.torques(x, trot, 0.0, forces=forces)
-    m_x = fb._y[0] * 150.0 + fb._y[3] * 50.0
-    assert m_x > 0
-    # the hip-roll torques' reaction on the trunk (-sum tau) cancels the loads' moment, shared by the stance legs
-    assert (tau - plain).sum() == pytest.approx(m_x, rel=1e-9)
-    assert tau[1] == plain[1] and tau[2] == plain[2]
-    # off by default
-    p3, m3, fb0 = _balance()
-    np.testing.assert_array_equal(fb0.torques(x, trot, 0.0, forces=forces), plain)
-
-
 def test_a_swing_leg_held_to_the_trunk_does_not_turn_against_its_roll():
     # all four feet up (a flight), the trunk rolled left side up, the legs at the trunk's angle (q = 0)
     flight = [0, 0, 0, 0]
@@ -132,57 +114,6 @@ def test_a_swing_leg_held_to_the_trunk_does_not_turn_against_its_roll():
     assert np.all(tau < 0)
     p3, m3, held = _balance()  # (the default)
     np.testing.assert_allclose(held.torques(x, flight, 0.0), 0.0, atol=1e-9)
-
-
-def test_a_stance_legs_hip_roll_is_bounded_by_its_planned_loads_friction():
-    p3, m3, fb = _balance(FrontalGains(stance_friction=0.5))
-    one = [0, 0, 0, 1]  # RH alone down, the trunk rolled: every leg's share of the hold on that one leg
-    x = _state(p3, m3, rpy=(0.2, 0.0, 0.0), ab=(-0.2,) * 4)
-    forces = np.zeros(8)
-    forces[7] = 100.0
-    free = fb.torques(x, one, 0.0)
-    bounded = fb.torques(x, one, 0.0, forces=forces)
-    assert abs(free[3]) > 0.5 * 100.0 * 0.47
-    assert bounded[3] == pytest.approx(np.sign(free[3]) * 0.5 * 100.0 * 0.47, rel=1e-12)
-    np.testing.assert_array_equal(bounded[:3], free[:3])  # the swing legs' are not
-
-
-def test_the_yaw_feedforward_cancels_the_forward_forces_turn():
-    p3, m3, fb = _balance(FrontalGains(yaw_feedforward=1.0))
-    x = _state(p3, m3)
-    down = [1, 0, 0, 1]  # LF (left) and RH (right) down
-    forces = np.zeros(8)
-    forces[[0, 6]] = (60.0, 20.0)  # the left foot pushes forward harder: a turn to the right (-z), M = -sum y fx
-    plain = fb.torques(x, down, 0.0)
-    tau = fb.torques(x, down, 0.0, forces=forces)
-    m_fx = -(fb._y[0] * 60.0 + fb._y[3] * 20.0)
-    assert m_fx < 0
-    # the lateral foot forces (f_y = -tau / L) turn the trunk back by as much: sum x_i f_y,i = -m_fx
-    f_y = -(tau - plain) / 0.47
-    assert sum(fb._x[i] * f_y[i] for i in range(4)) == pytest.approx(-m_fx, rel=1e-9)
-
-
-def test_one_foot_down_chooses_its_lateral_force_by_least_squares():
-    p3, m3, fb = _balance(FrontalGains(single_foot_least_squares=True, stance_damping=0.0))
-    x = _state(p3, m3, rpy=(0.1, 0.0, -0.05), ab=(-0.1,) * 4)
-    one = [0, 1, 0, 0]  # LH alone
-    tau = fb.torques(x, one, 0.0)[1]
-    # the sum of the three holds' torques turns the trunk, through the hind foot's lever; least squares asks less
-    plain = _balance(FrontalGains(stance_damping=0.0))[2].torques(x, one, 0.0)[1]
-    assert abs(tau) < abs(plain)
-    # and it is the minimiser: a nudge either way leaves more of the three holds unmet
-    L, i = 0.47, 1
-    hold = fb._k_roll * 0.1
-    m_z = max(-fb._m_yaw, min(fb._m_yaw, fb._k_yaw * 0.05))
-
-    def unmet(t):
-        f_y = (plain - hold + L * m_z / fb._x[i]) / -L  # the lateral hold's force, from the summed torque
-        return (((-t + hold) / fb.roll_inertia) ** 2 + ((-fb._x[i] * t / L - m_z) / fb.yaw_inertia) ** 2
-                + ((-t - L * f_y) / (fb.mass * L * L)) ** 2)
-    assert unmet(tau) < unmet(tau + 1.0) and unmet(tau) < unmet(tau - 1.0)
-    # two feet down: unchanged
-    two = [1, 1, 0, 0]
-    np.testing.assert_array_equal(fb.torques(x, two, 0.0), _balance(FrontalGains(stance_damping=0.0))[2].torques(x, two, 0.0))
 
 
 @pytest.mark.parametrize("key, value, needle", [

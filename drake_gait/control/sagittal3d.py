@@ -13,24 +13,15 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
 - :class:`FrontalBalance`: the 3-D state, the generator's ``stance`` (4), the ``lateral_speed`` (m/s) and
   ``yaw_rate`` (rad/s) commands in; the four ab/adduction torques out (LEGS order), before the effort limits:
 
-    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate + k_f M_f) / n_stance
-                                           - L x_i M_z / sum_stance x_j^2 - L F_y / n_stance - d_s qd_i,
-                                           then clipped to +-c fz_i L (with c > 0),
-                                   M_f = sum_stance (y_i + L sin(q_i + roll)) fz_i,
-                                   M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h)
-                                         + k_z sum_stance (y_i + L sin(q_i + roll)) fx_i,
+    stance legs (the schedule's):  tau_i = (K_r roll + D_r roll_rate) / n_stance - L x_i M_z / sum_stance x_j^2
+                                           - L F_y / n_stance - d_s qd_i,
+                                   M_z = clip(K_y (yaw_cmd - yaw) + D_y (yaw_rate_cmd - yaw_rate), +-f_lat m g x_h),
                                    F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
                                    y_s = mean_stance (s y_i + L sin(q_i + roll)),
     swing legs:                    tau_i = kp_i (-u roll + asin(dy_i / L) - q_i) + kd_i (-u roll_rate - qd_i),
                                    dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_w x_i yaw_rate_cmd, +-max_step),
 
-  ``fz_i`` the window's planned vertical force on foot i (the stack's ``mpc_forces``), ``k_f`` = ``load_feedforward``
-  (``M_f`` the planned loads' roll moment: in 3-D a diagonal pair's front-hind load difference rolls the trunk as it
-  pitches it), ``fx_i`` its planned forward force, ``k_z`` = ``yaw_feedforward``, ``c`` = ``stance_friction``,
-  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX); with ``single_foot_least_squares`` and one foot
-  down its torque instead best meets the three holds by least squares (each as the angular acceleration it leaves
-  unmet),
-  ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
+  ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
   ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
@@ -76,22 +67,6 @@ class FrontalGains:
     #: of the whole robot's roll inertia, the loads moved between the left and right stance feet and made by their
     #: sagittal joints (``-J^T f``); 0: off
     load_frequency: float = 0.0
-    #: the share of the roll moment the planned stance loads make (the window's vertical forces at the feet's lateral
-    #: places: a diagonal pair's front-hind load difference pitches and rolls the 3-D trunk alike) that the stance
-    #: legs' hip roll cancels ahead of the roll it would make (0: off)
-    load_feedforward: float = 0.0
-    #: the share of the yaw moment the planned stance loads make (the window's forward forces at the feet's lateral
-    #: places: a canter's or a gallop's lead pushes one side harder) that the stance feet's lateral forces cancel, on
-    #: top of the heading hold (0: off)
-    yaw_feedforward: float = 0.0
-    #: with one foot down its one lateral force rolls, turns and moves the trunk at once: true chooses it by least
-    #: squares over the three holds, each as the angular acceleration it leaves unmet (the roll inertia, the yaw
-    #: inertia and m L^2 for the lateral place), instead of their sum
-    single_foot_least_squares: bool = False
-    #: a stance leg's hip-roll torque bounded by this share of its planned load's lateral friction: |tau_i| <= c fz_i
-    #: L (the window's vertical force fz_i; a foot pushed sideways harder than the ground holds it slides, and one foot
-    #: alone down takes every leg's share of the holds); 0: off
-    stance_friction: float = 0.0
     #: the stance legs' hold on the heading: natural frequency (Hz) of the whole robot's yaw inertia (0: off)
     yaw_frequency: float = 1.5
     #: the stance legs' hold on the trunk's place over its stance feet: natural frequency, Hz, and the lateral force's
@@ -122,9 +97,6 @@ class FrontalGains:
             "stance_damping": (lambda v: 0.0 <= v <= 1000.0, "must be in [0, 1000] N m s/rad"),
             "yaw_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
-            "load_feedforward": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
-            "stance_friction": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
-            "yaw_feedforward": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
@@ -246,9 +218,6 @@ def _make_systems():
             self._stance_in = self.DeclareVectorInputPort("stance", 4)
             self._lateral_in = self.DeclareVectorInputPort("lateral_speed", 1)
             self._yaw_rate_in = self.DeclareVectorInputPort("yaw_rate", 1)
-            # the planned stance forces, per leg (fx, fz), N (the planar stack's mpc_forces)
-            self._forces_in = self.DeclareVectorInputPort("stance_forces", 8)
-            self._uses_forces = gains.load_feedforward > 0.0 or gains.yaw_feedforward > 0.0 or gains.stance_friction > 0.0
             # the commanded heading: the yaw-rate command integrated
             self._heading = self.DeclareDiscreteState(np.zeros(1))
             self._period = 0.01
@@ -261,11 +230,9 @@ def _make_systems():
             rate = float(self._yaw_rate_in.Eval(context)[0])
             discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
 
-        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0,
-                    forces=None) -> np.ndarray:
-            """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance``, the commands
-            (lateral speed m/s, yaw rate rad/s, heading rad) and the planned stance ``forces`` (8: per leg (fx, fz),
-            N; None: no load feedforward)."""
+        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0) -> np.ndarray:
+            """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
+            commands (lateral speed m/s, yaw rate rad/s, heading rad)."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
@@ -276,39 +243,19 @@ def _make_systems():
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
             m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
-            # a foot's place beside the trunk origin (the leg a straight rod of length L)
-            lean = [self._height * math.sin(float(x3[self._jq[i]]) + roll) for i in range(4)]
-            foot_y = [self._y[i] + lean[i] for i in range(4)]
-            if forces is not None and g.yaw_feedforward > 0.0:
-                # the forward forces' yaw moment about the trunk origin is -sum y_i fx_i; the lateral ones' is m_z
-                m_z += g.yaw_feedforward * sum(foot_y[i] * float(forces[2 * i]) for i in range(4) if down[i])
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
             dy0 = g.lateral_gain * (v_across - lateral_speed)
             f_y, L = 0.0, self._height
             if n_down:
-                y_s = sum(g.support_share * self._y[i] + lean[i] for i in range(4) if down[i]) / n_down
+                y_s = sum(g.support_share * self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)
+                          for i in range(4) if down[i]) / n_down
                 f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
                 f_y = max(-self._f_lat, min(self._f_lat, f_y))
-            if n_down and forces is not None and g.load_feedforward > 0.0:
-                # the loads' roll moment about the trunk origin; the hip-roll torques' own is -sum tau
-                m_x = sum(foot_y[i] * float(forces[2 * i + 1]) for i in range(4) if down[i])
-                hold += g.load_feedforward * m_x / n_down
             tau = np.zeros(4)
             for i in range(4):
                 q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
-                if down[i] and n_down == 1 and g.single_foot_least_squares:
-                    # a hip-roll torque tau rolls the trunk by -tau, turns it by -x_i tau / L and pushes it by
-                    # -tau / L (a moment -tau at the lever L); each hold asks its own
-                    a = (-1.0, -self._x[i] / L, -1.0)
-                    b = (-hold, m_z, L * f_y)
-                    w = (1.0 / self.roll_inertia ** 2, 1.0 / self.yaw_inertia ** 2, 1.0 / (self.mass * L * L) ** 2)
-                    tau[i] = (sum(a[k] * b[k] * w[k] for k in range(3)) / sum(a[k] * a[k] * w[k] for k in range(3))
-                              - g.stance_damping * qd)
-                elif down[i]:
+                if down[i]:
                     tau[i] = hold - L * (self._x[i] * m_z / xx + f_y / n_down) - g.stance_damping * qd
-                    if g.stance_friction > 0.0 and forces is not None:
-                        bound = g.stance_friction * max(float(forces[2 * i + 1]), 0.0) * L
-                        tau[i] = max(-bound, min(bound, tau[i]))
                 else:
                     dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
@@ -350,8 +297,7 @@ def _make_systems():
             output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
                                               float(self._lateral_in.Eval(context)[0]),
                                               float(self._yaw_rate_in.Eval(context)[0]),
-                                              float(context.get_discrete_state(self._heading).value()[0]),
-                                              self._forces_in.Eval(context) if self._uses_forces else None))
+                                              float(context.get_discrete_state(self._heading).value()[0])))
 
     return SagittalProjection, FrontalBalance
 
@@ -410,14 +356,16 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
     builder.Connect(lateral_port, balance.GetInputPort("lateral_speed"))
     builder.Connect(yaw_rate_port, balance.GetInputPort("yaw_rate"))
-    builder.Connect(stack.GetOutputPort("mpc_forces"), balance.GetInputPort("stance_forces"))
-    add = builder.AddSystem(Adder(2, 12))
-    add.set_name("sagittal_with_roll_loads")
-    builder.Connect(stack.GetOutputPort("actuation"), add.get_input_port(0))
-    builder.Connect(balance.GetOutputPort("sagittal_torque"), add.get_input_port(1))
+    sagittal_port = stack.GetOutputPort("actuation")
+    if frontal.load_frequency > 0.0:  # (otherwise the frontal balance's sagittal torques are zero: not added)
+        add = builder.AddSystem(Adder(2, 12))
+        add.set_name("sagittal_with_roll_loads")
+        builder.Connect(sagittal_port, add.get_input_port(0))
+        builder.Connect(balance.GetOutputPort("sagittal_torque"), add.get_input_port(1))
+        sagittal_port = add.get_output_port()
     mux = builder.AddSystem(Multiplexer([12, 4]))
     mux.set_name("sagittal_frontal_torques")
-    builder.Connect(add.get_output_port(), mux.get_input_port(0))
+    builder.Connect(sagittal_port, mux.get_input_port(0))
     builder.Connect(balance.GetOutputPort("abduction_torque"), mux.get_input_port(1))
     return mux.get_output_port(), stack, plant2d, side
 
