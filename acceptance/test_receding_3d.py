@@ -33,9 +33,12 @@ FELL = {("receding_3d", "duration=20.0"): "pitch at 15.93 s (transverse gallop),
         ("receding_3d", "duration=30.0"): "a body on the ground at 6.10 s, in the stretched ramp's slow walk (0.37 m, "
                                           "speed 0.40 of the command, agreement 0.78-0.85)",
         ("receding_3d_turn", "yaw_rate=0.5"): "pitch at 8.12 s; the yaw overshoots (4.44 rad at 4.5 s for 2.25) and turns "
-                                              "back"}
+                                              "back",
+        ("receding_3d_turn", "yaw_rate=-0.5"): "a body on the ground at 7.25 s; the trunk spun (heading -8.8 rad, "
+                                               "sideways at 0.75 m/s)"}
 #: the circle's yaw rate after 2 s, where measured
-TURN_MEASURED = {"yaw_rate=0.5": "-0.098 rad/s for +0.5 (fit over 2-8.1 s: the yaw overshoots, then turns back)"}
+TURN_MEASURED = {"yaw_rate=0.5": "-0.098 rad/s for +0.5 (fit over 2-8.1 s: the yaw overshoots, then turns back)",
+                 "yaw_rate=-0.5": "-1.40 rad/s for -0.5 (fit over 2-7.25 s: the trunk spun)"}
 #: the paper ramp's targets not reached (receding_3d duration=20.0, fell at 15.93 s)
 RAMP_MEASURED = {
     "no_fall": "pitch -0.71 rad at 15.93 s, in the transverse gallop",

@@ -202,3 +202,32 @@ def test_the_roll_hold_by_the_stance_loads_moves_weight_to_the_low_side():
     assert np.allclose(fb.load_torques(x, [False] * 4, 0.1, 0.0), 0.0)
     with pytest.raises(ValueError, match="needs the legs"):
         FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(load_frequency=3.0), 0.47)
+
+
+def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_roll():
+    from drake_gait.control.leg3d import stance_torques
+    from drake_gait.control.stack3d import quat_to_rotation
+    from drake_gait.robots.table3 import table3_3d
+
+    p3, m3, _, _ = _plants()
+    spec = table3_3d()
+    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True), 0.47, legs=spec.legs)
+    rod = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(), 0.47)
+    x = _state(p3, m3, rpy=(0.0, 0.0, 0.3), ab=(0.1, 0.1, -0.05, -0.05))
+    down = [1, 1, 1, 1]
+    loads = np.array([10.0, 60.0] * 4)  # (fx, fz) per leg, heading frame
+    with_loads = fb.torques(x, down, 0.0, forces=loads)
+    bare = fb.torques(x, down, 0.0, forces=np.zeros(8))
+    rot = quat_to_rotation(x[:4])
+    c, s = np.cos(0.3), np.sin(0.3)
+    for i, leg in enumerate(spec.legs):
+        # the load's share of the hip roll is -J^T f of the planned force turned to the world by the heading
+        carried = stance_torques(leg, x[fb._leg_q[i]], np.array([c * 10.0, s * 10.0, 60.0]), rot)[0]
+        assert with_loads[i] - bare[i] == pytest.approx(carried, abs=1e-9)
+        assert abs(carried) > 1.0  # a 0.05-0.1 rad lean under 60 N
+    # with no load planned the lateral forces are the rod's, but at the leg's own length, not the standing height
+    lever = 0.5 * np.cos(0.1)  # the straight leg's depth below its hip (0.5 m; the rod assumes 0.47)
+    assert np.all(np.sign(bare) == np.sign(rod.torques(x, down, 0.0)))
+    np.testing.assert_allclose(bare, rod.torques(x, down, 0.0) * lever / 0.47, rtol=0.1)
+    with pytest.raises(ValueError, match="lean_compensation needs the legs"):
+        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True), 0.47)

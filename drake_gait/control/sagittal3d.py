@@ -88,6 +88,20 @@ class FrontalGains:
     narrow: float = 0.0
     #: a swing foot's step across per m ahead of the trunk and rad/s of commanded yaw rate, s (half a stance)
     yaw_step: float = 0.12
+    #: a swing foot's step across per m ahead of the trunk and rad/s of the yaw rate over its target, s (Raibert's
+    #: lateral term at each hip's own velocity, ``v_y + x_i yaw_rate``; 0: off)
+    yaw_rate_step: float = 0.0
+    #: that target: the commanded yaw rate plus the heading error times this rate, 1/s (0: the command alone)
+    heading_step_rate: float = 0.0
+    #: a stance leg's lateral force made through the leg's foot Jacobian with the window's planned forward and vertical
+    #: forces (``-J^T f``: the hip roll then also carries the planned load at the leg's lean), rather than as ``-tau / L``
+    #: of an upright rod, under which a leaning leg's load pushes its hip further over (the legs an inverted pendulum
+    #: in lateral motion and heading, stiffer the heavier a single foot's load)
+    lean_compensation: bool = False
+    #: with ``lean_compensation``: a stance foot's lateral force bounded by this share of its planned vertical load (a
+    #: friction coefficient: the heading and lateral holds then ask as much as that foot's load allows, a single
+    #: foot's 2-3 weights in a canter, rather than ``lateral_force`` of one weight shared); 0: ``lateral_force``'s bounds
+    stance_friction: float = 0.0
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
@@ -99,14 +113,19 @@ class FrontalGains:
             "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
+            "yaw_rate_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
+            "heading_step_rate": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] 1/s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "swing_upright": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "lateral_frequency": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] Hz"),
             "lateral_force": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the weight"),
             "support_share": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
+            "stance_friction": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (a friction coefficient)"),
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
         }
         check_numbers(self, rules, where)
+        if not isinstance(self.lean_compensation, bool):
+            raise ValueError(f"{where}.lean_compensation = {self.lean_compensation!r}: must be true or false")
 
 
 def heading_frame_state(q_wxyz, p, w_world, v_world):
@@ -199,8 +218,8 @@ def _make_systems():
             if self._legs is not None:
                 self._leg_q = [[plant3d.GetJointByName(n, model3d).position_start()
                                 for n in (leg.abduction.joint,) + tuple(leg.joints)] for leg in self._legs]
-            elif gains.load_frequency > 0.0:
-                raise ValueError("FrontalBalance: load_frequency > 0 needs the legs (the 3-D spec's)")
+            elif gains.load_frequency > 0.0 or gains.lean_compensation:
+                raise ValueError("FrontalBalance: load_frequency > 0 or lean_compensation needs the legs (the 3-D spec's)")
             w_y = 2.0 * math.pi * gains.yaw_frequency
             self._k_yaw = self.yaw_inertia * w_y * w_y
             self._d_yaw = 2.0 * gains.damping_ratio * self.yaw_inertia * w_y
@@ -218,6 +237,9 @@ def _make_systems():
             self._stance_in = self.DeclareVectorInputPort("stance", 4)
             self._lateral_in = self.DeclareVectorInputPort("lateral_speed", 1)
             self._yaw_rate_in = self.DeclareVectorInputPort("yaw_rate", 1)
+            if gains.lean_compensation:
+                # the planned stance forces, per leg (fx, fz), N, heading frame (the planar stack's mpc_forces)
+                self._forces_in = self.DeclareVectorInputPort("stance_forces", 8)
             # the commanded heading: the yaw-rate command integrated
             self._heading = self.DeclareDiscreteState(np.zeros(1))
             self._period = 0.01
@@ -230,9 +252,11 @@ def _make_systems():
             rate = float(self._yaw_rate_in.Eval(context)[0])
             discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
 
-        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0) -> np.ndarray:
+        def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0,
+                    forces=None) -> np.ndarray:
             """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
-            commands (lateral speed m/s, yaw rate rad/s, heading rad)."""
+            commands (lateral speed m/s, yaw rate rad/s, heading rad); ``forces`` (8: the planned (fx, fz) per leg,
+            N, heading frame) is used with ``lean_compensation`` (None: zero)."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
@@ -242,22 +266,41 @@ def _make_systems():
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
-            m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
+            by_friction = g.lean_compensation and g.stance_friction > 0.0
+            if not by_friction:
+                m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
             dy0 = g.lateral_gain * (v_across - lateral_speed)
+            # the yaw rate's error the swing feet step against: over the command and the heading's own correction
+            yaw_rate_error = yaw_rate_now - (yaw_rate + g.heading_step_rate * yaw_error)
             f_y, L = 0.0, self._height
             if n_down:
                 y_s = sum(g.support_share * self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)
                           for i in range(4) if down[i]) / n_down
                 f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
-                f_y = max(-self._f_lat, min(self._f_lat, f_y))
+                if not by_friction:
+                    f_y = max(-self._f_lat, min(self._f_lat, f_y))
             tau = np.zeros(4)
+            if g.lean_compensation:
+                rot = quat_to_rotation(x3[qb:qb + 4])
+                cy, sy = math.cos(yaw), math.sin(yaw)
             for i in range(4):
                 q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
                 if down[i]:
-                    tau[i] = hold - L * (self._x[i] * m_z / xx + f_y / n_down) - g.stance_damping * qd
+                    f_lat = self._x[i] * m_z / xx + f_y / n_down
+                    if g.lean_compensation:
+                        fx, fz = (float(forces[2 * i]), float(forces[2 * i + 1])) if forces is not None else (0.0, 0.0)
+                        if by_friction:
+                            bound = g.stance_friction * max(fz, 0.0)
+                            f_lat = max(-bound, min(bound, f_lat))
+                        f = np.array([cy * fx - sy * f_lat, sy * fx + cy * f_lat, fz])
+                        push = float(stance_torques(self._legs[i], np.asarray(x3[self._leg_q[i]], dtype=float), f, rot)[0])
+                    else:
+                        push = -L * f_lat
+                    tau[i] = hold + push - g.stance_damping * qd
                 else:
-                    dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
+                    dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + self._x[i] * (
+                        g.yaw_step * yaw_rate + g.yaw_rate_step * yaw_rate_error)))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
                     u = g.swing_upright
                     tau[i] = self._kp[i] * (-u * roll + step - q) + self._kd[i] * (-u * roll_rate - qd)
@@ -297,7 +340,8 @@ def _make_systems():
             output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
                                               float(self._lateral_in.Eval(context)[0]),
                                               float(self._yaw_rate_in.Eval(context)[0]),
-                                              float(context.get_discrete_state(self._heading).value()[0])))
+                                              float(context.get_discrete_state(self._heading).value()[0]),
+                                              self._forces_in.Eval(context) if self.gains.lean_compensation else None))
 
     return SagittalProjection, FrontalBalance
 
@@ -356,6 +400,8 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
     builder.Connect(lateral_port, balance.GetInputPort("lateral_speed"))
     builder.Connect(yaw_rate_port, balance.GetInputPort("yaw_rate"))
+    if frontal.lean_compensation:
+        builder.Connect(stack.GetOutputPort("mpc_forces"), balance.GetInputPort("stance_forces"))
     sagittal_port = stack.GetOutputPort("actuation")
     if frontal.load_frequency > 0.0:  # (otherwise the frontal balance's sagittal torques are zero: not added)
         add = builder.AddSystem(Adder(2, 12))
