@@ -231,3 +231,29 @@ def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_r
     np.testing.assert_allclose(bare, rod.torques(x, down, 0.0) * lever / 0.47, rtol=0.1)
     with pytest.raises(ValueError, match="lean_compensation needs the legs"):
         FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True), 0.47)
+
+
+def test_stance_friction_bounds_a_foots_lateral_force_by_its_planned_load():
+    from drake_gait.control.leg3d import stance_torques
+    from drake_gait.control.stack3d import quat_to_rotation
+    from drake_gait.robots.table3 import table3_3d
+
+    p3, m3, _, _ = _plants()
+    spec = table3_3d()
+    gains = FrontalGains(lean_compensation=True, stance_friction=0.5, stance_damping=0.0)
+    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47, legs=spec.legs)
+    x = _state(p3, m3, rpy=(0.0, 0.0, -1.0))  # far right of the heading: the hold asks more than the feet hold
+    loads = np.array([0.0, 20.0, 0.0, 200.0] * 2)
+    tau = fb.torques(x, [1, 1, 1, 1], 0.0, forces=loads)
+    rot = quat_to_rotation(x[:4])
+    c, s = np.cos(-1.0), np.sin(-1.0)
+    for i, leg in enumerate(spec.legs):
+        fz = loads[2 * i + 1]
+        # turning left: the front feet push left, the hind right, each at half its planned load
+        lateral = 0.5 * fz * (1.0 if fb._x[i] > 0 else -1.0)
+        f = np.array([-s * lateral, c * lateral, fz])
+        assert tau[i] == pytest.approx(stance_torques(leg, x[fb._leg_q[i]], f, rot)[0], abs=1e-9)
+    # without it the same hold is bounded by lateral_force of the weight, shared
+    unbounded = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True, stance_damping=0.0),
+                               0.47, legs=spec.legs).torques(x, [1, 1, 1, 1], 0.0, forces=loads)
+    assert not np.allclose(unbounded, tau)

@@ -38,6 +38,15 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   leg upright in the world, its foot stepped across by Raibert's lateral term (Raibert 1986) and, turning, ahead of
   the turn by ``k_w x_i`` per rad/s (``yaw_step``), at ``swing_frequency`` of the joint's own inertia (the plant's
   mass-matrix diagonal, as the stack's :func:`~drake_gait.control.stack.joint_gains`).
+
+  With ``lean_compensation`` (off by default; measured in experiments/stack3d/README.md, "The canter's heading")
+  a stance leg's lateral force ``f_i = x_i M_z / sum x_j^2 + F_y / n_stance`` is made through the leg's foot
+  Jacobian together with the window's planned forces (the ``stance_forces`` input, the stack's ``mpc_forces``):
+  ``tau_i = (K_r roll + D_r roll_rate) / n_stance + [-J_i^T R_z(yaw) (fx_i, f_i, fz_i)]_ab - d_s qd_i``, so that a
+  leaning leg's hip roll also carries its planned load at its lean (an upright rod's ``-L f_i`` leaves the load to
+  push the hip further over: the legs an inverted pendulum in lateral motion and heading). With it and
+  ``stance_friction`` ``c`` > 0, ``M_z`` and ``F_y`` are not bounded by ``lateral_force``; each ``f_i`` is bounded by
+  ``c fz_i``.
 """
 
 import math
@@ -88,11 +97,6 @@ class FrontalGains:
     narrow: float = 0.0
     #: a swing foot's step across per m ahead of the trunk and rad/s of commanded yaw rate, s (half a stance)
     yaw_step: float = 0.12
-    #: a swing foot's step across per m ahead of the trunk and rad/s of the yaw rate over its target, s (Raibert's
-    #: lateral term at each hip's own velocity, ``v_y + x_i yaw_rate``; 0: off)
-    yaw_rate_step: float = 0.0
-    #: that target: the commanded yaw rate plus the heading error times this rate, 1/s (0: the command alone)
-    heading_step_rate: float = 0.0
     #: a stance leg's lateral force made through the leg's foot Jacobian with the window's planned forward and vertical
     #: forces (``-J^T f``: the hip roll then also carries the planned load at the leg's lean), rather than as ``-tau / L``
     #: of an upright rod, under which a leaning leg's load pushes its hip further over (the legs an inverted pendulum
@@ -113,8 +117,6 @@ class FrontalGains:
             "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
-            "yaw_rate_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
-            "heading_step_rate": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] 1/s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "swing_upright": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "lateral_frequency": (lambda v: 0.0 <= v <= 20.0, "must be in [0, 20] Hz"),
@@ -271,8 +273,6 @@ def _make_systems():
                 m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
             dy0 = g.lateral_gain * (v_across - lateral_speed)
-            # the yaw rate's error the swing feet step against: over the command and the heading's own correction
-            yaw_rate_error = yaw_rate_now - (yaw_rate + g.heading_step_rate * yaw_error)
             f_y, L = 0.0, self._height
             if n_down:
                 y_s = sum(g.support_share * self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)
@@ -299,8 +299,7 @@ def _make_systems():
                         push = -L * f_lat
                     tau[i] = hold + push - g.stance_damping * qd
                 else:
-                    dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + self._x[i] * (
-                        g.yaw_step * yaw_rate + g.yaw_rate_step * yaw_rate_error)))
+                    dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
                     u = g.swing_upright
                     tau[i] = self._kp[i] * (-u * roll + step - q) + self._kd[i] * (-u * roll_rate - qd)
