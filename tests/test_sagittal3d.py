@@ -229,6 +229,8 @@ def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_r
     lever = 0.5 * np.cos(0.1)  # the straight leg's depth below its hip (0.5 m; the rod assumes 0.47)
     assert np.all(np.sign(bare) == np.sign(rod.torques(x, down, 0.0)))
     np.testing.assert_allclose(bare, rod.torques(x, down, 0.0) * lever / 0.47, rtol=0.1)
+    with pytest.raises(ValueError, match=r"controller.frontal.stance_friction = 0.5 needs controller.frontal.lean_compensation"):
+        FrontalGains(stance_friction=0.5).validate("controller.frontal")
     with pytest.raises(ValueError, match="lean_compensation needs the legs"):
         FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True), 0.47)
 

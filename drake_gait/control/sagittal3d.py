@@ -128,6 +128,9 @@ class FrontalGains:
         check_numbers(self, rules, where)
         if not isinstance(self.lean_compensation, bool):
             raise ValueError(f"{where}.lean_compensation = {self.lean_compensation!r}: must be true or false")
+        if self.stance_friction > 0.0 and not self.lean_compensation:
+            raise ValueError(f"{where}.stance_friction = {self.stance_friction!r} needs {where}.lean_compensation: true "
+                             "(it bounds the lateral forces that the leg's Jacobian makes)")
 
 
 def heading_frame_state(q_wxyz, p, w_world, v_world):
