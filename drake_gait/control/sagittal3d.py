@@ -271,7 +271,7 @@ def _make_systems():
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
-            by_friction = g.lean_compensation and g.stance_friction > 0.0
+            by_friction = g.stance_friction > 0.0  # (validate: only with lean_compensation)
             if not by_friction:
                 m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
