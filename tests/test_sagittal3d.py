@@ -178,32 +178,6 @@ def test_the_planar_stack_trots_the_free_3d_robot():
     assert run.extras["abduction_torque"].shape[1] == 4 and np.abs(run.extras["abduction_torque"]).max() > 0.0
 
 
-def test_the_roll_hold_by_the_stance_loads_moves_weight_to_the_low_side():
-    from drake_gait.robots.table3 import table3_3d
-
-    p3, m3, _, _ = _plants()
-    spec = table3_3d()
-    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(load_frequency=3.0), 0.47, legs=spec.legs)
-    x = _state(p3, m3, rpy=(0.1, 0.0, 0.0), ab=(-0.1,) * 4)
-    bent = np.array([0.4, -0.8, 0.4] * 4)  # (straight legs carry a vertical load with no torque at all)
-    x[fb._leg_q[0][1:] + fb._leg_q[1][1:] + fb._leg_q[2][1:] + fb._leg_q[3][1:]] = bent
-    loads = fb.load_torques(x, [True] * 4, 0.1, 0.0)
-    # left side up: a roll moment -K roll as loads y_i M / sum y^2, so the left feet's load falls and the right's
-    # rises by as much; each made by -J^T f, so a leg's torques are the same linear map of its load
-    from drake_gait.control.leg3d import stance_torques
-    from drake_gait.control.stack3d import quat_to_rotation
-
-    m_x = -fb._k_load * 0.1
-    rot = quat_to_rotation(x[:4])
-    for i, leg in enumerate(spec.legs):
-        f = np.array([0.0, 0.0, fb._y[i] * m_x / (4 * 0.13 ** 2)])
-        np.testing.assert_allclose(loads[i], stance_torques(leg, x[fb._leg_q[i]], f, rot), atol=1e-9)
-    assert np.abs(loads[:, 1:]).max() > 1.0
-    assert np.allclose(fb.load_torques(x, [False] * 4, 0.1, 0.0), 0.0)
-    with pytest.raises(ValueError, match="needs the legs"):
-        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(load_frequency=3.0), 0.47)
-
-
 def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_roll():
     from drake_gait.control.leg3d import stance_torques
     from drake_gait.control.stack3d import quat_to_rotation

@@ -72,10 +72,6 @@ class FrontalGains:
     damping_ratio: float = 1.0
     #: a stance leg's own hip-roll damping, N m s/rad
     stance_damping: float = 5.0
-    #: the stance feet's vertical loads' hold on the trunk's roll (on top of the hip roll's): natural frequency (Hz)
-    #: of the whole robot's roll inertia, the loads moved between the left and right stance feet and made by their
-    #: sagittal joints (``-J^T f``); 0: off
-    load_frequency: float = 0.0
     #: the stance legs' hold on the heading: natural frequency (Hz) of the whole robot's yaw inertia (0: off)
     yaw_frequency: float = 1.5
     #: the stance legs' hold on the trunk's place over its stance feet: natural frequency, Hz, and the lateral force's
@@ -114,7 +110,6 @@ class FrontalGains:
             "damping_ratio": (lambda v: 0.0 < v <= 5.0, "must be in (0, 5]"),
             "stance_damping": (lambda v: 0.0 <= v <= 1000.0, "must be in [0, 1000] N m s/rad"),
             "yaw_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
-            "load_frequency": (lambda v: 0.0 <= v <= 50.0, "must be in [0, 50] Hz (0: off)"),
             "lateral_gain": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] s"),
             "yaw_step": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] s"),
             "narrow": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
@@ -215,16 +210,13 @@ def _make_systems():
             w_r = 2.0 * math.pi * gains.roll_frequency
             self._k_roll = self.roll_inertia * w_r * w_r
             self._d_roll = 2.0 * gains.damping_ratio * self.roll_inertia * w_r
-            w_v = 2.0 * math.pi * gains.load_frequency
-            self._k_load = self.roll_inertia * w_v * w_v
-            self._d_load = 2.0 * gains.damping_ratio * self.roll_inertia * w_v
             # per leg the (abduction, 3 sagittal) positions in the 3-D state, for the foot Jacobian
             self._legs = list(legs) if legs is not None else None
             if self._legs is not None:
                 self._leg_q = [[plant3d.GetJointByName(n, model3d).position_start()
                                 for n in (leg.abduction.joint,) + tuple(leg.joints)] for leg in self._legs]
-            elif gains.load_frequency > 0.0 or gains.lean_compensation:
-                raise ValueError("FrontalBalance: load_frequency > 0 or lean_compensation needs the legs (the 3-D spec's)")
+            elif gains.lean_compensation:
+                raise ValueError("FrontalBalance: lean_compensation needs the legs (the 3-D spec's)")
             w_y = 2.0 * math.pi * gains.yaw_frequency
             self._k_yaw = self.yaw_inertia * w_y * w_y
             self._d_yaw = 2.0 * gains.damping_ratio * self.yaw_inertia * w_y
@@ -250,7 +242,6 @@ def _make_systems():
             self._period = 0.01
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
             self.DeclareVectorOutputPort("abduction_torque", 4, self._calc)
-            self.DeclareVectorOutputPort("sagittal_torque", 12, self._calc_sagittal)
 
         def _integrate(self, context, discrete):
             psi = context.get_discrete_state(self._heading).value()[0]
@@ -306,37 +297,7 @@ def _make_systems():
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
                     u = g.swing_upright
                     tau[i] = self._kp[i] * (-u * roll + step - q) + self._kd[i] * (-u * roll_rate - qd)
-            if self._k_load > 0.0 and n_down:
-                tau = tau + self.load_torques(x3, down, roll, roll_rate)[:, 0]
             return tau
-
-        def load_torques(self, x3, down, roll: float, roll_rate: float) -> np.ndarray:
-            """(4, 4): per leg the (abduction, 3 sagittal) torques of the roll hold by the stance feet's vertical
-            loads (``load_frequency``): the roll moment ``-(K_v roll + D_v roll_rate)`` as loads ``y_i M / sum y_j^2``
-            on the stance feet, each through ``-J^T f`` (zero with it off or no foot down)."""
-            out = np.zeros((4, 4))
-            yy = sum(self._y[i] ** 2 for i in range(4) if down[i])
-            if self._k_load <= 0.0 or yy <= 0.0:
-                return out
-            m_x = -(self._k_load * roll + self._d_load * roll_rate)
-            qb = self._q_base
-            rot = quat_to_rotation(x3[qb:qb + 4])
-            for i in range(4):
-                if down[i]:
-                    f = np.array([0.0, 0.0, self._y[i] * m_x / yy])
-                    out[i] = stance_torques(self._legs[i], np.asarray(x3[self._leg_q[i]], dtype=float), f, rot)
-            return out
-
-        def _calc_sagittal(self, context, output: BasicVector) -> None:
-            if self._k_load <= 0.0:
-                output.SetFromVector(np.zeros(12))
-                return
-            x3 = np.asarray(self._state_in.Eval(context), dtype=float)
-            qb, vb = self._q_base, self._v_base
-            (roll, _, _), (roll_rate, _, _), _ = heading_frame_state(
-                x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3], x3[vb + 3:vb + 6])
-            down = [bool(v > 0.5) for v in self._stance_in.Eval(context)]
-            output.SetFromVector(self.load_torques(x3, down, roll, roll_rate)[:, 1:].ravel())
 
         def _calc(self, context, output: BasicVector) -> None:
             output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
@@ -360,7 +321,7 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     simulated. Returns (the 16 torques' output port, the stack system, the planar plant and its builder)."""
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.framework import DiagramBuilder
-    from pydrake.systems.primitives import Adder, Multiplexer
+    from pydrake.systems.primitives import Multiplexer
 
     from ..closed_loop import _add_ground, ground_stiffness
     from ..core.generator import generate
@@ -405,12 +366,6 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     if frontal.lean_compensation:
         builder.Connect(stack.GetOutputPort("mpc_forces"), balance.GetInputPort("stance_forces"))
     sagittal_port = stack.GetOutputPort("actuation")
-    if frontal.load_frequency > 0.0:  # (otherwise the frontal balance's sagittal torques are zero: not added)
-        add = builder.AddSystem(Adder(2, 12))
-        add.set_name("sagittal_with_roll_loads")
-        builder.Connect(sagittal_port, add.get_input_port(0))
-        builder.Connect(balance.GetOutputPort("sagittal_torque"), add.get_input_port(1))
-        sagittal_port = add.get_output_port()
     mux = builder.AddSystem(Multiplexer([12, 4]))
     mux.set_name("sagittal_frontal_torques")
     builder.Connect(sagittal_port, mux.get_input_port(0))
