@@ -233,3 +233,34 @@ def test_stance_friction_bounds_a_foots_lateral_force_by_its_planned_load():
     unbounded = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True, stance_damping=0.0),
                                0.47, legs=spec.legs).torques(x, [1, 1, 1, 1], 0.0, forces=loads)
     assert not np.allclose(unbounded, tau)
+
+
+def test_one_sided_shares_are_the_coming_stances_share_without_a_foot_of_the_other_side():
+    from drake_gait.control.sagittal3d import one_sided_shares
+
+    # LF LH RF RH, left +: a diagonal, a flight, RF alone, LH alone then with RF, the diagonal again
+    stance = np.array([[1, 0, 0, 1], [1, 0, 0, 1], [0, 0, 0, 0], [0, 0, 1, 0], [0, 0, 1, 0], [0, 1, 0, 0],
+                       [0, 1, 1, 0], [1, 0, 0, 1]], dtype=bool)
+    shares = one_sided_shares(stance, [0.13, 0.13, -0.13, -0.13])
+    np.testing.assert_allclose(shares[:, 2], [1, 1, 1, 0, 0, 0, 0, 0])  # RF: alone in its first stance; then with LH
+    np.testing.assert_allclose(shares[:, 1], [0.5] * 5 + [0, 0, 0])  # LH: half its stance alone
+    np.testing.assert_allclose(shares[:, [0, 3]], 0.0)  # the diagonals span both sides (and after the last: 0)
+
+
+def test_one_sided_step_puts_a_single_supports_swing_foot_under_the_trunk():
+    p3, m3, _, _ = _plants()
+    # RF swings now (t = 0) and lands alone; LF lands with RH
+    stance = np.array([[0, 1, 0, 1], [0, 0, 1, 0], [1, 0, 0, 1]], dtype=bool)
+    gains = FrontalGains(one_sided_step=True, lateral_gain=0.0, yaw_step=0.0)
+    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47, schedule=(0.01, stance))
+    plain = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lateral_gain=0.0, yaw_step=0.0), 0.47)
+    x = _state(p3, m3)
+    tau = fb.torques(x, stance[0], 0.0, time=0.0)
+    # RF (hip on the right) turns its foot left by asin(y / L), to the mid-line; LF stays under its hip
+    y_rf = fb._y[2]
+    assert y_rf < 0 and tau[2] == pytest.approx(fb._kp[2] * math.asin(-y_rf / 0.47), rel=1e-9)
+    assert tau[0] == pytest.approx(0.0, abs=1e-9) and plain.torques(x, stance[0], 0.0)[2] == pytest.approx(0.0, abs=1e-9)
+    with pytest.raises(ValueError, match="one_sided_step needs the schedule"):
+        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47)
+    with pytest.raises(ValueError, match="controller.frontal.one_sided_step = 1: must be true or false"):
+        FrontalGains(one_sided_step=1).validate("controller.frontal")

@@ -23,7 +23,9 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
 
   ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
-  ``n`` the share of that offset the feet step in toward the mid-line (``narrow``), ``L`` the standing trunk height,
+  ``n`` the share of that offset the feet step in toward the mid-line (``narrow``; with ``one_sided_step`` the larger
+  of it and the share of the leg's coming stance in the plan's schedule with no foot of the other side down,
+  :func:`one_sided_shares`), ``L`` the standing trunk height,
   ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
   ``support_share`` < 1 only that share of the hips' offsets: at 0 the legs' lean alone, so that a pair of feet down
   on one side does not pull the trunk over them), ``m`` the robot's mass.
@@ -93,6 +95,11 @@ class FrontalGains:
     narrow: float = 0.0
     #: a swing foot's step across per m ahead of the trunk and rad/s of commanded yaw rate, s (half a stance)
     yaw_step: float = 0.12
+    #: a swing foot steps in toward the mid-line by the share of its coming stance (the plan's schedule) in which no
+    #: foot of the other side is down with it (:func:`one_sided_shares`; the larger of it and ``narrow``): a support
+    #: on one side alone (a canter's single feet, a lateral pair) then has its feet under the trunk, as Raibert's
+    #: virtual leg, and one spanning both sides (a trot's diagonal, a walk's triples) keeps them under the hips
+    one_sided_step: bool = False
     #: a stance leg's lateral force made through the leg's foot Jacobian with the window's planned forward and vertical
     #: forces (``-J^T f``: the hip roll then also carries the planned load at the leg's lean), rather than as ``-tau / L``
     #: of an upright rod, under which a leaning leg's load pushes its hip further over (the legs an inverted pendulum
@@ -121,11 +128,37 @@ class FrontalGains:
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
         }
         check_numbers(self, rules, where)
+        if not isinstance(self.one_sided_step, bool):
+            raise ValueError(f"{where}.one_sided_step = {self.one_sided_step!r}: must be true or false")
         if not isinstance(self.lean_compensation, bool):
             raise ValueError(f"{where}.lean_compensation = {self.lean_compensation!r}: must be true or false")
         if self.stance_friction > 0.0 and not self.lean_compensation:
             raise ValueError(f"{where}.stance_friction = {self.stance_friction!r} needs {where}.lean_compensation: true "
                              "(it bounds the lateral forces that the leg's Jacobian makes)")
+
+
+def one_sided_shares(stance, side) -> np.ndarray:
+    """(n, 4): for each sample of a schedule ``stance`` ((n, 4) bool, LEGS order) and each leg in swing there, the
+    share of the leg's next stance's samples in which no leg of the other side (``side``: (4,) the sign of each
+    leg's hip offset, left +) is down; 0 where the leg is down or has no next stance (``one_sided_step``)."""
+    down = np.asarray(stance, dtype=bool)
+    side = np.sign(np.asarray(side, dtype=float))
+    n = down.shape[0]
+    out = np.zeros((n, down.shape[1]))
+    for i in range(down.shape[1]):
+        other = down[:, side != side[i]].any(axis=1)
+        k = n
+        share = 0.0
+        while k > 0:  # backwards: each swing sample takes the share of the stance that follows it
+            k -= 1
+            if down[k, i]:
+                end = k + 1
+                while k > 0 and down[k - 1, i]:
+                    k -= 1
+                share = float(np.mean(~other[k:end]))
+            else:
+                out[k, i] = share
+    return out
 
 
 def heading_frame_state(q_wxyz, p, w_world, v_world):
@@ -186,7 +219,7 @@ def _make_systems():
         """The ab/adduction torques of the module docstring."""
 
         def __init__(self, plant3d, model3d, abduction_joints, gains: FrontalGains, standing_height: float,
-                     legs=None):
+                     legs=None, schedule=None):
             super().__init__()
             gains.validate("controller.frontal")
             self.gains = gains
@@ -224,6 +257,13 @@ def _make_systems():
             hips = [trunk_pose.inverse().multiply(plant3d.EvalBodyPoseInWorld(ctx, j.child_body()).translation())
                     for j in joints]
             self._x, self._y = [float(h[0]) for h in hips], [float(h[1]) for h in hips]
+            # the one-sided shares per sample of the plan's schedule ((dt, (n, 4) stance), one_sided_step)
+            self._shares = None
+            if gains.one_sided_step:
+                if schedule is None:
+                    raise ValueError("FrontalBalance: one_sided_step needs the schedule (the plan's dt and stance)")
+                self._dt = float(schedule[0])
+                self._shares = one_sided_shares(schedule[1], self._y)
             self._height = float(standing_height)
             self.mass = float(spatial.get_mass())
             w_l = 2.0 * math.pi * gains.lateral_frequency
@@ -249,10 +289,11 @@ def _make_systems():
             discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
 
         def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0,
-                    forces=None) -> np.ndarray:
+                    forces=None, time: float = 0.0) -> np.ndarray:
             """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
             commands (lateral speed m/s, yaw rate rad/s, heading rad); ``forces`` (8: the planned (fx, fz) per leg,
-            N, heading frame) is used with ``lean_compensation`` (None: zero)."""
+            N, heading frame) is used with ``lean_compensation`` (None: zero), ``time`` (s, the schedule's) with
+            ``one_sided_step``."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
@@ -275,6 +316,10 @@ def _make_systems():
                 if not by_friction:
                     f_y = max(-self._f_lat, min(self._f_lat, f_y))
             tau = np.zeros(4)
+            narrow = [g.narrow] * 4
+            if self._shares is not None:
+                k = min(max(int(round(time / self._dt)), 0), self._shares.shape[0] - 1)
+                narrow = [max(g.narrow, float(v)) for v in self._shares[k]]
             if g.lean_compensation:
                 rot = quat_to_rotation(x3[qb:qb + 4])
                 cy, sy = math.cos(yaw), math.sin(yaw)
@@ -293,7 +338,7 @@ def _make_systems():
                         push = -L * f_lat
                     tau[i] = hold + push - g.stance_damping * qd
                 else:
-                    dy = -g.narrow * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
+                    dy = -narrow[i] * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
                     u = g.swing_upright
                     tau[i] = self._kp[i] * (-u * roll + step - q) + self._kd[i] * (-u * roll_rate - qd)
@@ -304,7 +349,8 @@ def _make_systems():
                                               float(self._lateral_in.Eval(context)[0]),
                                               float(self._yaw_rate_in.Eval(context)[0]),
                                               float(context.get_discrete_state(self._heading).value()[0]),
-                                              self._forces_in.Eval(context) if self.gains.lean_compensation else None))
+                                              self._forces_in.Eval(context) if self.gains.lean_compensation else None,
+                                              context.get_time()))
 
     return SagittalProjection, FrontalBalance
 
@@ -357,7 +403,7 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     builder.Connect(project.get_output_port(), stack.GetInputPort("plant_state"))
     builder.Connect(generator.GetOutputPort("stance"), stack.GetInputPort("stance"))
     balance = builder.AddSystem(FrontalBalance(plant3d, model3d, [leg.abduction.joint for leg in spec3d.legs], frontal,
-                                               standing_height, legs=spec3d.legs))
+                                               standing_height, legs=spec3d.legs, schedule=(plan.dt, plan.stance)))
     balance.set_name("frontal_balance")
     builder.Connect(plant3d.get_state_output_port(), balance.GetInputPort("plant_state"))
     builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
@@ -373,4 +419,5 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     return mux.get_output_port(), stack, plant2d, side
 
 
-__all__ = ["FrontalBalance", "FrontalGains", "SagittalProjection", "add_sagittal_stack", "heading_frame_state"]
+__all__ = ["FrontalBalance", "FrontalGains", "SagittalProjection", "add_sagittal_stack", "heading_frame_state",
+           "one_sided_shares"]
