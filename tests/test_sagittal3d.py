@@ -264,3 +264,27 @@ def test_one_sided_step_puts_a_single_supports_swing_foot_under_the_trunk():
         FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47)
     with pytest.raises(ValueError, match="controller.frontal.one_sided_step = 1: must be true or false"):
         FrontalGains(one_sided_step=1).validate("controller.frontal")
+
+
+def test_the_lateral_integral_steps_against_the_drift_from_the_commanded_path():
+    p3, m3, fb = _balance(FrontalGains(lateral_integral=0.5, yaw_step=0.0))
+    k_i = 0.1 * 2.0 * math.pi * 0.5
+    lf_swing = [0, 1, 1, 1]
+    x = _state(p3, m3)
+    # drifted 0.1 m left of the path: the swing foot steps left by k_i 0.1 (a PI on the lateral speed's error)
+    tau = fb.torques(x, lf_swing, 0.0, drift=0.1)
+    assert tau[0] == pytest.approx(fb._kp[0] * math.asin(k_i * 0.1 / 0.47), rel=1e-9)
+    # the drift is the lateral speed's error integrated every 10 ms, bounded where the step reaches max_step
+    ctx = fb.CreateDefaultContext()
+    fb.GetInputPort("plant_state").FixValue(ctx, _state(p3, m3, v=(0.0, 0.5, 0.0)))
+    fb.GetInputPort("stance").FixValue(ctx, np.array(lf_swing, dtype=float))
+    fb.GetInputPort("lateral_speed").FixValue(ctx, [0.2])
+    fb.GetInputPort("yaw_rate").FixValue(ctx, [0.0])
+    values = fb.EvalUniquePeriodicDiscreteUpdate(ctx)
+    assert values.get_vector(fb._drift).value()[0] == pytest.approx(0.01 * 0.3, rel=1e-9)
+    ctx.SetDiscreteState(fb._drift, [10.0])
+    values = fb.EvalUniquePeriodicDiscreteUpdate(ctx)
+    assert values.get_vector(fb._drift).value()[0] == pytest.approx(0.1 / k_i, rel=1e-9)
+    # off by default: no state moves the step
+    p3, m3, plain = _balance(FrontalGains(yaw_step=0.0))
+    assert plain.torques(x, lf_swing, 0.0, drift=0.1)[0] == pytest.approx(0.0, abs=1e-9)

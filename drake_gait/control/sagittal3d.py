@@ -19,13 +19,15 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
                                    F_y = clip(m (w_l^2 y_s - 2 zeta w_l (v_y - v_y,cmd)), +-f_lat m g),
                                    y_s = mean_stance (s y_i + L sin(q_i + roll)),
     swing legs:                    tau_i = kp_i (-u roll + asin(dy_i / L) - q_i) + kd_i (-u roll_rate - qd_i),
-                                   dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_w x_i yaw_rate_cmd, +-max_step),
+                                   dy_i = -n y_i + clip(k_y (v_y - v_y,cmd) + k_i e_y + k_w x_i yaw_rate_cmd, +-max_step),
 
   ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
-  ``n`` the share of that offset the feet step in toward the mid-line (``narrow``; with ``one_sided_step`` the larger
-  of it and the share of the leg's coming stance in the plan's schedule with no foot of the other side down,
-  :func:`one_sided_shares`), ``L`` the standing trunk height,
+  ``e_y`` the trunk's drift from its commanded path (``v_y - v_y,cmd`` integrated every 10 ms, bounded at
+  ``max_step / k_i``), ``k_i = k_y 2 pi lateral_integral`` (0 by default), ``n`` the share of that offset the feet
+  step in toward the mid-line (``narrow``; with ``one_sided_step`` the larger of it and the share of the leg's coming
+  stance in the plan's schedule with no foot of the other side down, :func:`one_sided_shares`), ``L`` the standing
+  trunk height,
   ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
   ``support_share`` < 1 only that share of the hips' offsets: at 0 the legs' lean alone, so that a pair of feet down
   on one side does not pull the trunk over them), ``m`` the robot's mass.
@@ -86,6 +88,10 @@ class FrontalGains:
     #: Raibert's lateral step per m/s of lateral-speed error, s, and its bound, m
     lateral_gain: float = 0.1
     max_step: float = 0.1
+    #: the lateral step's integral term: the corner frequency, Hz, of a PI on the lateral speed's error, so that a
+    #: swing foot also steps by ``lateral_gain 2 pi f`` per m the trunk has drifted from its commanded path (the
+    #: error integrated; bounded at ``max_step``); 0: off
+    lateral_integral: float = 0.0
     #: the share of the trunk's roll a swing leg's hip roll takes out (1: the leg upright in the world; 0: held to
     #: the trunk, so that a leg lifting from a rolled touchdown does not kick the trunk and in a flight the legs do
     #: not turn against the trunk's roll and drive it on: the legs are 13 of the robot's 21.4 kg)
@@ -126,6 +132,7 @@ class FrontalGains:
             "support_share": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1]"),
             "stance_friction": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (a friction coefficient)"),
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
+            "lateral_integral": (lambda v: 0.0 <= v <= 10.0, "must be in [0, 10] Hz (0: off)"),
         }
         check_numbers(self, rules, where)
         if not isinstance(self.one_sided_step, bool):
@@ -279,6 +286,9 @@ def _make_systems():
                 self._forces_in = self.DeclareVectorInputPort("stance_forces", 8)
             # the commanded heading: the yaw-rate command integrated
             self._heading = self.DeclareDiscreteState(np.zeros(1))
+            # the trunk's drift across its commanded path: the lateral speed's error integrated (lateral_integral)
+            self._k_int = gains.lateral_gain * 2.0 * math.pi * gains.lateral_integral
+            self._drift = self.DeclareDiscreteState(np.zeros(1))
             self._period = 0.01
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
             self.DeclareVectorOutputPort("abduction_torque", 4, self._calc)
@@ -287,13 +297,22 @@ def _make_systems():
             psi = context.get_discrete_state(self._heading).value()[0]
             rate = float(self._yaw_rate_in.Eval(context)[0])
             discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
+            if self._k_int > 0.0:
+                x3 = np.asarray(self._state_in.Eval(context), dtype=float)
+                qb, vb = self._q_base, self._v_base
+                _, _, (_, v_across, _) = heading_frame_state(x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3],
+                                                             x3[vb + 3:vb + 6])
+                e = context.get_discrete_state(self._drift).value()[0]
+                e += self._period * (v_across - float(self._lateral_in.Eval(context)[0]))
+                bound = self.gains.max_step / self._k_int  # (no wind-up past the largest step)
+                discrete.get_mutable_vector(self._drift).SetFromVector([max(-bound, min(bound, e))])
 
         def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0,
-                    forces=None, time: float = 0.0) -> np.ndarray:
+                    forces=None, time: float = 0.0, drift: float = 0.0) -> np.ndarray:
             """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
             commands (lateral speed m/s, yaw rate rad/s, heading rad); ``forces`` (8: the planned (fx, fz) per leg,
             N, heading frame) is used with ``lean_compensation`` (None: zero), ``time`` (s, the schedule's) with
-            ``one_sided_step``."""
+            ``one_sided_step``, ``drift`` (m, the lateral speed's error integrated) with ``lateral_integral``."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
@@ -307,7 +326,7 @@ def _make_systems():
             if not by_friction:
                 m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
             xx = sum(self._x[i] ** 2 for i in range(4) if down[i])
-            dy0 = g.lateral_gain * (v_across - lateral_speed)
+            dy0 = g.lateral_gain * (v_across - lateral_speed) + self._k_int * drift
             f_y, L = 0.0, self._height
             if n_down:
                 y_s = sum(g.support_share * self._y[i] + L * math.sin(float(x3[self._jq[i]]) + roll)
@@ -350,7 +369,8 @@ def _make_systems():
                                               float(self._yaw_rate_in.Eval(context)[0]),
                                               float(context.get_discrete_state(self._heading).value()[0]),
                                               self._forces_in.Eval(context) if self.gains.lean_compensation else None,
-                                              context.get_time()))
+                                              context.get_time(),
+                                              float(context.get_discrete_state(self._drift).value()[0])))
 
     return SagittalProjection, FrontalBalance
 
