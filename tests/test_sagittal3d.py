@@ -288,3 +288,39 @@ def test_the_lateral_integral_steps_against_the_drift_from_the_commanded_path():
     # off by default: no state moves the step
     p3, m3, plain = _balance(FrontalGains(yaw_step=0.0))
     assert plain.torques(x, lf_swing, 0.0, drift=0.1)[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_swing_blend_moves_a_lifted_legs_target_from_its_lift_off_angle_to_its_step():
+    from drake_gait.control.sagittal3d import swing_progress
+
+    # LF down at sample 0, then a swing of 10 samples (10 ms each); the others down throughout
+    stance = np.ones((12, 4), dtype=bool)
+    stance[1:11, 0] = False
+    progress, length = swing_progress(stance)
+    np.testing.assert_allclose(progress[1:11, 0], np.arange(10) / 10)
+    np.testing.assert_allclose(length[1:11, 0], 10)
+    assert np.all(progress[:, 1:] == 0.0) and progress[0, 0] == 0.0 and length[11, 0] == 0.0
+    p3, m3, _, _ = _plants()
+    gains = FrontalGains(swing_blend=0.5, lateral_gain=0.0, yaw_step=0.0)
+    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47, schedule=(0.01, stance))
+    x = _state(p3, m3, ab=(0.3, 0.0, 0.0, 0.0))  # LF still at its lift-off lean, at rest
+    lifted = [0.3, 0.0, 0.0, 0.0]
+    # at lift-off the target is where the leg is: no kick
+    assert fb.torques(x, stance[1], 0.0, time=0.01, lift_off=lifted)[0] == pytest.approx(0.0, abs=1e-9)
+    # at sample 3 (progress 0.2, 0.4 of the blend) the target is the minimum-jerk blend's share of the way, and moving
+    tau = fb.torques(x, stance[1], 0.0, time=0.03, lift_off=lifted)[0]
+    sigma = 0.2 / 0.5
+    h = sigma ** 3 * (10 - 15 * sigma + 6 * sigma ** 2)
+    dh = 30 * sigma ** 2 * (1 - sigma) ** 2 / (0.5 * 10 * 0.01)
+    assert tau == pytest.approx(fb._kp[0] * (0.3 - 0.3 * h - 0.3) + fb._kd[0] * (-0.3 * dh), rel=1e-9)
+    # past the blend: the whole PD on the step (upright, the step 0 here)
+    assert fb.torques(x, stance[1], 0.0, time=0.08, lift_off=lifted)[0] == pytest.approx(-fb._kp[0] * 0.3, rel=1e-9)
+    # the lift-off angle is the leg's while the schedule has it down
+    ctx = fb.CreateDefaultContext()
+    fb.GetInputPort("plant_state").FixValue(ctx, x)
+    fb.GetInputPort("stance").FixValue(ctx, np.ones(4))
+    fb.GetInputPort("lateral_speed").FixValue(ctx, [0.0])
+    fb.GetInputPort("yaw_rate").FixValue(ctx, [0.0])
+    np.testing.assert_allclose(fb.EvalUniquePeriodicDiscreteUpdate(ctx).get_vector(fb._lift_off).value(), lifted)
+    with pytest.raises(ValueError, match="swing_blend needs the schedule"):
+        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47)

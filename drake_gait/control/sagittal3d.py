@@ -43,6 +43,10 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   the turn by ``k_w x_i`` per rad/s (``yaw_step``), at ``swing_frequency`` of the joint's own inertia (the plant's
   mass-matrix diagonal, as the stack's :func:`~drake_gait.control.stack.joint_gains`).
 
+  With ``swing_blend`` ``b`` > 0 (off by default) a swing leg's target ``-u roll + asin(dy_i / L)`` is reached from
+  the angle ``q_lo`` the leg lifted off at by a minimum-jerk blend over the first ``b`` of its swing (the plan's
+  schedule, :func:`swing_progress`), and the PD tracks the blend and its rate.
+
   With ``lean_compensation`` (off by default; measured in experiments/stack3d/README.md, "The canter's heading")
   a stance leg's lateral force ``f_i = x_i M_z / sum x_j^2 + F_y / n_stance`` is made through the leg's foot
   Jacobian together with the window's planned forces (the ``stance_forces`` input, the stack's ``mpc_forces``):
@@ -106,6 +110,10 @@ class FrontalGains:
     #: on one side alone (a canter's single feet, a lateral pair) then has its feet under the trunk, as Raibert's
     #: virtual leg, and one spanning both sides (a trot's diagonal, a walk's triples) keeps them under the hips
     one_sided_step: bool = False
+    #: the share of a swing (the plan's schedule) over which a swing leg's hip-roll target moves from the angle the
+    #: leg lifted off at to its step, as a minimum-jerk blend (:func:`swing_progress`), so that a leg leaning at
+    #: lift-off is not snapped upright by the whole PD at once (its reaction a kick on the trunk); 0: at once
+    swing_blend: float = 0.0
     #: a stance leg's lateral force made through the leg's foot Jacobian with the window's planned forward and vertical
     #: forces (``-J^T f``: the hip roll then also carries the planned load at the leg's lean), rather than as ``-tau / L``
     #: of an upright rod, under which a leaning leg's load pushes its hip further over (the legs an inverted pendulum
@@ -133,6 +141,7 @@ class FrontalGains:
             "stance_friction": (lambda v: 0.0 <= v <= 2.0, "must be in [0, 2] (a friction coefficient)"),
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
             "lateral_integral": (lambda v: 0.0 <= v <= 10.0, "must be in [0, 10] Hz (0: off)"),
+            "swing_blend": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the swing (0: off)"),
         }
         check_numbers(self, rules, where)
         if not isinstance(self.one_sided_step, bool):
@@ -166,6 +175,36 @@ def one_sided_shares(stance, side) -> np.ndarray:
             else:
                 out[k, i] = share
     return out
+
+
+def swing_progress(stance) -> tuple[np.ndarray, np.ndarray]:
+    """((n, 4), (n, 4)): for each sample of a schedule ``stance`` ((n, 4) bool, LEGS order) and each leg in swing
+    there, how far through its swing it is (the samples since lift-off over the swing's samples, in [0, 1)) and the
+    swing's length in samples (a swing the schedule does not end: to its end); 0 and 0 where the leg is down."""
+    down = np.asarray(stance, dtype=bool)
+    n = down.shape[0]
+    progress, length = np.zeros(down.shape), np.zeros(down.shape)
+    for i in range(down.shape[1]):
+        k = 0
+        while k < n:
+            if down[k, i]:
+                k += 1
+                continue
+            end = k
+            while end < n and not down[end, i]:
+                end += 1
+            progress[k:end, i] = (np.arange(k, end) - k) / (end - k)
+            length[k:end, i] = end - k
+            k = end
+    return progress, length
+
+
+def _min_jerk(sigma: float) -> tuple[float, float]:
+    """The minimum-jerk blend from 0 to 1 and its derivative over ``sigma`` in [0, 1] (1 past it)."""
+    if sigma >= 1.0:
+        return 1.0, 0.0
+    s = max(sigma, 0.0)
+    return s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s), 30.0 * s * s * (1.0 - s) ** 2
 
 
 def heading_frame_state(q_wxyz, p, w_world, v_world):
@@ -271,6 +310,13 @@ def _make_systems():
                     raise ValueError("FrontalBalance: one_sided_step needs the schedule (the plan's dt and stance)")
                 self._dt = float(schedule[0])
                 self._shares = one_sided_shares(schedule[1], self._y)
+            self._schedule_samples = len(schedule[1]) if schedule is not None else 0
+            self._progress = None
+            if gains.swing_blend > 0.0:
+                if schedule is None:
+                    raise ValueError("FrontalBalance: swing_blend needs the schedule (the plan's dt and stance)")
+                self._dt = float(schedule[0])
+                self._progress, self._swing_length = swing_progress(schedule[1])
             self._height = float(standing_height)
             self.mass = float(spatial.get_mass())
             w_l = 2.0 * math.pi * gains.lateral_frequency
@@ -289,6 +335,8 @@ def _make_systems():
             # the trunk's drift across its commanded path: the lateral speed's error integrated (lateral_integral)
             self._k_int = gains.lateral_gain * 2.0 * math.pi * gains.lateral_integral
             self._drift = self.DeclareDiscreteState(np.zeros(1))
+            # each leg's hip-roll angle when it was last down (swing_blend's start)
+            self._lift_off = self.DeclareDiscreteState(np.zeros(4))
             self._period = 0.01
             self.DeclarePeriodicDiscreteUpdateEvent(self._period, 0.0, self._integrate)
             self.DeclareVectorOutputPort("abduction_torque", 4, self._calc)
@@ -297,6 +345,13 @@ def _make_systems():
             psi = context.get_discrete_state(self._heading).value()[0]
             rate = float(self._yaw_rate_in.Eval(context)[0])
             discrete.get_mutable_vector(self._heading).SetFromVector([psi + self._period * rate])
+            if self._progress is not None:
+                x3 = np.asarray(self._state_in.Eval(context), dtype=float)
+                last = np.array(context.get_discrete_state(self._lift_off).value())
+                for i, s in enumerate(self._stance_in.Eval(context)):
+                    if s > 0.5:
+                        last[i] = x3[self._jq[i]]
+                discrete.get_mutable_vector(self._lift_off).SetFromVector(last)
             if self._k_int > 0.0:
                 x3 = np.asarray(self._state_in.Eval(context), dtype=float)
                 qb, vb = self._q_base, self._v_base
@@ -308,11 +363,12 @@ def _make_systems():
                 discrete.get_mutable_vector(self._drift).SetFromVector([max(-bound, min(bound, e))])
 
         def torques(self, x3, stance, lateral_speed: float, yaw_rate: float = 0.0, heading: float = 0.0,
-                    forces=None, time: float = 0.0, drift: float = 0.0) -> np.ndarray:
+                    forces=None, time: float = 0.0, drift: float = 0.0, lift_off=None) -> np.ndarray:
             """The four torques of the module docstring at the 3-D state ``x3``, schedule ``stance`` and the
             commands (lateral speed m/s, yaw rate rad/s, heading rad); ``forces`` (8: the planned (fx, fz) per leg,
             N, heading frame) is used with ``lean_compensation`` (None: zero), ``time`` (s, the schedule's) with
-            ``one_sided_step``, ``drift`` (m, the lateral speed's error integrated) with ``lateral_integral``."""
+            ``one_sided_step`` and ``swing_blend``, ``drift`` (m, the lateral speed's error integrated) with
+            ``lateral_integral``, ``lift_off`` (4, rad: each leg's hip roll when last down) with ``swing_blend``."""
             x3 = np.asarray(x3, dtype=float)
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
@@ -336,8 +392,9 @@ def _make_systems():
                     f_y = max(-self._f_lat, min(self._f_lat, f_y))
             tau = np.zeros(4)
             narrow = [g.narrow] * 4
+            if self._shares is not None or self._progress is not None:
+                k = min(max(int(round(time / self._dt)), 0), self._schedule_samples - 1)
             if self._shares is not None:
-                k = min(max(int(round(time / self._dt)), 0), self._shares.shape[0] - 1)
                 narrow = [max(g.narrow, float(v)) for v in self._shares[k]]
             if g.lean_compensation:
                 rot = quat_to_rotation(x3[qb:qb + 4])
@@ -360,7 +417,13 @@ def _make_systems():
                     dy = -narrow[i] * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     step = math.asin(max(-1.0, min(1.0, dy / self._height)))
                     u = g.swing_upright
-                    tau[i] = self._kp[i] * (-u * roll + step - q) + self._kd[i] * (-u * roll_rate - qd)
+                    target, rate = -u * roll + step, -u * roll_rate
+                    if self._progress is not None and self._swing_length[k, i] > 0.0:
+                        q0 = float(lift_off[i]) if lift_off is not None else 0.0
+                        span = g.swing_blend * self._swing_length[k, i] * self._dt
+                        h, dh = _min_jerk(self._progress[k, i] / g.swing_blend)
+                        target, rate = q0 + (target - q0) * h, rate * h + (target - q0) * dh / span
+                    tau[i] = self._kp[i] * (target - q) + self._kd[i] * (rate - qd)
             return tau
 
         def _calc(self, context, output: BasicVector) -> None:
@@ -370,7 +433,8 @@ def _make_systems():
                                               float(context.get_discrete_state(self._heading).value()[0]),
                                               self._forces_in.Eval(context) if self.gains.lean_compensation else None,
                                               context.get_time(),
-                                              float(context.get_discrete_state(self._drift).value()[0])))
+                                              float(context.get_discrete_state(self._drift).value()[0]),
+                                              context.get_discrete_state(self._lift_off).value()))
 
     return SagittalProjection, FrontalBalance
 
@@ -440,4 +504,4 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
 
 
 __all__ = ["FrontalBalance", "FrontalGains", "SagittalProjection", "add_sagittal_stack", "heading_frame_state",
-           "one_sided_shares"]
+           "one_sided_shares", "swing_progress"]
