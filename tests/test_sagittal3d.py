@@ -245,6 +245,11 @@ def test_one_sided_shares_are_the_coming_stances_share_without_a_foot_of_the_oth
     np.testing.assert_allclose(shares[:, 2], [1, 1, 1, 0, 0, 0, 0, 0])  # RF: alone in its first stance; then with LH
     np.testing.assert_allclose(shares[:, 1], [0.5] * 5 + [0, 0, 0])  # LH: half its stance alone
     np.testing.assert_allclose(shares[:, [0, 3]], 0.0)  # the diagonals span both sides (and after the last: 0)
+    # alone: the same where a leg is the only one down; a lateral pair (LF with LH) is one-sided but not single
+    np.testing.assert_allclose(one_sided_shares(stance, [0.13, 0.13, -0.13, -0.13], alone=True), shares)
+    pair = np.array([[0, 0, 1, 1], [1, 1, 0, 0], [1, 1, 0, 0]], dtype=bool)
+    np.testing.assert_allclose(one_sided_shares(pair, [0.13, 0.13, -0.13, -0.13])[0, :2], [1, 1])
+    np.testing.assert_allclose(one_sided_shares(pair, [0.13, 0.13, -0.13, -0.13], alone=True)[0, :2], [0, 0])
 
 
 def test_one_sided_step_puts_a_single_supports_swing_foot_under_the_trunk():
@@ -264,6 +269,12 @@ def test_one_sided_step_puts_a_single_supports_swing_foot_under_the_trunk():
         FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47)
     with pytest.raises(ValueError, match="controller.frontal.one_sided_step = 1: must be true or false"):
         FrontalGains(one_sided_step=1).validate("controller.frontal")
+    # single_step: RF lands alone, so it steps in the same; the schedule is needed as well
+    single = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(single_step=True, lateral_gain=0.0, yaw_step=0.0),
+                            0.47, schedule=(0.01, stance))
+    np.testing.assert_allclose(single.torques(x, stance[0], 0.0, time=0.0), tau, rtol=1e-9, atol=1e-9)
+    with pytest.raises(ValueError, match="single_step needs the schedule"):
+        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(single_step=True), 0.47)
 
 
 def test_the_lateral_integral_steps_against_the_drift_from_the_commanded_path():

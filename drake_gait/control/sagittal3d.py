@@ -26,7 +26,8 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   ``e_y`` the trunk's drift from its commanded path (``v_y - v_y,cmd`` integrated every 10 ms, bounded at
   ``max_step / k_i``), ``k_i = k_y 2 pi lateral_integral`` (0 by default), ``n`` the share of that offset the feet
   step in toward the mid-line (``narrow``; with ``one_sided_step`` the larger of it and the share of the leg's coming
-  stance in the plan's schedule with no foot of the other side down, :func:`one_sided_shares`), ``L`` the standing
+  stance in the plan's schedule with no foot of the other side down, :func:`one_sided_shares`; with ``single_step``
+  the share with no other foot down), ``L`` the standing
   trunk height,
   ``y_s`` the stance feet's centre beside the trunk (the legs as straight rods of length ``L``; with ``s`` =
   ``support_share`` < 1 only that share of the hips' offsets: at 0 the legs' lean alone, so that a pair of feet down
@@ -110,6 +111,11 @@ class FrontalGains:
     #: on one side alone (a canter's single feet, a lateral pair) then has its feet under the trunk, as Raibert's
     #: virtual leg, and one spanning both sides (a trot's diagonal, a walk's triples) keeps them under the hips
     one_sided_step: bool = False
+    #: a swing foot steps in toward the mid-line by the share of its coming stance in which it is the only foot down
+    #: (:func:`one_sided_shares` with ``alone``): a canter's and a gallop's single supports then carry the trunk from
+    #: under it (Raibert's virtual leg), while a walk's lateral pairs, which one_sided_step also brings in, keep their
+    #: feet under the hips
+    single_step: bool = False
     #: the share of a swing (the plan's schedule) over which a swing leg's hip-roll target moves from the angle the
     #: leg lifted off at to its step, as a minimum-jerk blend (:func:`swing_progress`), so that a leg leaning at
     #: lift-off is not snapped upright by the whole PD at once (its reaction a kick on the trunk); 0: at once
@@ -144,8 +150,9 @@ class FrontalGains:
             "swing_blend": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the swing (0: off)"),
         }
         check_numbers(self, rules, where)
-        if not isinstance(self.one_sided_step, bool):
-            raise ValueError(f"{where}.one_sided_step = {self.one_sided_step!r}: must be true or false")
+        for name in ("one_sided_step", "single_step"):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{where}.{name} = {getattr(self, name)!r}: must be true or false")
         if not isinstance(self.lean_compensation, bool):
             raise ValueError(f"{where}.lean_compensation = {self.lean_compensation!r}: must be true or false")
         if self.stance_friction > 0.0 and not self.lean_compensation:
@@ -153,16 +160,18 @@ class FrontalGains:
                              "(it bounds the lateral forces that the leg's Jacobian makes)")
 
 
-def one_sided_shares(stance, side) -> np.ndarray:
+def one_sided_shares(stance, side, alone: bool = False) -> np.ndarray:
     """(n, 4): for each sample of a schedule ``stance`` ((n, 4) bool, LEGS order) and each leg in swing there, the
     share of the leg's next stance's samples in which no leg of the other side (``side``: (4,) the sign of each
-    leg's hip offset, left +) is down; 0 where the leg is down or has no next stance (``one_sided_step``)."""
+    leg's hip offset, left +) is down (``one_sided_step``), or with ``alone`` no other leg at all (``single_step``);
+    0 where the leg is down or has no next stance."""
     down = np.asarray(stance, dtype=bool)
     side = np.sign(np.asarray(side, dtype=float))
     n = down.shape[0]
     out = np.zeros((n, down.shape[1]))
     for i in range(down.shape[1]):
-        other = down[:, side != side[i]].any(axis=1)
+        others = np.arange(down.shape[1]) != i if alone else side != side[i]
+        other = down[:, others].any(axis=1)
         k = n
         share = 0.0
         while k > 0:  # backwards: each swing sample takes the share of the stance that follows it
@@ -305,11 +314,13 @@ def _make_systems():
             self._x, self._y = [float(h[0]) for h in hips], [float(h[1]) for h in hips]
             # the one-sided shares per sample of the plan's schedule ((dt, (n, 4) stance), one_sided_step)
             self._shares = None
-            if gains.one_sided_step:
+            if gains.one_sided_step or gains.single_step:
                 if schedule is None:
-                    raise ValueError("FrontalBalance: one_sided_step needs the schedule (the plan's dt and stance)")
+                    which = "one_sided_step" if gains.one_sided_step else "single_step"
+                    raise ValueError(f"FrontalBalance: {which} needs the schedule (the plan's dt and stance)")
                 self._dt = float(schedule[0])
-                self._shares = one_sided_shares(schedule[1], self._y)
+                # one-sided supports include the single ones, so one_sided_step's shares are the larger
+                self._shares = one_sided_shares(schedule[1], self._y, alone=not gains.one_sided_step)
             self._schedule_samples = len(schedule[1]) if schedule is not None else 0
             self._progress = None
             if gains.swing_blend > 0.0:
