@@ -15,6 +15,14 @@ from drake_gait.core.params import JOINT_NAMES
 from drake_gait.model import ABDUCTION_JOINT_NAMES, add_quadruped, foot_positions, set_leg_positions
 from drake_gait.scenario import ScenarioError, parse_scenario
 
+#: the frontal balance without its four defaults-on options (the upright-rod stance, no integral, no blend), so
+#: that a test of one term sees that term alone
+ROD = dict(lean_compensation=False, stance_friction=0.0, lateral_integral=0.0, swing_blend=0.0)
+
+
+def _rod(**values) -> FrontalGains:
+    return FrontalGains(**{**ROD, **values})
+
 
 def _plants():
     p3 = MultibodyPlant(0.001)
@@ -70,7 +78,7 @@ def test_the_projection_is_the_planar_models_state_with_the_same_feet():
 
 def _balance(gains=None):
     p3, m3, _, _ = _plants()
-    return p3, m3, FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains or FrontalGains(), 0.47)
+    return p3, m3, FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains or _rod(), 0.47)
 
 
 def _state(p3, m3, rpy=(0.0, 0.0, 0.0), w=(0.0, 0.0, 0.0), v=(0.0, 0.0, 0.0), ab=(0.0, 0.0, 0.0, 0.0)):
@@ -107,7 +115,7 @@ def test_frontal_balance_rights_a_rolled_trunk_and_holds_the_heading():
 def test_a_swing_leg_held_to_the_trunk_does_not_turn_against_its_roll():
     # all four feet up (a flight), the trunk rolled left side up, the legs at the trunk's angle (q = 0)
     flight = [0, 0, 0, 0]
-    p3, m3, upright = _balance(FrontalGains(swing_upright=1.0))
+    p3, m3, upright = _balance(_rod(swing_upright=1.0))
     x = _state(p3, m3, rpy=(0.1, 0.0, 0.0))
     # upright in the world: every leg turns to -roll, and their reaction drives the trunk's roll on (-sum tau > 0)
     tau = upright.torques(x, flight, 0.0)
@@ -185,8 +193,8 @@ def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_r
 
     p3, m3, _, _ = _plants()
     spec = table3_3d()
-    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True), 0.47, legs=spec.legs)
-    rod = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(), 0.47)
+    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lean_compensation=True), 0.47, legs=spec.legs)
+    rod = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(), 0.47)
     x = _state(p3, m3, rpy=(0.0, 0.0, 0.3), ab=(0.1, 0.1, -0.05, -0.05))
     down = [1, 1, 1, 1]
     loads = np.array([10.0, 60.0] * 4)  # (fx, fz) per leg, heading frame
@@ -204,9 +212,9 @@ def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_r
     assert np.all(np.sign(bare) == np.sign(rod.torques(x, down, 0.0)))
     np.testing.assert_allclose(bare, rod.torques(x, down, 0.0) * lever / 0.47, rtol=0.1)
     with pytest.raises(ValueError, match=r"controller.frontal.stance_friction = 0.5 needs controller.frontal.lean_compensation"):
-        FrontalGains(stance_friction=0.5).validate("controller.frontal")
+        FrontalGains(stance_friction=0.5, lean_compensation=False).validate("controller.frontal")
     with pytest.raises(ValueError, match="lean_compensation needs the legs"):
-        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True), 0.47)
+        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lean_compensation=True), 0.47)
 
 
 def test_stance_friction_bounds_a_foots_lateral_force_by_its_planned_load():
@@ -216,7 +224,7 @@ def test_stance_friction_bounds_a_foots_lateral_force_by_its_planned_load():
 
     p3, m3, _, _ = _plants()
     spec = table3_3d()
-    gains = FrontalGains(lean_compensation=True, stance_friction=0.5, stance_damping=0.0)
+    gains = _rod(lean_compensation=True, stance_friction=0.5, stance_damping=0.0)
     fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47, legs=spec.legs)
     x = _state(p3, m3, rpy=(0.0, 0.0, -1.0))  # far right of the heading: the hold asks more than the feet hold
     loads = np.array([0.0, 20.0, 0.0, 200.0] * 2)
@@ -230,7 +238,7 @@ def test_stance_friction_bounds_a_foots_lateral_force_by_its_planned_load():
         f = np.array([-s * lateral, c * lateral, fz])
         assert tau[i] == pytest.approx(stance_torques(leg, x[fb._leg_q[i]], f, rot)[0], abs=1e-9)
     # without it the same hold is bounded by lateral_force of the weight, shared
-    unbounded = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lean_compensation=True, stance_damping=0.0),
+    unbounded = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lean_compensation=True, stance_damping=0.0),
                                0.47, legs=spec.legs).torques(x, [1, 1, 1, 1], 0.0, forces=loads)
     assert not np.allclose(unbounded, tau)
 
@@ -256,9 +264,9 @@ def test_one_sided_step_puts_a_single_supports_swing_foot_under_the_trunk():
     p3, m3, _, _ = _plants()
     # RF swings now (t = 0) and lands alone; LF lands with RH
     stance = np.array([[0, 1, 0, 1], [0, 0, 1, 0], [1, 0, 0, 1]], dtype=bool)
-    gains = FrontalGains(one_sided_step=True, lateral_gain=0.0, yaw_step=0.0)
+    gains = _rod(one_sided_step=True, lateral_gain=0.0, yaw_step=0.0)
     fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47, schedule=(0.01, stance))
-    plain = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(lateral_gain=0.0, yaw_step=0.0), 0.47)
+    plain = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lateral_gain=0.0, yaw_step=0.0), 0.47)
     x = _state(p3, m3)
     tau = fb.torques(x, stance[0], 0.0, time=0.0)
     # RF (hip on the right) turns its foot left by asin(y / L), to the mid-line; LF stays under its hip
@@ -270,15 +278,15 @@ def test_one_sided_step_puts_a_single_supports_swing_foot_under_the_trunk():
     with pytest.raises(ValueError, match="controller.frontal.one_sided_step = 1: must be true or false"):
         FrontalGains(one_sided_step=1).validate("controller.frontal")
     # single_step: RF lands alone, so it steps in the same; the schedule is needed as well
-    single = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(single_step=True, lateral_gain=0.0, yaw_step=0.0),
+    single = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(single_step=True, lateral_gain=0.0, yaw_step=0.0),
                             0.47, schedule=(0.01, stance))
     np.testing.assert_allclose(single.torques(x, stance[0], 0.0, time=0.0), tau, rtol=1e-9, atol=1e-9)
     with pytest.raises(ValueError, match="single_step needs the schedule"):
-        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, FrontalGains(single_step=True), 0.47)
+        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(single_step=True), 0.47)
 
 
 def test_the_lateral_integral_steps_against_the_drift_from_the_commanded_path():
-    p3, m3, fb = _balance(FrontalGains(lateral_integral=0.5, yaw_step=0.0))
+    p3, m3, fb = _balance(_rod(lateral_integral=0.5, yaw_step=0.0))
     k_i = 0.1 * 2.0 * math.pi * 0.5
     lf_swing = [0, 1, 1, 1]
     x = _state(p3, m3)
@@ -297,7 +305,7 @@ def test_the_lateral_integral_steps_against_the_drift_from_the_commanded_path():
     values = fb.EvalUniquePeriodicDiscreteUpdate(ctx)
     assert values.get_vector(fb._drift).value()[0] == pytest.approx(0.1 / k_i, rel=1e-9)
     # off by default: no state moves the step
-    p3, m3, plain = _balance(FrontalGains(yaw_step=0.0))
+    p3, m3, plain = _balance(_rod(yaw_step=0.0))
     assert plain.torques(x, lf_swing, 0.0, drift=0.1)[0] == pytest.approx(0.0, abs=1e-9)
 
 
@@ -312,7 +320,7 @@ def test_swing_blend_moves_a_lifted_legs_target_from_its_lift_off_angle_to_its_s
     np.testing.assert_allclose(length[1:11, 0], 10)
     assert np.all(progress[:, 1:] == 0.0) and progress[0, 0] == 0.0 and length[11, 0] == 0.0
     p3, m3, _, _ = _plants()
-    gains = FrontalGains(swing_blend=0.5, lateral_gain=0.0, yaw_step=0.0)
+    gains = _rod(swing_blend=0.5, lateral_gain=0.0, yaw_step=0.0)
     fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains, 0.47, schedule=(0.01, stance))
     x = _state(p3, m3, ab=(0.3, 0.0, 0.0, 0.0))  # LF still at its lift-off lean, at rest
     lifted = [0.3, 0.0, 0.0, 0.0]

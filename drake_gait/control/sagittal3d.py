@@ -24,7 +24,7 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   ``u`` = ``swing_upright``, ``roll``, ``yaw`` the trunk's (ZYX), ``yaw_cmd`` the yaw-rate command integrated from t = 0 (every 10 ms),
   ``v_y`` the trunk's speed across the heading, ``x_i``, ``y_i`` the leg's hip ahead of and beside the trunk origin,
   ``e_y`` the trunk's drift from its commanded path (``v_y - v_y,cmd`` integrated every 10 ms, bounded at
-  ``max_step / k_i``), ``k_i = k_y 2 pi lateral_integral`` (0 by default), ``n`` the share of that offset the feet
+  ``max_step / k_i``), ``k_i = k_y 2 pi lateral_integral`` (0.25 Hz by default; 0: off), ``n`` the share of that offset the feet
   step in toward the mid-line (``narrow``; with ``one_sided_step`` the larger of it and the share of the leg's coming
   stance in the plan's schedule with no foot of the other side down, :func:`one_sided_shares`; with ``single_step``
   the share with no other foot down), ``L`` the standing
@@ -44,11 +44,11 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   the turn by ``k_w x_i`` per rad/s (``yaw_step``), at ``swing_frequency`` of the joint's own inertia (the plant's
   mass-matrix diagonal, as the stack's :func:`~drake_gait.control.stack.joint_gains`).
 
-  With ``swing_blend`` ``b`` > 0 (off by default) a swing leg's target ``-u roll + asin(dy_i / L)`` is reached from
+  With ``swing_blend`` ``b`` > 0 (0.5 by default; 0: off) a swing leg's target ``-u roll + asin(dy_i / L)`` is reached from
   the angle ``q_lo`` the leg lifted off at by a minimum-jerk blend over the first ``b`` of its swing (the plan's
   schedule, :func:`swing_progress`), and the PD tracks the blend and its rate.
 
-  With ``lean_compensation`` (off by default; measured in experiments/stack3d/README.md, "The canter's heading")
+  With ``lean_compensation`` (on by default; measured in experiments/stack3d/README.md, "The canter's heading")
   a stance leg's lateral force ``f_i = x_i M_z / sum x_j^2 + F_y / n_stance`` is made through the leg's foot
   Jacobian together with the window's planned forces (the ``stance_forces`` input, the stack's ``mpc_forces``):
   ``tau_i = (K_r roll + D_r roll_rate) / n_stance + [-J_i^T R_z(yaw) (fx_i, f_i, fz_i)]_ab - d_s qd_i``, so that a
@@ -70,8 +70,12 @@ from .stack3d import _rotation_rows, quat_to_rotation
 
 @dataclass
 class FrontalGains:
-    """The frontal balance's values (module docstring). (No ``from __future__ import annotations``:
-    ``yaml_load_typed`` reads the field types.)"""
+    """The frontal balance's values (module docstring). The defaults are the one configuration of the 3-D scenarios
+    and of issue 13's acceptance campaigns: the frequencies and bounds follow the rules stated per field; the four
+    options on by default (``lean_compensation``, ``stance_friction`` 0.5, ``lateral_integral`` 0.25 Hz,
+    ``swing_blend`` 0.5) were chosen one at a time by the runs in experiments/stack3d/README.md ("The canter's
+    heading", "The canter's place"). (No ``from __future__ import annotations``: ``yaml_load_typed`` reads the field
+    types.)"""
 
     #: the stance legs' hold on the trunk's roll: natural frequency (Hz) of the whole robot's roll inertia
     roll_frequency: float = 3.0
@@ -96,7 +100,7 @@ class FrontalGains:
     #: the lateral step's integral term: the corner frequency, Hz, of a PI on the lateral speed's error, so that a
     #: swing foot also steps by ``lateral_gain 2 pi f`` per m the trunk has drifted from its commanded path (the
     #: error integrated; bounded at ``max_step``); 0: off
-    lateral_integral: float = 0.0
+    lateral_integral: float = 0.25
     #: the share of the trunk's roll a swing leg's hip roll takes out (1: the leg upright in the world; 0: held to
     #: the trunk, so that a leg lifting from a rolled touchdown does not kick the trunk and in a flight the legs do
     #: not turn against the trunk's roll and drive it on: the legs are 13 of the robot's 21.4 kg)
@@ -119,16 +123,16 @@ class FrontalGains:
     #: the share of a swing (the plan's schedule) over which a swing leg's hip-roll target moves from the angle the
     #: leg lifted off at to its step, as a minimum-jerk blend (:func:`swing_progress`), so that a leg leaning at
     #: lift-off is not snapped upright by the whole PD at once (its reaction a kick on the trunk); 0: at once
-    swing_blend: float = 0.0
+    swing_blend: float = 0.5
     #: a stance leg's lateral force made through the leg's foot Jacobian with the window's planned forward and vertical
     #: forces (``-J^T f``: the hip roll then also carries the planned load at the leg's lean), rather than as ``-tau / L``
     #: of an upright rod, under which a leaning leg's load pushes its hip further over (the legs an inverted pendulum
     #: in lateral motion and heading, stiffer the heavier a single foot's load)
-    lean_compensation: bool = False
+    lean_compensation: bool = True
     #: with ``lean_compensation``: a stance foot's lateral force bounded by this share of its planned vertical load (a
     #: friction coefficient: the heading and lateral holds then ask as much as that foot's load allows, a single
     #: foot's 2-3 weights in a canter, rather than ``lateral_force`` of one weight shared); 0: ``lateral_force``'s bounds
-    stance_friction: float = 0.0
+    stance_friction: float = 0.5
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
