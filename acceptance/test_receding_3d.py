@@ -28,8 +28,8 @@ def _measured(reason: str):
 
 
 #: the runs that fell, as measured at the files' configuration (campaign, variant values) -> what was measured
-FELL = {("receding_3d", "duration=20.0"): "pitch at 15.93 s (transverse gallop), 15.6 m; the heading lost in the "
-                                          "canter's single-foot supports (2026-12-25)",
+FELL = {("receding_3d", "duration=20.0"): "pitch at 16.71 s (the rotary gallop's first samples), 24.0 m; the heading "
+                                          "lost from 14 s, in the change from the canter to the gallop (2026-12-25)",
         ("receding_3d", "duration=30.0"): "a body on the ground at 6.10 s, in the stretched ramp's slow walk (0.37 m, "
                                           "speed 0.40 of the command, agreement 0.78-0.85)",
         ("receding_3d_turn", "yaw_rate=0.5"): "pitch at 8.12 s; the yaw overshoots (4.44 rad at 4.5 s for 2.25) and turns "
@@ -39,16 +39,17 @@ FELL = {("receding_3d", "duration=20.0"): "pitch at 15.93 s (transverse gallop),
 #: the circle's yaw rate after 2 s, where measured
 TURN_MEASURED = {"yaw_rate=0.5": "-0.098 rad/s for +0.5 (fit over 2-8.1 s: the yaw overshoots, then turns back)",
                  "yaw_rate=-0.5": "-1.40 rad/s for -0.5 (fit over 2-7.25 s: the trunk spun)"}
-#: the paper ramp's targets not reached (receding_3d duration=20.0, fell at 15.93 s)
+#: the paper ramp's targets not reached (receding_3d duration=20.0, fell at 16.71 s)
 RAMP_MEASURED = {
-    "no_fall": "pitch -0.71 rad at 15.93 s, in the transverse gallop",
-    "drift": "26 % (4.1 m over 15.6 m), from the canter on; 1.1 % over the first 12 s",
-    "heading": "+4.06 rad at the fall (the trunk turned from 12 s, in the canter); +0.3 deg over the first 12 s",
-    "agreement": "LF 0.85 LH 0.94 RF 0.87 RH 0.92",
-    "joints": "0.210 rad (per band: walk 0.149, trot 0.138, canter 0.141, transverse gallop 0.402)",
-    "speed": {"transverse_gallop": "-0.03 (the robot turned and fell)", "rotary_gallop": "not reached (fell at 15.93 s)"},
-    "order": {"canter": "no footfalls measured in the band", "transverse_gallop": "no footfalls measured",
-              "rotary_gallop": "not reached"},
+    "no_fall": "pitch -0.74 rad at 16.71 s, in the rotary gallop's first samples",
+    "drift": "7.9 % (1.91 m over 24.0 m), from the change to the gallop on",
+    "heading": "+1.17 rad at the fall (lost from 14 s, in the change from the canter to the gallop)",
+    "agreement": "LF 0.87 LH 0.94 RF 0.87 RH 0.91",
+    "joints": "0.236 rad (per band: walk 0.150, trot 0.139, canter 0.167, transverse gallop 0.221, rotary gallop 1.01)",
+    "speed": {"transverse_gallop": "0.75", "rotary_gallop": "0.38 (fell at 16.71 s)"},
+    "order": {"walk": "LF, then RF with RH, then LH (Table 2: LF, RH, RF, LH)",
+              "canter": "no footfalls measured in the band", "transverse_gallop": "no footfalls measured",
+              "rotary_gallop": "no footfalls measured (fell at 16.71 s)"},
 }
 
 

@@ -108,8 +108,10 @@ class FrontalGains:
     #: the share of the hip's lateral offset a swing foot steps in toward the mid-line (0: under the hip; 1: on the
     #: mid-line, where a pair of feet down on one side still carries the trunk)
     narrow: float = 0.0
-    #: a swing foot's step across per m ahead of the trunk and rad/s of commanded yaw rate, s (half a stance)
-    yaw_step: float = 0.12
+    #: a swing foot's step across per m ahead of the trunk and rad/s of commanded yaw rate, s (0.12: half a stance);
+    #: 0 (off) by default: with the other defaults the circle's first 6 s turn at 0.26 rad/s with it, 0.55 without
+    #: (the command 0.5; experiments/stack3d/README.md, "The circle")
+    yaw_step: float = 0.0
     #: a swing foot steps in toward the mid-line by the share of its coming stance (the plan's schedule) in which no
     #: foot of the other side is down with it (:func:`one_sided_shares`; the larger of it and ``narrow``): a support
     #: on one side alone (a canter's single feet, a lateral pair) then has its feet under the trunk, as Raibert's
