@@ -30,15 +30,15 @@ def _measured(reason: str):
 #: the runs that fell, as measured at the files' configuration (campaign, variant values) -> what was measured
 FELL = {("receding_3d", "duration=20.0"): "pitch at 16.71 s (the rotary gallop's first samples), 24.0 m; the heading "
                                           "lost from 14 s, in the change from the canter to the gallop (2026-12-25)",
-        ("receding_3d", "duration=30.0"): "a body on the ground at 6.10 s, in the stretched ramp's slow walk (0.37 m, "
-                                          "speed 0.40 of the command, agreement 0.78-0.85)",
-        ("receding_3d_turn", "yaw_rate=0.5"): "pitch at 8.12 s; the yaw overshoots (4.44 rad at 4.5 s for 2.25) and turns "
-                                              "back",
-        ("receding_3d_turn", "yaw_rate=-0.5"): "a body on the ground at 7.25 s; the trunk spun (heading -8.8 rad, "
-                                               "sideways at 0.75 m/s)"}
+        ("receding_3d", "duration=30.0"): "pitch at 21.45 s (3.66 m/s: the change from the canter to the gallop), "
+                                          "27.6 m; heading +43 deg at the fall",
+        ("receding_3d_profiles", "profile=csv:../campaigns/profiles/up_down_4p5.csv"):
+            "a body on the ground at 17.47 s (on the way down, the change from the gallop to the canter), 37.2 m; heading "
+            "+50 deg at the fall",
+        ("receding_3d_turn", "yaw_rate=-0.5"): "roll at 3.66 s (the walk's single supports, turning right; the left "
+                                               "circle holds), yaw rate -0.18 rad/s"}
 #: the circle's yaw rate after 2 s, where measured
-TURN_MEASURED = {"yaw_rate=0.5": "-0.098 rad/s for +0.5 (fit over 2-8.1 s: the yaw overshoots, then turns back)",
-                 "yaw_rate=-0.5": "-1.40 rad/s for -0.5 (fit over 2-7.25 s: the trunk spun)"}
+TURN_MEASURED = {"yaw_rate=-0.5": "-0.183 rad/s for -0.5 (fit over 2-3.66 s: fell at 3.66 s)"}
 #: the paper ramp's targets not reached (receding_3d duration=20.0, fell at 16.71 s)
 RAMP_MEASURED = {
     "no_fall": "pitch -0.74 rad at 16.71 s, in the rotary gallop's first samples",
