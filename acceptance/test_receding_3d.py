@@ -35,6 +35,8 @@ FELL = {("receding_3d", "duration=20.0"): "pitch at 16.71 s (the rotary gallop's
         ("receding_3d_profiles", "profile=csv:../campaigns/profiles/up_down_4p5.csv"):
             "a body on the ground at 17.47 s (on the way down, the change from the gallop to the canter), 37.2 m; heading "
             "+50 deg at the fall",
+        ("receding_3d_profiles", "random.sample=0 profile=random:smooth"):
+            "a body on the ground at 15.37 s, 1 s into a stop (1.18 -> 0.01 m/s over 10.3-14.4 s), 29.9 m",
         ("receding_3d_turn", "yaw_rate=-0.5"): "roll at 3.66 s (the walk's single supports, turning right; the left "
                                                "circle holds), yaw rate -0.18 rad/s"}
 #: the circle's yaw rate after 2 s, where measured
