@@ -243,6 +243,31 @@ def test_stance_friction_bounds_a_foots_lateral_force_by_its_planned_load():
     assert not np.allclose(unbounded, tau)
 
 
+def test_yaw_feedforward_cancels_the_planned_forward_forces_yaw_moment():
+    from drake_gait.control.leg3d import stance_torques
+    from drake_gait.control.stack3d import quat_to_rotation
+    from drake_gait.robots.table3 import table3_3d
+
+    p3, m3, _, _ = _plants()
+    spec = table3_3d()
+    plain = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lean_compensation=True, stance_damping=0.0), 0.47,
+                           legs=spec.legs)
+    ff = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lean_compensation=True, stance_damping=0.0,
+                                                            yaw_feedforward=True), 0.47, legs=spec.legs)
+    x = _state(p3, m3)
+    loads = np.array([0.0, 50.0, 0.0, 50.0, 100.0, 50.0, 0.0, 50.0])  # RF pushes forward on the right of the trunk
+    extra = ff.torques(x, [1, 1, 1, 1], 0.0, forces=loads) - plain.torques(x, [1, 1, 1, 1], 0.0, forces=loads)
+    m_z = ff._y[2] * 100.0  # < 0: the hold turns right against RF's turn to the left
+    xx = sum(v * v for v in ff._x)
+    rot = quat_to_rotation(x[:4])
+    for i, leg in enumerate(spec.legs):
+        f = np.array([0.0, ff._x[i] * m_z / xx, 0.0])
+        assert extra[i] == pytest.approx(stance_torques(leg, x[ff._leg_q[i]], f, rot)[0], abs=1e-9)
+    assert m_z < 0 and np.abs(extra).max() > 0.1
+    with pytest.raises(ValueError, match="yaw_feedforward = true needs controller.frontal.lean_compensation"):
+        FrontalGains(yaw_feedforward=True, lean_compensation=False, stance_friction=0.0).validate("controller.frontal")
+
+
 def test_one_sided_shares_are_the_coming_stances_share_without_a_foot_of_the_other_side():
     from drake_gait.control.sagittal3d import one_sided_shares
 

@@ -135,6 +135,10 @@ class FrontalGains:
     #: friction coefficient: the heading and lateral holds then ask as much as that foot's load allows, a single
     #: foot's 2-3 weights in a canter, rather than ``lateral_force`` of one weight shared); 0: ``lateral_force``'s bounds
     stance_friction: float = 0.5
+    #: with ``lean_compensation``: the heading hold also cancels the yaw moment of the window's planned forward forces
+    #: at the stance hips' lateral offsets (``M_z += sum_stance y_i fx_i``), which a single support on one side (a
+    #: canter's, a gallop's) makes and the hold otherwise meets only by feedback
+    yaw_feedforward: bool = False
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
@@ -161,6 +165,11 @@ class FrontalGains:
                 raise ValueError(f"{where}.{name} = {getattr(self, name)!r}: must be true or false")
         if not isinstance(self.lean_compensation, bool):
             raise ValueError(f"{where}.lean_compensation = {self.lean_compensation!r}: must be true or false")
+        if not isinstance(self.yaw_feedforward, bool):
+            raise ValueError(f"{where}.yaw_feedforward = {self.yaw_feedforward!r}: must be true or false")
+        if self.yaw_feedforward and not self.lean_compensation:
+            raise ValueError(f"{where}.yaw_feedforward = true needs {where}.lean_compensation: true (it reads the planned "
+                             "forces)")
         if self.stance_friction > 0.0 and not self.lean_compensation:
             raise ValueError(f"{where}.stance_friction = {self.stance_friction!r} needs {where}.lean_compensation: true "
                              "(it bounds the lateral forces that the leg's Jacobian makes)")
@@ -395,6 +404,8 @@ def _make_systems():
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
+            if g.yaw_feedforward and forces is not None:
+                m_z += sum(self._y[i] * float(forces[2 * i]) for i in range(4) if stance[i] > 0.5)
             by_friction = g.stance_friction > 0.0  # (validate: only with lean_compensation)
             if not by_friction:
                 m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
