@@ -160,13 +160,9 @@ class FrontalGains:
             "swing_blend": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the swing (0: off)"),
         }
         check_numbers(self, rules, where)
-        for name in ("one_sided_step", "single_step"):
+        for name in ("one_sided_step", "single_step", "lean_compensation", "yaw_feedforward"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{where}.{name} = {getattr(self, name)!r}: must be true or false")
-        if not isinstance(self.lean_compensation, bool):
-            raise ValueError(f"{where}.lean_compensation = {self.lean_compensation!r}: must be true or false")
-        if not isinstance(self.yaw_feedforward, bool):
-            raise ValueError(f"{where}.yaw_feedforward = {self.yaw_feedforward!r}: must be true or false")
         if self.yaw_feedforward and not self.lean_compensation:
             raise ValueError(f"{where}.yaw_feedforward = true needs {where}.lean_compensation: true (it reads the planned "
                              "forces)")
@@ -405,7 +401,7 @@ def _make_systems():
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
             m_z = self._k_yaw * yaw_error + self._d_yaw * (yaw_rate - yaw_rate_now)
             if g.yaw_feedforward and forces is not None:
-                m_z += sum(self._y[i] * float(forces[2 * i]) for i in range(4) if stance[i] > 0.5)
+                m_z += sum(self._y[i] * float(forces[2 * i]) for i in range(4) if down[i])
             by_friction = g.stance_friction > 0.0  # (validate: only with lean_compensation)
             if not by_friction:
                 m_z = max(-self._m_yaw, min(self._m_yaw, m_z))
