@@ -17,7 +17,7 @@ from drake_gait.scenario import ScenarioError, parse_scenario
 
 #: the frontal balance without its four defaults-on options (the upright-rod stance, no integral, no blend), so
 #: that a test of one term sees that term alone
-ROD = dict(lean_compensation=False, stance_friction=0.0, lateral_integral=0.0, swing_blend=0.0)
+ROD = dict(lean_compensation=False, stance_friction=0.0, lateral_integral=0.0, swing_blend=0.0, yaw_feedforward=False)
 
 
 def _rod(**values) -> FrontalGains:
@@ -212,7 +212,7 @@ def test_lean_compensation_carries_a_leaning_legs_planned_load_through_its_hip_r
     assert np.all(np.sign(bare) == np.sign(rod.torques(x, down, 0.0)))
     np.testing.assert_allclose(bare, rod.torques(x, down, 0.0) * lever / 0.47, rtol=0.1)
     with pytest.raises(ValueError, match=r"controller.frontal.stance_friction = 0.5 needs controller.frontal.lean_compensation"):
-        FrontalGains(stance_friction=0.5, lean_compensation=False).validate("controller.frontal")
+        FrontalGains(stance_friction=0.5, lean_compensation=False, yaw_feedforward=False).validate("controller.frontal")
     with pytest.raises(ValueError, match="lean_compensation needs the legs"):
         FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(lean_compensation=True), 0.47)
 

@@ -71,10 +71,10 @@ from .stack3d import _rotation_rows, quat_to_rotation
 @dataclass
 class FrontalGains:
     """The frontal balance's values (module docstring). The defaults are the one configuration of the 3-D scenarios
-    and of issue 13's acceptance campaigns: the frequencies and bounds follow the rules stated per field; the four
+    and of issue 13's acceptance campaigns: the frequencies and bounds follow the rules stated per field; the five
     options on by default (``lean_compensation``, ``stance_friction`` 0.5, ``lateral_integral`` 0.25 Hz,
-    ``swing_blend`` 0.5) were chosen one at a time by the runs in experiments/stack3d/README.md ("The canter's
-    heading", "The canter's place"). (No ``from __future__ import annotations``: ``yaml_load_typed`` reads the field
+    ``swing_blend`` 0.5, ``yaw_feedforward``) were chosen one at a time by the runs in experiments/stack3d/README.md
+    ("The canter's heading", "The canter's place", "The single supports' yaw"). (No ``from __future__ import annotations``: ``yaml_load_typed`` reads the field
     types.)"""
 
     #: the stance legs' hold on the trunk's roll: natural frequency (Hz) of the whole robot's roll inertia
@@ -137,8 +137,9 @@ class FrontalGains:
     stance_friction: float = 0.5
     #: with ``lean_compensation``: the heading hold also cancels the yaw moment of the window's planned forward forces
     #: at the stance hips' lateral offsets (``M_z += sum_stance y_i fx_i``), which a single support on one side (a
-    #: canter's, a gallop's) makes and the hold otherwise meets only by feedback
-    yaw_feedforward: bool = False
+    #: canter's, a gallop's) makes and the hold otherwise meets only by feedback (on: the paper ramp's whole 20 s
+    #: without a fall, where the configuration without it falls at 16.7 s in the canter-gallop change)
+    yaw_feedforward: bool = True
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
