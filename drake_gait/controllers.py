@@ -149,18 +149,12 @@ class Stack3d:
     #: joints, ``frontal`` the ab/adduction joints; ``gains`` is then not used. None: the centroidal stack above
     sagittal: Stack | None = None
     frontal: FrontalGains = field(default_factory=FrontalGains)
-    #: with ``sagittal``: the projection onto the sagittal plane moves each leg's sagittal joints (least change)
-    #: until the planar chain puts the foot at the height the 3-D foot has below the trunk, its roll and the hip
-    #: roll included (:class:`~drake_gait.control.sagittal3d.SagittalProjection`); false: the joints copied
-    foot_projection: bool = False
 
     def validate(self, where: str = "controller") -> None:
         self.gains.validate(f"{where}.gains")
         if self.sagittal is not None:
             self.sagittal.validate(f"{where}.sagittal")
         self.frontal.validate(f"{where}.frontal")
-        if not isinstance(self.foot_projection, bool):
-            raise ValueError(f"{where}.foot_projection = {self.foot_projection!r}: must be true or false")
 
 
 #: the controller choices (the scenario's ``controller`` tags); the first is the default

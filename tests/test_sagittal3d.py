@@ -76,45 +76,6 @@ def test_the_projection_is_the_planar_models_state_with_the_same_feet():
     np.testing.assert_allclose(f3[:, [0, 2]], f2[:, [0, 2]], atol=1e-12)
 
 
-
-def test_the_foot_projection_puts_the_planar_feet_at_the_3d_feets_heights():
-    """With the legs, a rolled trunk and abducted legs: the planar model at the projected state has each foot at the
-    3-D foot's world height (and, without yaw, its x); level and upright legs project as the plain copy does."""
-    from drake_gait.robots.table3 import table3_3d
-
-    p3, m3, p2, m2 = _plants()
-    spec = table3_3d()
-    c3, c2 = p3.CreateDefaultContext(), p2.CreateDefaultContext()
-    q = np.array([0.5, -0.9, 0.5, -0.5, 0.9, -0.5] * 2)  # legs bent (0.43 m of 0.5 deep): the targets in reach
-    set_leg_positions(p3, c3, m3, q)
-    for name, a in zip(ABDUCTION_JOINT_NAMES, (0.12, -0.05, -0.2, 0.08)):
-        p3.GetJointByName(name, m3).set_angle(c3, a)
-    p3.SetFreeBodyPose(c3, p3.GetBodyByName("trunk", m3), RigidTransform(RollPitchYaw(0.15, -0.1, 0.0), [0.4, 0.0, 0.46]))
-    plain = SagittalProjection(p3, m3, p2, m2, JOINT_NAMES)
-    feet = SagittalProjection(p3, m3, p2, m2, JOINT_NAMES, legs=spec.legs)
-    x3 = p3.GetPositionsAndVelocities(c3)
-    x2 = feet.project(x3)
-    p2.SetPositionsAndVelocities(c2, x2)
-    f3, f2 = foot_positions(p3, c3, m3), foot_positions(p2, c2, m2)
-    np.testing.assert_allclose(f2[:, 2], f3[:, 2], atol=1e-6)
-    np.testing.assert_allclose(f2[:, 0], f3[:, 0], atol=1e-6)
-    # the plain copy misses the heights by the roll's and the hip rolls' lift (centimetres here)
-    p2.SetPositionsAndVelocities(c2, plain.project(x3))
-    assert np.abs(foot_positions(p2, c2, m2)[:, 2] - f3[:, 2]).max() > 0.02
-    # only the joints move; the base and the rates are the plain projection's
-    sagittal = [p2.GetJointByName(n, m2).position_start() for n in JOINT_NAMES]
-    rest = np.ones(len(x2), bool)
-    rest[sagittal] = False
-    np.testing.assert_array_equal(x2[rest], plain.project(x3)[rest])
-    # level, legs upright: the same as the copy
-    for name in ABDUCTION_JOINT_NAMES:
-        p3.GetJointByName(name, m3).set_angle(c3, 0.0)
-    p3.SetFreeBodyPose(c3, p3.GetBodyByName("trunk", m3), RigidTransform(RollPitchYaw(0.0, -0.1, 0.0), [0.4, 0.0, 0.46]))
-    x3 = p3.GetPositionsAndVelocities(c3)
-    np.testing.assert_allclose(feet.project(x3), plain.project(x3), atol=1e-12)
-    with pytest.raises(ValueError, match="must be the 3-D spec's"):
-        SagittalProjection(p3, m3, p2, m2, JOINT_NAMES, legs=list(reversed(spec.legs)))
-
 def _balance(gains=None):
     p3, m3, _, _ = _plants()
     return p3, m3, FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, gains or _rod(), 0.47)

@@ -137,8 +137,7 @@ def build3d(loaded: LoadedScenario, meshcat: Meshcat | None = None, generator=No
             TrajectoryGenerator(loaded.gait_params).peek(float(speeds[0])).q))
         torques, stack, _, side = add_sagittal_stack(
             builder, plant, model, spec, controller.sagittal, controller.frontal, config, loaded.gait_params, speeds,
-            generator, lat.get_output_port(), yaw.get_output_port(), standing_height(plant, ctx0, model),
-            foot_projection=controller.foot_projection)
+            generator, lat.get_output_port(), yaw.get_output_port(), standing_height(plant, ctx0, model))
         stack.keep_alive = side  # the planar model the window plans with lives in that builder
     else:
         stack = builder.AddSystem(Stack3dController(spec, plant, model, loaded.gait_params, QUADRUPED_JOINT_MAP,

@@ -64,8 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamic_plan import check_numbers
-from .kinematics import foot_position, nearest_ik
-from .leg3d import foot_position_3d, stance_torques
+from .leg3d import stance_torques
 from .stack3d import _rotation_rows, quat_to_rotation
 
 
@@ -250,16 +249,8 @@ def _make_systems():
     class SagittalProjection(LeafSystem):
         """The 3-D state -> the planar model's state (module docstring)."""
 
-        def __init__(self, plant3d, model3d, plant2d, model2d, joint_names, legs=None):
+        def __init__(self, plant3d, model3d, plant2d, model2d, joint_names):
             super().__init__()
-            # with the 3-D spec's legs (LEGS order, the sagittal joints in joint_names' order): the feet's projection
-            self._legs = list(legs) if legs is not None else None
-            if self._legs is not None:
-                for i, leg in enumerate(self._legs):
-                    if tuple(leg.joints) != tuple(joint_names[3 * i:3 * i + 3]) or leg.abduction is None:
-                        raise ValueError(f"SagittalProjection: leg {leg.name!r} must be the 3-D spec's, its joints "
-                                         f"{tuple(joint_names[3 * i:3 * i + 3])} (LEGS order)")
-                self._leg_ab = [plant3d.GetJointByName(leg.abduction.joint, model3d).position_start() for leg in self._legs]
             nq3, nq2 = plant3d.num_positions(), plant2d.num_positions()
             base = plant3d.GetBodyByName("trunk", model3d)
             if not base.is_floating_base_body():
@@ -286,27 +277,7 @@ def _make_systems():
             out[self._v2_base:self._v2_base + 3] = (v_along, v_up, pitch_rate)
             out[self._dst_q] = x3[self._src_q]
             out[self._dst_v] = x3[self._src_v]
-            if self._legs is not None:
-                self._project_feet(x3, out)
             return out
-
-        def _project_feet(self, x3, out) -> None:
-            # Each leg's sagittal joints moved (least change: nearest_ik) until the planar chain puts the foot at
-            # the height the 3-D foot has below the trunk in the heading-pitch frame: the trunk's roll and the hip
-            # roll lift or drop a foot, which the planar stack's touchdown target and its stance test
-            # (touchdown_height) would otherwise not see (the foot hovering while scheduled down).
-            qb = self._q_base
-            r = _rotation_rows(*(float(a) for a in x3[qb:qb + 4]))
-            roll = math.atan2(r[2][1], r[2][2])
-            c_r, s_r = math.cos(roll), math.sin(roll)
-            for i, leg in enumerate(self._legs):
-                dst = self._dst_q[3 * i:3 * i + 3]
-                q_sag = out[dst]
-                q_ab = float(x3[self._leg_ab[i]])
-                _, foot_y, foot_z = foot_position_3d(leg, np.r_[q_ab, q_sag])
-                target = foot_position(leg, q_sag)
-                target[1] = s_r * foot_y + c_r * foot_z  # R_x(roll) of the trunk-frame foot: its height
-                out[dst] = nearest_ik(leg, q_sag, target)
 
         def _calc(self, context, output: BasicVector) -> None:
             output.SetFromVector(self.project(self._in.Eval(context)))
@@ -497,14 +468,12 @@ SagittalProjection, FrontalBalance = _make_systems()
 
 
 def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: FrontalGains, plant_config, params,
-                       speeds, generator, lateral_port, yaw_rate_port, standing_height: float,
-                       foot_projection: bool = False):
+                       speeds, generator, lateral_port, yaw_rate_port, standing_height: float):
     """Add to ``builder`` the planar stack ``sagittal`` (a :class:`~drake_gait.controllers.Stack` with its dynamic
     plan and receding window) on the 3-D plant through :class:`SagittalProjection`, and :class:`FrontalBalance`,
     their torques muxed in the 3-D actuators' order (the 12 sagittal joints, then the 4 ab/adduction joints). The
     planar model the window plans with is built beside it (``plant_config``'s time step and contact), not
-    simulated. ``foot_projection``: the projection puts the planar feet at the 3-D feet's heights
-    (:class:`SagittalProjection` with the legs). Returns (the 16 torques' output port, the stack system, the planar plant and its builder)."""
+    simulated. Returns (the 16 torques' output port, the stack system, the planar plant and its builder)."""
     from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
     from pydrake.systems.framework import DiagramBuilder
     from pydrake.systems.primitives import Multiplexer
@@ -537,8 +506,7 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
         system = StackController(plant2d, model2d, spec2d, plan, QUADRUPED_JOINT_MAP, sagittal.gains)
     stack = builder.AddSystem(system)
     stack.set_name("stack")
-    project = builder.AddSystem(SagittalProjection(plant3d, model3d, plant2d, model2d, spec2d.joint_names,
-                                                     legs=spec3d.legs if foot_projection else None))
+    project = builder.AddSystem(SagittalProjection(plant3d, model3d, plant2d, model2d, spec2d.joint_names))
     project.set_name("sagittal_projection")
     builder.Connect(plant3d.get_state_output_port(), project.get_input_port())
     builder.Connect(project.get_output_port(), stack.GetInputPort("plant_state"))
