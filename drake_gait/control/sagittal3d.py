@@ -74,8 +74,8 @@ class FrontalGains:
     and of issue 13's acceptance campaigns: the frequencies and bounds follow the rules stated per field; the five
     options on by default (``lean_compensation``, ``stance_friction`` 0.5, ``lateral_integral`` 0.25 Hz,
     ``swing_blend`` 0.5, ``yaw_feedforward``) were chosen one at a time by the runs in experiments/stack3d/README.md
-    ("The canter's heading", "The canter's place", "The single supports' yaw"). (No ``from __future__ import annotations``: ``yaml_load_typed`` reads the field
-    types.)"""
+    ("The canter's heading", "The canter's place", "The single supports' yaw"). (No ``from __future__ import
+    annotations``: ``yaml_load_typed`` reads the field types.)"""
 
     #: the stance legs' hold on the trunk's roll: natural frequency (Hz) of the whole robot's roll inertia
     roll_frequency: float = 3.0
@@ -415,41 +415,55 @@ def _make_systems():
                 f_y = self._k_lat * y_s - self._d_lat * (v_across - lateral_speed)
                 if not by_friction:
                     f_y = max(-self._f_lat, min(self._f_lat, f_y))
-            tau = np.zeros(4)
             narrow = [g.narrow] * 4
+            k = 0
             if self._shares is not None or self._progress is not None:
                 k = min(max(int(round(time / self._dt)), 0), self._schedule_samples - 1)
             if self._shares is not None:
                 narrow = [max(g.narrow, float(v)) for v in self._shares[k]]
-            if g.lean_compensation:
-                rot = quat_to_rotation(x3[qb:qb + 4])
-                cy, sy = math.cos(yaw), math.sin(yaw)
+            rot = quat_to_rotation(x3[qb:qb + 4]) if g.lean_compensation else None
+            tau = np.zeros(4)
             for i in range(4):
-                q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
                 if down[i]:
-                    f_lat = self._x[i] * m_z / xx + f_y / n_down
-                    if g.lean_compensation:
-                        fx, fz = (float(forces[2 * i]), float(forces[2 * i + 1])) if forces is not None else (0.0, 0.0)
-                        if by_friction:
-                            bound = g.stance_friction * max(fz, 0.0)
-                            f_lat = max(-bound, min(bound, f_lat))
-                        f = np.array([cy * fx - sy * f_lat, sy * fx + cy * f_lat, fz])
-                        push = float(stance_torques(self._legs[i], np.asarray(x3[self._leg_q[i]], dtype=float), f, rot)[0])
-                    else:
-                        push = -L * f_lat
-                    tau[i] = hold + push - g.stance_damping * qd
+                    tau[i] = self._stance_torque(i, x3, hold, self._x[i] * m_z / xx + f_y / n_down, forces, rot, yaw)
                 else:
                     dy = -narrow[i] * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
-                    step = math.asin(max(-1.0, min(1.0, dy / self._height)))
-                    u = g.swing_upright
-                    target, rate = -u * roll + step, -u * roll_rate
-                    if self._progress is not None and self._swing_length[k, i] > 0.0:
-                        q0 = float(lift_off[i]) if lift_off is not None else 0.0
-                        span = g.swing_blend * self._swing_length[k, i] * self._dt
-                        h, dh = _min_jerk(self._progress[k, i] / g.swing_blend)
-                        target, rate = q0 + (target - q0) * h, rate * h + (target - q0) * dh / span
-                    tau[i] = self._kp[i] * (target - q) + self._kd[i] * (rate - qd)
+                    tau[i] = self._swing_torque(i, x3, dy, roll, roll_rate, k, lift_off)
             return tau
+
+        def _stance_torque(self, i: int, x3, hold: float, f_lat: float, forces, rot, yaw: float) -> float:
+            """Stance leg ``i``'s hip-roll torque (module docstring): its share ``hold`` of the roll hold, the lateral
+            force ``f_lat`` (N, across the heading: the heading and place holds' share) made as an upright rod's
+            ``-L f_lat`` or, with ``lean_compensation``, through the foot Jacobian with the planned ``forces`` (the
+            trunk's rotation ``rot``, its ``yaw``), and the leg's own damping."""
+            g = self.gains
+            qd = float(x3[self._jv[i]])
+            if not g.lean_compensation:
+                return hold + -self._height * f_lat - g.stance_damping * qd
+            fx, fz = (float(forces[2 * i]), float(forces[2 * i + 1])) if forces is not None else (0.0, 0.0)
+            if g.stance_friction > 0.0:
+                bound = g.stance_friction * max(fz, 0.0)
+                f_lat = max(-bound, min(bound, f_lat))
+            cy, sy = math.cos(yaw), math.sin(yaw)
+            f = np.array([cy * fx - sy * f_lat, sy * fx + cy * f_lat, fz])
+            push = float(stance_torques(self._legs[i], np.asarray(x3[self._leg_q[i]], dtype=float), f, rot)[0])
+            return hold + push - g.stance_damping * qd
+
+        def _swing_torque(self, i: int, x3, dy: float, roll: float, roll_rate: float, k: int, lift_off) -> float:
+            """Swing leg ``i``'s hip-roll PD (module docstring) toward the angle that steps its foot ``dy`` (m) across
+            the hip, ``swing_upright`` of the trunk's ``roll`` taken out; with ``swing_blend`` the target is reached
+            from the leg's ``lift_off`` angle over the blend (``k``: the schedule's sample)."""
+            g = self.gains
+            q, qd = float(x3[self._jq[i]]), float(x3[self._jv[i]])
+            step = math.asin(max(-1.0, min(1.0, dy / self._height)))
+            u = g.swing_upright
+            target, rate = -u * roll + step, -u * roll_rate
+            if self._progress is not None and self._swing_length[k, i] > 0.0:
+                q0 = float(lift_off[i]) if lift_off is not None else 0.0
+                span = g.swing_blend * self._swing_length[k, i] * self._dt
+                h, dh = _min_jerk(self._progress[k, i] / g.swing_blend)
+                target, rate = q0 + (target - q0) * h, rate * h + (target - q0) * dh / span
+            return self._kp[i] * (target - q) + self._kd[i] * (rate - qd)
 
         def _calc(self, context, output: BasicVector) -> None:
             output.SetFromVector(self.torques(self._state_in.Eval(context), self._stance_in.Eval(context),
