@@ -268,47 +268,6 @@ def test_yaw_feedforward_cancels_the_planned_forward_forces_yaw_moment():
         FrontalGains(yaw_feedforward=True, lean_compensation=False, stance_friction=0.0).validate("controller.frontal")
 
 
-
-def test_contact_height_holds_a_lifted_stance_foot_as_a_swing_leg():
-    """A scheduled stance leg whose foot a roll has lifted off the ground gets only its damping, not the stance law
-    (which assumes a planted foot); the feet still down keep the stance law, the holds shared among them alone."""
-    from pydrake.math import RigidTransform as _Rt
-
-    from drake_gait.robots.table3 import table3_3d
-
-    p3, m3, _, _ = _plants()
-    spec = table3_3d()
-    fb = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(contact_height=0.002), 0.47, legs=spec.legs,
-                        foot_radius=spec.foot_radius)
-    plain = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(), 0.47)
-    ctx = p3.CreateDefaultContext()
-    # straight legs, the feet 5 mm into the ground when level; rolled 0.1 rad the left feet rise ~6 mm above it
-    z = 0.5 + spec.foot_radius - 0.005
-    trunk = p3.GetBodyByName("trunk", m3)
-    p3.SetFreeBodyPose(ctx, trunk, _Rt(RollPitchYaw(0.1, 0.0, 0.0), [0.0, 0.0, z]))
-    p3.SetFreeBodySpatialVelocity(ctx, trunk, SpatialVelocity(np.array([0.3, 0.0, 0.0]), np.zeros(3)))
-    rates = (0.4, -0.7, 0.2, 0.5)
-    for name, rate in zip(ABDUCTION_JOINT_NAMES, rates):
-        p3.GetJointByName(name, m3).set_angular_rate(ctx, rate)
-    rolled = p3.GetPositionsAndVelocities(ctx)
-    feet = foot_positions(p3, ctx, m3)[:, 2] - spec.foot_radius
-    assert np.all(feet[[0, 1]] > 0.002) and np.all(feet[[2, 3]] < 0.0)
-    all_down = fb.torques(rolled, [1, 1, 1, 1], 0.0)
-    damping = FrontalGains().stance_damping
-    np.testing.assert_allclose(all_down[:2], [-damping * rates[0], -damping * rates[1]], rtol=1e-12)
-    np.testing.assert_array_equal(all_down[2:], plain.torques(rolled, [0, 0, 1, 1], 0.0)[2:])
-    assert not np.allclose(all_down, plain.torques(rolled, [1, 1, 1, 1], 0.0))
-    # level, every foot in the ground: the schedule's stance as without the option
-    p3.SetFreeBodyPose(ctx, trunk, _Rt(RollPitchYaw(0.0, 0.0, 0.0), [0.0, 0.0, z]))
-    level = p3.GetPositionsAndVelocities(ctx)
-    np.testing.assert_array_equal(fb.torques(level, [1, 1, 1, 1], 0.0), plain.torques(level, [1, 1, 1, 1], 0.0))
-    with pytest.raises(ValueError, match="contact_height needs the foot radius"):
-        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(contact_height=0.002), 0.47, legs=spec.legs)
-    with pytest.raises(ValueError, match="contact_height needs the legs"):
-        FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(contact_height=0.002), 0.47)
-    with pytest.raises(ValueError, match=r"controller.frontal.contact_height = 0.1 is invalid: must be in \[0, 0.05\] m"):
-        FrontalGains(contact_height=0.1).validate("controller.frontal")
-
 def test_one_sided_shares_are_the_coming_stances_share_without_a_foot_of_the_other_side():
     from drake_gait.control.sagittal3d import one_sided_shares
 

@@ -64,7 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .dynamic_plan import check_numbers
-from .leg3d import foot_position_3d, stance_torques
+from .leg3d import stance_torques
 from .stack3d import _rotation_rows, quat_to_rotation
 
 
@@ -140,11 +140,6 @@ class FrontalGains:
     #: canter's, a gallop's) makes and the hold otherwise meets only by feedback (on: the paper ramp's whole 20 s
     #: without a fall, where the configuration without it falls at 16.7 s in the canter-gallop change)
     yaw_feedforward: bool = True
-    #: a scheduled stance leg whose foot (the sphere's lowest point, from the 3-D state) is higher than this above the
-    #: ground, m, gets only its damping ``-stance_damping qd`` and no share of the holds: the stance law's hip-roll
-    #: torque assumes a planted foot, and on a foot that a roll has lifted it swings the leg sideways, which lifts the
-    #: foot further (0: the schedule alone)
-    contact_height: float = 0.0
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
@@ -164,7 +159,6 @@ class FrontalGains:
             "max_step": (lambda v: 0.0 <= v <= 0.3, "must be in [0, 0.3] m"),
             "lateral_integral": (lambda v: 0.0 <= v <= 10.0, "must be in [0, 10] Hz (0: off)"),
             "swing_blend": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the swing (0: off)"),
-            "contact_height": (lambda v: 0.0 <= v <= 0.05, "must be in [0, 0.05] m (0: off)"),
         }
         check_numbers(self, rules, where)
         for name in ("one_sided_step", "single_step", "lean_compensation", "yaw_feedforward"):
@@ -292,7 +286,7 @@ def _make_systems():
         """The ab/adduction torques of the module docstring."""
 
         def __init__(self, plant3d, model3d, abduction_joints, gains: FrontalGains, standing_height: float,
-                     legs=None, schedule=None, foot_radius: float | None = None):
+                     legs=None, schedule=None):
             super().__init__()
             gains.validate("controller.frontal")
             self.gains = gains
@@ -321,12 +315,8 @@ def _make_systems():
             if self._legs is not None:
                 self._leg_q = [[plant3d.GetJointByName(n, model3d).position_start()
                                 for n in (leg.abduction.joint,) + tuple(leg.joints)] for leg in self._legs]
-            elif gains.lean_compensation or gains.contact_height > 0.0:
-                which = "lean_compensation" if gains.lean_compensation else "contact_height"
-                raise ValueError(f"FrontalBalance: {which} needs the legs (the 3-D spec's)")
-            if gains.contact_height > 0.0 and foot_radius is None:
-                raise ValueError("FrontalBalance: contact_height needs the foot radius (the 3-D spec's)")
-            self._foot_radius = foot_radius
+            elif gains.lean_compensation:
+                raise ValueError("FrontalBalance: lean_compensation needs the legs (the 3-D spec's)")
             w_y = 2.0 * math.pi * gains.yaw_frequency
             self._k_yaw = self.yaw_inertia * w_y * w_y
             self._d_yaw = 2.0 * gains.damping_ratio * self.yaw_inertia * w_y
@@ -407,15 +397,6 @@ def _make_systems():
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
                 x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3], x3[vb + 3:vb + 6])
             down = [bool(s > 0.5) for s in stance]
-            rot = quat_to_rotation(x3[qb:qb + 4]) if g.lean_compensation or g.contact_height > 0.0 else None
-            lifted = [False] * 4
-            if g.contact_height > 0.0:
-                z, r2 = float(x3[qb + 6]), rot[2]
-                for i in range(4):
-                    if down[i]:
-                        foot = foot_position_3d(self._legs[i], np.asarray(x3[self._leg_q[i]], dtype=float))
-                        lifted[i] = z + float(r2 @ foot) - self._foot_radius >= g.contact_height
-                        down[i] = not lifted[i]
             n_down = sum(down)
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
             yaw_error = math.remainder(heading - yaw, 2.0 * math.pi)
@@ -440,12 +421,11 @@ def _make_systems():
                 k = min(max(int(round(time / self._dt)), 0), self._schedule_samples - 1)
             if self._shares is not None:
                 narrow = [max(g.narrow, float(v)) for v in self._shares[k]]
+            rot = quat_to_rotation(x3[qb:qb + 4]) if g.lean_compensation else None
             tau = np.zeros(4)
             for i in range(4):
                 if down[i]:
                     tau[i] = self._stance_torque(i, x3, hold, self._x[i] * m_z / xx + f_y / n_down, forces, rot, yaw)
-                elif lifted[i]:
-                    tau[i] = -g.stance_damping * float(x3[self._jv[i]])
                 else:
                     dy = -narrow[i] * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     tau[i] = self._swing_torque(i, x3, dy, roll, roll_rate, k, lift_off)
@@ -546,8 +526,7 @@ def add_sagittal_stack(builder, plant3d, model3d, spec3d, sagittal, frontal: Fro
     builder.Connect(project.get_output_port(), stack.GetInputPort("plant_state"))
     builder.Connect(generator.GetOutputPort("stance"), stack.GetInputPort("stance"))
     balance = builder.AddSystem(FrontalBalance(plant3d, model3d, [leg.abduction.joint for leg in spec3d.legs], frontal,
-                                               standing_height, legs=spec3d.legs, schedule=(plan.dt, plan.stance),
-                                               foot_radius=spec3d.foot_radius))
+                                               standing_height, legs=spec3d.legs, schedule=(plan.dt, plan.stance)))
     balance.set_name("frontal_balance")
     builder.Connect(plant3d.get_state_output_port(), balance.GetInputPort("plant_state"))
     builder.Connect(generator.GetOutputPort("stance"), balance.GetInputPort("stance"))
