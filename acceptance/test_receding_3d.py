@@ -28,31 +28,35 @@ def _measured(reason: str):
 
 
 #: the runs that fell, as measured at the files' configuration (campaign, variant values) -> what was measured
-FELL = {("receding_3d", "duration=20.0"): "pitch at 16.71 s (the rotary gallop's first samples), 24.0 m; the heading "
-                                          "lost from 14 s, in the change from the canter to the gallop (2026-12-25)",
-        ("receding_3d", "duration=30.0"): "pitch at 21.45 s (3.66 m/s: the change from the canter to the gallop), "
-                                          "27.6 m; heading +43 deg at the fall",
+#: (2026-12-25, evening: the frontal balance's five defaults, yaw_feedforward the fifth; the numbers without it in
+#: experiments/stack3d/README.md)
+FELL = {("receding_3d", "duration=30.0"): "a body on the ground at 21.71 s (3.7 m/s: the change from the canter to the "
+                                          "gallop), 27.6 m; heading +64 deg at the fall",
+        ("receding_3d_profiles", "profile=ramp:0:4.34:10"):
+            "pitch at 9.77 s (the end of the acceleration to 4.34 m/s), 17.7 m; the yaw built in the flights, heading "
+            "+15 deg (without yaw_feedforward: no fall)",
         ("receding_3d_profiles", "profile=csv:../campaigns/profiles/up_down_4p5.csv"):
-            "a body on the ground at 17.47 s (on the way down, the change from the gallop to the canter), 37.2 m; heading "
-            "+50 deg at the fall",
+            "pitch at 22.15 s (on the way down, the change from the gallop to the canter), 49.6 m; heading +13 deg",
         ("receding_3d_profiles", "random.sample=0 profile=random:smooth"):
-            "a body on the ground at 15.37 s, 1 s into a stop (1.18 -> 0.01 m/s over 10.3-14.4 s), 29.9 m",
-        ("receding_3d_turn", "yaw_rate=-0.5"): "roll at 3.66 s (the walk's single supports, turning right; the left "
-                                               "circle holds), yaw rate -0.18 rad/s"}
+            "trunk too low at 16.29 s, in the walk after a stop (1.18 -> 0.01 m/s over 10.3-14.4 s), 30.3 m",
+        ("receding_3d_turn", "yaw_rate=0.5"): "a body on the ground at 3.41 s (the walk's single supports), 0.450 rad/s "
+                                              "until then (without yaw_feedforward: no fall, 0.481 rad/s)",
+        ("receding_3d_turn", "yaw_rate=-0.5"): RIGHT_FELL}
 #: the circle's yaw rate after 2 s, where measured
-TURN_MEASURED = {"yaw_rate=-0.5": "-0.183 rad/s for -0.5 (fit over 2-3.66 s: fell at 3.66 s)"}
-#: the paper ramp's targets not reached (receding_3d duration=20.0, fell at 16.71 s)
+TURN_MEASURED = {RIGHT_TURN}
+#: the paper ramp's targets not reached (receding_3d duration=20.0: no fall, 37.6 m)
 RAMP_MEASURED = {
-    "no_fall": "pitch -0.74 rad at 16.71 s, in the rotary gallop's first samples",
-    "drift": "7.9 % (1.91 m over 24.0 m), from the change to the gallop on",
-    "heading": "+1.17 rad at the fall (lost from 14 s, in the change from the canter to the gallop)",
-    "agreement": "LF 0.87 LH 0.94 RF 0.87 RH 0.91",
-    "joints": "0.236 rad (per band: walk 0.150, trot 0.139, canter 0.167, transverse gallop 0.221, rotary gallop 1.01)",
-    "speed": {"transverse_gallop": "0.75", "rotary_gallop": "0.38 (fell at 16.71 s)"},
-    "order": {"walk": "LF, then RF with RH, then LH (Table 2: LF, RH, RF, LH)",
-              "canter": "no footfalls measured in the band", "transverse_gallop": "no footfalls measured",
-              "rotary_gallop": "no footfalls measured (fell at 16.71 s)"},
+    "agreement": "LF 0.88 LH 0.95 RF 0.88 RH 0.93 (the front feet hover a few mm in scheduled stance)",
+    "speed": {"canter": "0.795", "transverse_gallop": "0.774"},
+    "order": {"canter": "no footfalls measured in the band (LF lands once in its 0.86 s window)",
+              "transverse_gallop": "LF with RF, then LH, then RH (Table 2: LF, RF, LH, RH)",
+              "rotary_gallop": "LF with RF, then LH with RH (Table 2: LF, RF, RH, LH)"},
 }
+
+
+def _ramp_target(key: str):
+    """The ramp target ``key``'s test as it stands: a strict xfail while RAMP_MEASURED records it unmet."""
+    return _measured(RAMP_MEASURED[key]) if key in RAMP_MEASURED else (lambda test: test)
 
 
 def _bands(test: str):
@@ -91,28 +95,28 @@ def ramp(acceptance_out) -> dict:
     return variant_metrics(*RAMP_3D, acceptance_out)
 
 
-@_measured(RAMP_MEASURED["no_fall"])
+@_ramp_target("no_fall")
 def test_ramp_3d_no_fall(ramp):
     assert not ramp["fell"], f"fell at {ramp['fall_time']} s: {ramp['fall_reason']}"
 
 
-@_measured(RAMP_MEASURED["drift"])
+@_ramp_target("drift")
 def test_ramp_3d_lateral_drift_under_5_percent(ramp):
     assert abs(ramp["three_d"]["lateral_drift"]["ratio"]) < 0.05, ramp["three_d"]["lateral_drift"]
 
 
-@_measured(RAMP_MEASURED["heading"])
+@_ramp_target("heading")
 def test_ramp_3d_heading_change_under_10_degrees(ramp):
     assert abs(ramp["three_d"]["heading_change_rad"]) < math.radians(10.0)
 
 
-@_measured(RAMP_MEASURED["agreement"])
+@_ramp_target("agreement")
 def test_ramp_3d_contact_agreement_at_least_0_9_per_foot(ramp):
     per_foot = ramp["contact_agreement"]["per_foot"]
     assert min(per_foot.values()) >= 0.9, per_foot
 
 
-@_measured(RAMP_MEASURED["joints"])
+@_ramp_target("joints")
 def test_ramp_3d_sagittal_joints_within_0_2_rad(ramp):
     assert ramp["joint_rms_error_rad"]["overall"] <= 0.2
 

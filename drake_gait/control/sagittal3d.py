@@ -422,20 +422,21 @@ def _make_systems():
             if self._shares is not None:
                 narrow = [max(g.narrow, float(v)) for v in self._shares[k]]
             rot = quat_to_rotation(x3[qb:qb + 4]) if g.lean_compensation else None
+            heading_cs = (math.cos(yaw), math.sin(yaw))
             tau = np.zeros(4)
             for i in range(4):
                 if down[i]:
-                    tau[i] = self._stance_torque(i, x3, hold, self._x[i] * m_z / xx + f_y / n_down, forces, rot, yaw)
+                    tau[i] = self._stance_torque(i, x3, hold, self._x[i] * m_z / xx + f_y / n_down, forces, rot, heading_cs)
                 else:
                     dy = -narrow[i] * self._y[i] + max(-g.max_step, min(g.max_step, dy0 + g.yaw_step * self._x[i] * yaw_rate))
                     tau[i] = self._swing_torque(i, x3, dy, roll, roll_rate, k, lift_off)
             return tau
 
-        def _stance_torque(self, i: int, x3, hold: float, f_lat: float, forces, rot, yaw: float) -> float:
+        def _stance_torque(self, i: int, x3, hold: float, f_lat: float, forces, rot, heading_cs) -> float:
             """Stance leg ``i``'s hip-roll torque (module docstring): its share ``hold`` of the roll hold, the lateral
             force ``f_lat`` (N, across the heading: the heading and place holds' share) made as an upright rod's
             ``-L f_lat`` or, with ``lean_compensation``, through the foot Jacobian with the planned ``forces`` (the
-            trunk's rotation ``rot``, its ``yaw``), and the leg's own damping."""
+            trunk's rotation ``rot``, the cosine and sine of its yaw ``heading_cs``), and the leg's own damping."""
             g = self.gains
             qd = float(x3[self._jv[i]])
             if not g.lean_compensation:
@@ -444,7 +445,7 @@ def _make_systems():
             if g.stance_friction > 0.0:
                 bound = g.stance_friction * max(fz, 0.0)
                 f_lat = max(-bound, min(bound, f_lat))
-            cy, sy = math.cos(yaw), math.sin(yaw)
+            cy, sy = heading_cs
             f = np.array([cy * fx - sy * f_lat, sy * fx + cy * f_lat, fz])
             push = float(stance_torques(self._legs[i], np.asarray(x3[self._leg_q[i]], dtype=float), f, rot)[0])
             return hold + push - g.stance_damping * qd
