@@ -41,9 +41,10 @@ FELL = {("receding_3d", "duration=30.0"): "a body on the ground at 21.71 s (3.7 
             "trunk too low at 16.29 s, in the walk after a stop (1.18 -> 0.01 m/s over 10.3-14.4 s), 30.3 m",
         ("receding_3d_turn", "yaw_rate=0.5"): "a body on the ground at 3.41 s (the walk's single supports), 0.450 rad/s "
                                               "until then (without yaw_feedforward: no fall, 0.481 rad/s)",
-        ("receding_3d_turn", "yaw_rate=-0.5"): RIGHT_FELL}
-#: the circle's yaw rate after 2 s, where measured
-TURN_MEASURED = {RIGHT_TURN}
+        ("receding_3d_turn", "yaw_rate=-0.5"): "a body on the ground at 11.87 s of 12.6, after -7.18 rad turned at "
+                                               "-0.513 rad/s (without yaw_feedforward: roll at 3.66 s)"}
+#: the circle's yaw rate after 2 s where not within 15 % (both are: +0.450 until the fall at 3.41 s, -0.513 until 11.87 s)
+TURN_MEASURED: dict[str, str] = {}
 #: the paper ramp's targets not reached (receding_3d duration=20.0: no fall, 37.6 m)
 RAMP_MEASURED = {
     "agreement": "LF 0.88 LH 0.95 RF 0.88 RH 0.93 (the front feet hover a few mm in scheduled stance)",
