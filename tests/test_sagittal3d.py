@@ -268,21 +268,6 @@ def test_yaw_feedforward_cancels_the_planned_forward_forces_yaw_moment():
         FrontalGains(yaw_feedforward=True, lean_compensation=False, stance_friction=0.0).validate("controller.frontal")
 
 
-
-def test_path_frame_step_reads_the_lateral_speed_across_the_commanded_path():
-    """A trunk turned 0.5 rad off its path, moving along the path: across the path it has no lateral speed, so the
-    swing feet do not step (the trunk's frame reads its forward speed as lateral speed and steps them sideways);
-    with the path turned with the trunk the two readings agree."""
-    p3, m3, _, _ = _plants()
-    plain = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(), 0.47)
-    path = FrontalBalance(p3, m3, ABDUCTION_JOINT_NAMES, _rod(path_frame_step=True), 0.47)
-    x = _state(p3, m3, rpy=(0.0, 0.0, 0.5), v=(2.0, 0.0, 0.0))
-    swing = [0, 0, 0, 0]
-    np.testing.assert_allclose(path.torques(x, swing, 0.0, heading=0.0), 0.0, atol=1e-12)
-    assert np.abs(plain.torques(x, swing, 0.0, heading=0.0)).min() > 1.0
-    np.testing.assert_allclose(path.torques(x, swing, 0.0, heading=0.5), plain.torques(x, swing, 0.0, heading=0.5),
-                               atol=1e-9)
-
 def test_one_sided_shares_are_the_coming_stances_share_without_a_foot_of_the_other_side():
     from drake_gait.control.sagittal3d import one_sided_shares
 

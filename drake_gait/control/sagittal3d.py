@@ -140,10 +140,6 @@ class FrontalGains:
     #: canter's, a gallop's) makes and the hold otherwise meets only by feedback (on: the paper ramp's whole 20 s
     #: without a fall, where the configuration without it falls at 16.7 s in the canter-gallop change)
     yaw_feedforward: bool = True
-    #: the lateral step's and the lateral hold's speed across the commanded path (the yaw-rate command integrated)
-    #: rather than across the trunk's heading, so that a trunk turned off its path does not read its forward speed as
-    #: lateral speed
-    path_frame_step: bool = False
 
     def validate(self, where: str = "frontal") -> None:
         rules = {
@@ -165,7 +161,7 @@ class FrontalGains:
             "swing_blend": (lambda v: 0.0 <= v <= 1.0, "must be in [0, 1] of the swing (0: off)"),
         }
         check_numbers(self, rules, where)
-        for name in ("one_sided_step", "single_step", "lean_compensation", "yaw_feedforward", "path_frame_step"):
+        for name in ("one_sided_step", "single_step", "lean_compensation", "yaw_feedforward"):
             if not isinstance(getattr(self, name), bool):
                 raise ValueError(f"{where}.{name} = {getattr(self, name)!r}: must be true or false")
         if self.yaw_feedforward and not self.lean_compensation:
@@ -230,11 +226,6 @@ def _min_jerk(sigma: float) -> tuple[float, float]:
         return 1.0, 0.0
     s = max(sigma, 0.0)
     return s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s), 30.0 * s * s * (1.0 - s) ** 2
-
-
-def _across(heading: float, v_xy) -> float:
-    """The world velocity ``v_xy`` (x, y) across the direction ``heading`` (rad), m/s (left positive)."""
-    return -math.sin(heading) * float(v_xy[0]) + math.cos(heading) * float(v_xy[1])
 
 
 def heading_frame_state(q_wxyz, p, w_world, v_world):
@@ -389,8 +380,6 @@ def _make_systems():
                 qb, vb = self._q_base, self._v_base
                 _, _, (_, v_across, _) = heading_frame_state(x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3],
                                                              x3[vb + 3:vb + 6])
-                if self.gains.path_frame_step:
-                    v_across = _across(psi, x3[vb + 3:vb + 5])
                 e = context.get_discrete_state(self._drift).value()[0]
                 e += self._period * (v_across - float(self._lateral_in.Eval(context)[0]))
                 bound = self.gains.max_step / self._k_int  # (no wind-up past the largest step)
@@ -407,8 +396,6 @@ def _make_systems():
             qb, vb, g = self._q_base, self._v_base, self.gains
             (roll, _, yaw), (roll_rate, _, yaw_rate_now), (_, v_across, _) = heading_frame_state(
                 x3[qb:qb + 4], x3[qb + 4:qb + 7], x3[vb:vb + 3], x3[vb + 3:vb + 6])
-            if g.path_frame_step:
-                v_across = _across(heading, x3[vb + 3:vb + 5])
             down = [bool(s > 0.5) for s in stance]
             n_down = sum(down)
             hold = (self._k_roll * roll + self._d_roll * roll_rate) / n_down if n_down else 0.0
