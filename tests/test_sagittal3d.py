@@ -15,8 +15,8 @@ from drake_gait.core.params import JOINT_NAMES
 from drake_gait.model import ABDUCTION_JOINT_NAMES, add_quadruped, foot_positions, set_leg_positions
 from drake_gait.scenario import ScenarioError, parse_scenario
 
-#: the frontal balance without its four defaults-on options (the upright-rod stance, no integral, no blend), so
-#: that a test of one term sees that term alone
+#: the frontal balance without its five defaults-on options (the upright-rod stance, no integral, no blend, no yaw
+#: feedforward), so that a test of one term sees that term alone
 ROD = dict(lean_compensation=False, stance_friction=0.0, lateral_integral=0.0, swing_blend=0.0, yaw_feedforward=False)
 
 

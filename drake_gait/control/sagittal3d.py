@@ -55,7 +55,8 @@ joints. The planar base is then the special case of a robot whose roll, yaw and 
   leaning leg's hip roll also carries its planned load at its lean (an upright rod's ``-L f_i`` leaves the load to
   push the hip further over: the legs an inverted pendulum in lateral motion and heading). With it and
   ``stance_friction`` ``c`` > 0, ``M_z`` and ``F_y`` are not bounded by ``lateral_force``; each ``f_i`` is bounded by
-  ``c fz_i``.
+  ``c fz_i``. With ``yaw_feedforward`` (on by default; "The single supports' yaw") ``M_z`` also cancels the planned
+  forward forces' yaw moment at the stance hips: ``M_z += sum_stance y_i fx_i``.
 """
 
 import math
